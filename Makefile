@@ -1,0 +1,19 @@
+# Each target does its own set-up (scripts/setup.sh is idempotent), so on a fresh machine
+# `make collect` and `make test` are all you need.
+export MUJOCO_GL ?= egl
+
+.PHONY: setup collect test lint bench
+setup:
+	@bash scripts/setup.sh
+
+collect: setup  ## the main job: record stack demonstrations (synthetic operator when no webcam)
+	uv run collect --task stack $(ARGS)
+
+test: setup  ## the test suite (2 workers)
+	uv run pytest -n 2 -q $(ARGS)
+
+lint: setup
+	uv run ruff check . && uv run ruff format --check .
+
+bench: setup  ## regenerate benchmarks/README.md
+	uv run python -m benchmarks.report

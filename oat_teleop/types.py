@@ -1,0 +1,278 @@
+"""Plain typed values that flow between the pipeline stages (see DESIGN.md).
+
+Units: metres, radians, seconds. Camera frame: OpenCV (x right, y down, z forward).
+Robot base frame: z up. Landmarks follow MediaPipe's 21-point order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+NUM_LANDMARKS = 21
+Handedness = Literal["left", "right"]
+
+# MediaPipe landmark indices.
+WRIST = 0
+THUMB = (1, 2, 3, 4)
+INDEX = (5, 6, 7, 8)
+MIDDLE = (9, 10, 11, 12)
+RING = (13, 14, 15, 16)
+PINKY = (17, 18, 19, 20)
+FINGERS = {"thumb": THUMB, "index": INDEX, "middle": MIDDLE, "ring": RING, "pinky": PINKY}
+PALM = (0, 5, 9, 13, 17)  # wrist + the four MCP joints: the landmarks of the palm plane
+
+
+def _as_finite(name: str, value: NDArray, shape: tuple[int, ...]) -> NDArray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf; drop the frame instead of passing it on")
+    arr = arr.copy()
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class HandFrame:
+    """One hand detection.
+
+    Attributes:
+        t: capture time [s], monotonic.
+        landmarks_2d: (21, 2) pixel coordinates (u right, v down).
+        landmarks_3d: (21, 3) metres, wrist-relative (landmark 0 at the origin), camera axes.
+        handedness: the operator's anatomical hand, after any mirroring is undone.
+        score: detector confidence in [0, 1].
+        image_size: (width, height) of the image the landmarks refer to [px].
+    """
+
+    t: float
+    landmarks_2d: NDArray
+    landmarks_3d: NDArray
+    handedness: Handedness
+    score: float
+    image_size: tuple[int, int]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "landmarks_2d", _as_finite("landmarks_2d", self.landmarks_2d, (21, 2))
+        )
+        l3 = _as_finite("landmarks_3d", self.landmarks_3d, (21, 3))
+        if np.linalg.norm(l3[WRIST]) > 1e-6:
+            raise ValueError(
+                "landmarks_3d must be wrist-relative (landmark 0 at the origin); "
+                f"got wrist at {l3[WRIST]}: subtract it in the detector"
+            )
+        object.__setattr__(self, "landmarks_3d", l3)
+        if self.handedness not in ("left", "right"):
+            raise ValueError(f"handedness must be 'left' or 'right', got {self.handedness!r}")
+        w, h = self.image_size
+        if w <= 0 or h <= 0:
+            raise ValueError(f"image_size must be positive (width, height), got {self.image_size}")
+        object.__setattr__(self, "image_size", (int(w), int(h)))
+        if not np.isfinite(self.t):
+            raise ValueError(f"t must be finite, got {self.t}")
+
+
+@dataclass(frozen=True)
+class WristPose:
+    """Wrist pose in the camera frame: position [m] (3,), rotation (3, 3) camera_R_hand."""
+
+    position: NDArray
+    rotation: NDArray
+    valid: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _as_finite("position", self.position, (3,)))
+        object.__setattr__(self, "rotation", _as_finite("rotation", self.rotation, (3, 3)))
+
+
+@dataclass(frozen=True)
+class TeleopCommand:
+    """What the env receives, in the robot base frame.
+
+    `hand` holds hand actuator targets named by the robot's ActionLayout. When `engaged` is
+    False the robot holds where it is (the clutch is open).
+    """
+
+    wrist_position: NDArray
+    wrist_rotation: NDArray
+    hand: NDArray
+    engaged: bool
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "wrist_position", _as_finite("wrist_position", self.wrist_position, (3,))
+        )
+        object.__setattr__(
+            self, "wrist_rotation", _as_finite("wrist_rotation", self.wrist_rotation, (3, 3))
+        )
+        hand = np.asarray(self.hand, dtype=np.float64)
+        object.__setattr__(self, "hand", _as_finite("hand", hand, hand.shape))
+
+    def to_action(self, layout: ActionLayout) -> NDArray:
+        return layout.pack(self.wrist_position, self.wrist_rotation, self.hand)
+
+
+DEFAULT_FOCAL_GUESS_PX = 300.0
+"""The paper's 'no calibration' guess (Table II: a 300 'mm' focal, i.e. 300 px here)."""
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics [px]. `width`/`height` are the image size the values refer to."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def __post_init__(self) -> None:
+        vals = (self.fx, self.fy, self.cx, self.cy)
+        if not all(np.isfinite(v) for v in vals):
+            raise ValueError(f"intrinsics must be finite, got {vals}")
+        if self.fx <= 0 or self.fy <= 0:
+            raise ValueError(f"focal lengths must be positive, got fx={self.fx}, fy={self.fy}")
+        if self.width <= 0 or self.height <= 0:
+            raise ValueError(f"image size must be positive, got {self.width}x{self.height}")
+
+    @classmethod
+    def default_guess(
+        cls, width: int, height: int, focal_px: float = DEFAULT_FOCAL_GUESS_PX
+    ) -> CameraIntrinsics:
+        """The paper's uncalibrated guess: principal point at the image centre, a stated focal."""
+        return cls(focal_px, focal_px, width / 2.0, height / 2.0, int(width), int(height))
+
+    @classmethod
+    def from_fov(cls, width: int, height: int, fovy_deg: float) -> CameraIntrinsics:
+        f = 0.5 * height / np.tan(np.deg2rad(fovy_deg) / 2.0)
+        return cls(f, f, width / 2.0, height / 2.0, int(width), int(height))
+
+    @property
+    def K(self) -> NDArray:  # noqa: N802 - the usual name
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def scaled(self, factor: float) -> CameraIntrinsics:
+        """The same camera with both focal lengths multiplied by `factor`."""
+        return CameraIntrinsics(
+            self.fx * factor, self.fy * factor, self.cx, self.cy, self.width, self.height
+        )
+
+    def project(self, points: NDArray) -> NDArray:
+        """(N, 3) camera-frame points [m] -> (N, 2) pixels."""
+        p = np.asarray(points, dtype=np.float64)
+        z = p[..., 2]
+        return np.stack([self.fx * p[..., 0] / z + self.cx, self.fy * p[..., 1] / z + self.cy], -1)
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("fx", "fy", "cx", "cy", "width", "height")}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> CameraIntrinsics:
+        return cls(
+            float(d["fx"]),
+            float(d["fy"]),
+            float(d["cx"]),
+            float(d["cy"]),
+            int(d["width"]),
+            int(d["height"]),
+        )
+
+
+# --------------------------------------------------------------------------- rotations (6D)
+
+
+def rot6_from_matrix(rotation: NDArray) -> NDArray:
+    """(3, 3) rotation -> (6,) its first two columns, column-major [r00 r10 r20 r01 r11 r21]."""
+    r = np.asarray(rotation, dtype=np.float64)
+    return np.concatenate([r[:, 0], r[:, 1]])
+
+
+def matrix_from_rot6(rot6: NDArray, min_norm: float = 1e-3, max_cos: float = 0.99) -> NDArray:
+    """(6,) first two columns -> (3, 3) rotation by Gram-Schmidt.
+
+    Raises ValueError for a degenerate input (a near-zero column or near-parallel columns),
+    which must be rejected rather than silently turned into an arbitrary rotation.
+    """
+    v = np.asarray(rot6, dtype=np.float64).reshape(6)
+    a, b = v[:3], v[3:]
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    if not (np.isfinite(na) and np.isfinite(nb)) or na < min_norm or nb < min_norm:
+        raise ValueError(
+            f"degenerate 6D rotation {v.tolist()}: both columns need norm >= {min_norm}"
+        )
+    x = a / na
+    if abs(float(x @ (b / nb))) > max_cos:
+        raise ValueError(f"degenerate 6D rotation {v.tolist()}: the two columns are near-parallel")
+    y = b - (x @ b) * x
+    y /= np.linalg.norm(y)
+    return np.stack([x, y, np.cross(x, y)], axis=1)
+
+
+# --------------------------------------------------------------------------- action layout
+
+
+@dataclass(frozen=True)
+class ActionLayout:
+    """The single source of truth for the action vector's names and slices.
+
+    action = [wrist position (3, m, robot base frame), wrist rotation (6, first two columns of
+    the rotation matrix), hand targets (n, named by `hand_names`)].
+    """
+
+    hand_names: tuple[str, ...]
+    hand_low: tuple[float, ...] = field(default=())
+    hand_high: tuple[float, ...] = field(default=())
+
+    POSITION = slice(0, 3)
+    ROTATION = slice(3, 9)
+
+    def __post_init__(self) -> None:
+        n = len(self.hand_names)
+        if len(self.hand_low) != n or len(self.hand_high) != n:
+            raise ValueError(f"hand_low/hand_high must each have {n} entries (one per hand name)")
+
+    @property
+    def hand(self) -> slice:
+        return slice(9, 9 + len(self.hand_names))
+
+    @property
+    def size(self) -> int:
+        return 9 + len(self.hand_names)
+
+    @property
+    def names(self) -> list[str]:
+        return (
+            ["wrist_x", "wrist_y", "wrist_z"]
+            + [f"wrist_r{row}{col}" for col in range(2) for row in range(3)]
+            + list(self.hand_names)
+        )
+
+    def pack(self, position: NDArray, rotation: NDArray, hand: NDArray) -> NDArray:
+        hand = np.asarray(hand, dtype=np.float64).reshape(-1)
+        if hand.shape[0] != len(self.hand_names):
+            raise ValueError(
+                f"hand targets have {hand.shape[0]} entries, the layout names "
+                f"{len(self.hand_names)}: {list(self.hand_names)}"
+            )
+        return np.concatenate(
+            [np.asarray(position, float).reshape(3), rot6_from_matrix(rotation), hand]
+        )
+
+    def unpack(self, action: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """action -> (position (3,), rotation (3, 3), hand (n,)); ValueError on bad input."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (self.size,):
+            raise ValueError(
+                f"action must have shape ({self.size},) for layout {self.names}, got {a.shape}"
+            )
+        if not np.all(np.isfinite(a)):
+            bad = [n for n, v in zip(self.names, a, strict=True) if not np.isfinite(v)]
+            raise ValueError(f"action has non-finite entries {bad} (layout {self.names})")
+        return a[self.POSITION].copy(), matrix_from_rot6(a[self.ROTATION]), a[self.hand].copy()

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# One-time (idempotent) set-up on a fresh machine: uv, the locked virtual environment, and the
+# offline MediaPipe hand model. Every `make` target runs this first; a second run takes seconds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! command -v uv >/dev/null 2>&1; then
+    echo "[setup] installing uv with pip" >&2
+    python3 -m pip install --quiet uv || python3 -m pip install --quiet --user uv
+    export PATH="$HOME/.local/bin:$PATH"
+fi
+
+# The locked environment (Python 3.12 from .python-version; dev tools included).
+uv sync --locked --quiet
+
+# Software OpenGL for offscreen rendering: MuJoCo needs libEGL + Mesa.
+if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
+    if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+        echo "[setup] installing Mesa EGL (apt-get)" >&2
+        apt-get update -qq && apt-get install -y -qq libegl1 libgl1 libgles2 libosmesa6 >/dev/null
+    else
+        echo "[setup] warning: libEGL not found; install libegl1 + Mesa for offscreen rendering" >&2
+    fi
+fi
+
+# The MediaPipe hand model (built offline from the mediapipe==0.10.14 wheel if not cached).
+if [ -f oat_teleop/sources/model.py ]; then
+    uv run --quiet python -m oat_teleop.sources.model --ensure
+fi
