@@ -1,0 +1,390 @@
+"""`collect --task <task>`: record teleoperated demonstrations as a LeRobot dataset.
+
+    operator ─▶ interface (oat | keyboard | spacemouse) ─action─▶ env.step (mink IK inside)
+                                       │                                │
+                                       └──── human signal ──────────────┴─▶ EpisodeRecorder
+
+An episode ends when success has held for `--success-hold` seconds, at the env's time limit,
+or on the operator's save key; only successful episodes are kept unless `--keep-failed`.
+Ctrl-C or SIGTERM drops the episode in progress and leaves a loadable dataset with every
+episode finished before it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+log = logging.getLogger("collect")
+
+TASKS = {
+    "pick-place": "oat_envs/PickPlace-v0",
+    "take-knife": "oat_envs/TakeKnife-v0",
+    "stack": "oat_envs/Stack-v0",
+}
+INTERFACES = ("oat", "keyboard", "spacemouse")
+OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that the same clean-up runs."""
+
+
+def _on_sigterm(signum: int, _frame: Any) -> None:
+    raise Interrupted(f"signal {signum}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="collect",
+        description=(
+            "Teleoperate a simulated robot with OAT (one RGB camera), a keyboard or a "
+            "SpaceMouse, and record the episodes as a LeRobot dataset. With no webcam the "
+            "synthetic operator (a simulated human hand in front of a virtual camera, going "
+            "through the same OAT pipeline) does the demonstrations. "
+            "`collect bench --help` runs the task-completion-time benchmark."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--task", choices=sorted(TASKS), default="stack", help="the task to record")
+    p.add_argument("--robot", default="ur5e_2f85", help="robot name (see oat_envs.ROBOTS)")
+    p.add_argument(
+        "--source",
+        default="auto",
+        help="hand source for --interface oat: auto (the webcam if one opens, else the "
+        "synthetic operator), webcam[:N], video:PATH, replay:PATH, images:DIR or synthetic",
+    )
+    p.add_argument("--interface", choices=INTERFACES, default="oat", help="control interface")
+    p.add_argument("--episodes", type=int, default=3, help="episodes to keep")
+    p.add_argument(
+        "--max-attempts",
+        type=int,
+        default=None,
+        help="stop after this many attempts even if fewer episodes were kept "
+        "(default: 3 x --episodes)",
+    )
+    p.add_argument(
+        "--root", type=Path, default=None, help="dataset folder (default datasets/<name>)"
+    )
+    p.add_argument(
+        "--repo-id", default=None, help="dataset repo id (default local/oat_<task>_<robot>)"
+    )
+    p.add_argument("--fps", type=int, default=30, help="control and recording rate [Hz]")
+    p.add_argument(
+        "--cameras", default="front,wrist", help="comma-separated simulation cameras to record"
+    )
+    p.add_argument("--camera-size", default=None, help="HxW of the recorded cameras (env default)")
+    p.add_argument("--resume", action="store_true", help="append to an existing dataset at --root")
+    p.add_argument(
+        "--keep-failed",
+        action="store_true",
+        help="keep failed episodes too (their next.success stays False; see oat_episodes.jsonl)",
+    )
+    p.add_argument("--intrinsics", type=Path, default=None, help="camera intrinsics JSON file")
+    p.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="self-calibrate the focal length from the first second of hand frames (OAT III-D)",
+    )
+    p.add_argument(
+        "--camera-placement",
+        choices=("below", "front"),
+        default="below",
+        help="where the operator's camera is: below the hand looking up (the paper's "
+        "recommendation) or in front of the operator (a laptop webcam)",
+    )
+    p.add_argument("--scale", type=float, default=1.0, help="robot metres per hand metre")
+    p.add_argument(
+        "--success-hold", type=float, default=1 / 3, help="success must hold this long [s]"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    p.add_argument(
+        "--view",
+        choices=("auto", "window", "none"),
+        default="auto",
+        help="live view window (auto: when a display exists)",
+    )
+    p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="pace the loop at --fps (default: on for a person, off for the synthetic operator)",
+    )
+    p.add_argument("--push-to-hub", action="store_true", help="push the dataset when done")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+@dataclass
+class EpisodeResult:
+    index: int
+    seed: int
+    success: bool
+    kept: bool
+    frames: int
+    duration_s: float
+    reason: str
+    extra: dict = field(default_factory=dict)
+
+
+def _parse_size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        h, w = (int(v) for v in text.lower().split("x"))
+    except ValueError as e:
+        raise SystemExit(f"--camera-size must look like 96x128 (HxW), got {text!r}") from e
+    return h, w
+
+
+def make_env(task: str, robot: str, cameras: tuple[str, ...], size: tuple[int, int] | None):
+    import gymnasium as gym
+
+    import oat_envs  # noqa: F401  (registers the envs)
+
+    kwargs: dict[str, Any] = {
+        "robot": robot,
+        "obs_type": "pixels_agent_pos",
+        "cameras": cameras,
+        "render_mode": "rgb_array",
+    }
+    if size is not None:
+        kwargs["camera_height"], kwargs["camera_width"] = size
+    return gym.make(TASKS[task], **kwargs)
+
+
+def run(args: argparse.Namespace) -> list[EpisodeResult]:
+    """Record; returns one result per attempted episode."""
+    from collect.recorder import DatasetSpec, EpisodeRecorder, check_root, human_signal
+    from collect.session import build_interface
+
+    if args.episodes < 1:
+        raise SystemExit("--episodes must be at least 1")
+    name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
+    root = args.root or Path("datasets") / name
+    repo_id = args.repo_id or f"local/{name}"
+    check_root(root, args.resume)  # fail before anything is started
+
+    cameras = tuple(c.strip() for c in args.cameras.split(",") if c.strip())
+    env = make_env(args.task, args.robot, cameras, _parse_size(args.camera_size))
+    results: list[EpisodeResult] = []
+    recorder = view = interface = None
+    previous_sigterm = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        view = _open_view(args)
+        interface, realtime = build_interface(args, env, view)
+        spec = DatasetSpec.from_env(env, args.fps)
+        settings = {
+            "task": args.task,
+            "robot": args.robot,
+            "fps": args.fps,
+            "success_hold_s": args.success_hold,
+            "argv": sys.argv[1:],
+            **interface.settings(),
+            "versions": _versions(),
+        }
+        recorder = EpisodeRecorder(root, repo_id, spec, resume=args.resume, settings=settings)
+        episodes_log = Path(root) / "oat_episodes.jsonl"
+        hold_steps = max(1, round(args.success_hold * args.fps))
+        max_attempts = args.max_attempts or 3 * args.episodes
+        bar = _progress(args, total=args.episodes)
+        kept = 0
+        attempt = 0
+        loop_dt: deque[float] = deque(maxlen=120)
+        while kept < args.episodes and attempt < max_attempts:
+            seed = args.seed + attempt
+            attempt += 1
+            obs, _ = env.reset(seed=seed)
+            interface.reset(env, obs, seed=seed)
+            streak, steps, reason, success_any = 0, 0, "time limit", False
+            t_start = time.perf_counter()
+            t_prev = t_start
+            while True:
+                step = interface.act(obs)
+                next_obs, reward, terminated, truncated, info = env.step(step.action)
+                success = bool(info.get("is_success", False))
+                streak = streak + 1 if success else 0
+                success_any |= success
+                done = streak >= hold_steps or terminated or truncated
+                recorder.add_frame(
+                    obs,
+                    step.action,
+                    float(reward),
+                    done,
+                    success,
+                    human_signal(step.frame, step.wrist),
+                )
+                steps += 1
+                obs = next_obs
+                keys = view.take_key_presses() if view is not None else []
+                if view is not None:
+                    _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt)
+                    if view.quit_requested or "q" in keys or "escape" in keys:
+                        raise KeyboardInterrupt("quit from the live view")
+                    if "space" in keys and hasattr(interface, "toggle_clutch"):
+                        interface.toggle_clutch()
+                if realtime:
+                    _sleep_until(t_prev + 1.0 / args.fps)
+                now = time.perf_counter()
+                loop_dt.append(now - t_prev)
+                t_prev = now
+                if streak >= hold_steps:
+                    reason = "success"
+                    break
+                if "return" in keys:
+                    reason = "saved by operator"
+                    break
+                if "backspace" in keys or "n" in keys:
+                    reason = "discarded by operator"
+                    break
+                if terminated or truncated:
+                    reason = "terminated" if terminated else "time limit"
+                    break
+                if bar is not None and steps % 15 == 0:
+                    bar.set_postfix_str(
+                        _status(kept, args.episodes, steps / args.fps, success, loop_dt)
+                    )
+            ok = reason == "success" or (reason == "saved by operator" and success_any)
+            keep = (ok or args.keep_failed) and reason != "discarded by operator"
+            duration = steps / args.fps
+            if keep:
+                recorder.save_episode()
+                kept += 1
+                if bar is not None:
+                    bar.update(1)
+            else:
+                recorder.discard_episode()
+            res = EpisodeResult(attempt - 1, seed, ok, keep, steps, duration, reason)
+            results.append(res)
+            with episodes_log.open("a") as f:
+                f.write(json.dumps(res.__dict__) + "\n")
+            log.info(
+                "episode %d (seed %d): %s after %.1f s, %s",
+                attempt - 1,
+                seed,
+                reason,
+                duration,
+                "kept" if keep else "dropped",
+            )
+        if bar is not None:
+            bar.close()
+        hz = 1.0 / float(np.mean(loop_dt)) if loop_dt else float("nan")
+        print(
+            f"collect: kept {kept}/{attempt} episodes of {args.task} in {root} (loop {hz:.1f} Hz)",
+            file=sys.stderr,
+        )
+        if kept < args.episodes:
+            print(
+                f"collect: only {kept} of {args.episodes} episodes succeeded in {attempt} attempts",
+                file=sys.stderr,
+            )
+    except KeyboardInterrupt as e:
+        print(f"\ncollect: interrupted ({e or 'Ctrl-C'}); finishing the dataset", file=sys.stderr)
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)
+        if recorder is not None:
+            recorder.close()
+        if view is not None:
+            view.close()
+        if interface is not None and hasattr(interface, "close"):
+            interface.close()
+        env.close()
+    if args.push_to_hub and recorder is not None and recorder.episodes_saved:
+        _push(recorder)
+    return results
+
+
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for pkg in ("oat-teleop", "lerobot", "mujoco", "mink", "mediapipe", "gymnasium"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _push(recorder: Any) -> None:
+    from collect.recorder import EpisodeRecorder
+
+    assert isinstance(recorder, EpisodeRecorder)
+    try:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        LeRobotDataset(recorder.dataset.repo_id, root=recorder.root).push_to_hub()
+    except Exception as e:  # network, auth, or Hub errors: the local dataset is intact
+        raise SystemExit(
+            f"--push-to-hub failed ({type(e).__name__}: {e}). The dataset is saved locally at "
+            f"{recorder.root}; check your network and `huggingface-cli login`, then push it "
+            "with LeRobotDataset(repo_id, root=...).push_to_hub()."
+        ) from e
+
+
+def _open_view(args: argparse.Namespace):
+    from collect.live_view import LiveView, display_available
+
+    if args.view == "none" or (args.view == "auto" and not display_available()):
+        return None
+    try:
+        return LiveView(title=f"OAT teleop — {args.task}")
+    except Exception as e:
+        if args.view == "window":
+            raise SystemExit(f"--view window: could not open a window ({e})") from e
+        log.warning("no live view (%s); continuing headless", e)
+        return None
+
+
+def _progress(args: argparse.Namespace, total: int):
+    if args.quiet:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"collect {args.task}", unit="ep", dynamic_ncols=True)
+
+
+def _status(kept: int, total: int, t: float, success: bool, loop_dt: deque) -> str:
+    hz = 1.0 / float(np.mean(loop_dt)) if loop_dt else 0.0
+    return f"ep {kept + 1}/{total} t={t:4.1f}s success={'yes' if success else 'no'} {hz:4.1f} Hz"
+
+
+def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt) -> None:
+    src = getattr(interface, "source", None)
+    image = getattr(src, "last_image", None)
+    sim = obs["pixels"].get("front") if "pixels" in obs else None
+    status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
+    status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+    view.update(image, step.frame, step.wrist, getattr(interface, "intrinsics", None), sim, status)
+
+
+def _sleep_until(t: float) -> None:
+    delay = t - time.perf_counter()
+    if delay > 0:
+        time.sleep(delay)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    if argv[:1] == ["bench"]:
+        from collect.bench import main as bench_main
+
+        return bench_main(argv[1:])
+    args = build_parser().parse_args(argv)
+    try:
+        run(args)
+    except (FileExistsError, FileNotFoundError, PermissionError, ValueError, RuntimeError) as e:
+        print(f"collect: error: {e}", file=sys.stderr)
+        return 2
+    return 0

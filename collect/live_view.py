@@ -1,0 +1,142 @@
+"""The operator's live view (pygame): the camera image with the detected landmarks and the hand
+reprojected from the estimated wrist pose (the paper's Fig. 4), beside the simulation camera,
+and a status line. It is also where the keyboard is read.
+
+With no display it is not created; the collect loop shows a progress bar instead.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_teleop.types import CameraIntrinsics, HandFrame, WristPose
+
+# MediaPipe's hand skeleton, for drawing.
+BONES = (
+    (0, 1), (1, 2), (2, 3), (3, 4),
+    (0, 5), (5, 6), (6, 7), (7, 8),
+    (5, 9), (9, 10), (10, 11), (11, 12),
+    (9, 13), (13, 14), (14, 15), (15, 16),
+    (13, 17), (0, 17), (17, 18), (18, 19), (19, 20),
+)  # fmt: skip
+DETECTED = (40, 220, 90)  # green: the detector's 2D landmarks
+REPROJECTED = (60, 120, 255)  # blue: 3D landmarks placed at the estimated wrist, projected
+
+
+def display_available() -> bool:
+    """True when a window can be opened (an X11/Wayland display, or SDL's offscreen driver)."""
+    return bool(
+        os.environ.get("DISPLAY")
+        or os.environ.get("WAYLAND_DISPLAY")
+        or os.environ.get("SDL_VIDEODRIVER") in ("dummy", "offscreen")
+    )
+
+
+def reprojection(frame: HandFrame, wrist: WristPose, intrinsics: CameraIntrinsics) -> NDArray:
+    """(21, 2) pixels of the 3D landmarks placed at the estimated wrist position."""
+    return intrinsics.project(frame.landmarks_3d + wrist.position)
+
+
+class LiveView:
+    """A pygame window: [operator image | simulation image] over a status line."""
+
+    def __init__(self, title: str = "OAT teleop", panel_height: int = 360) -> None:
+        import pygame
+
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+        pygame.init()
+        self.pg = pygame
+        self.panel_h = panel_height
+        self.size = (2 * int(panel_height * 4 / 3), panel_height + 48)
+        self.screen = pygame.display.set_mode(self.size)
+        pygame.display.set_caption(title)
+        self.font = pygame.font.Font(None, 22)
+        self.has_window = True
+        self.quit_requested = False
+        self._presses: list[str] = []
+
+    # -------------------------------------------------------------- keyboard
+    def _pump(self) -> None:
+        for ev in self.pg.event.get():
+            if ev.type == self.pg.QUIT:
+                self.quit_requested = True
+            elif ev.type == self.pg.KEYDOWN:
+                self._presses.append(self.pg.key.name(ev.key))
+
+    def held_keys(self) -> set[str]:
+        self._pump()
+        pressed = self.pg.key.get_pressed()
+        names = "wsadrfzxtgcv"
+        return {k for k in names if pressed[self.pg.key.key_code(k)]}
+
+    def take_key_presses(self, only: Iterable[str] | None = None) -> list[str]:
+        """Key presses since the last call (all, or just those named in `only`)."""
+        self._pump()
+        if only is None:
+            out, self._presses = self._presses, []
+            return out
+        only = set(only)
+        out = [k for k in self._presses if k in only]
+        self._presses = [k for k in self._presses if k not in only]
+        return out
+
+    # -------------------------------------------------------------- drawing
+    def _blit_image(self, image: NDArray, x0: int) -> float:
+        """Draw an HWC uint8 RGB image scaled into a panel; returns the scale used."""
+        h, w = image.shape[:2]
+        pw = self.size[0] // 2
+        scale = min(pw / w, self.panel_h / h)
+        surf = self.pg.surfarray.make_surface(np.ascontiguousarray(image.swapaxes(0, 1)))
+        surf = self.pg.transform.smoothscale(surf, (int(w * scale), int(h * scale)))
+        self.screen.blit(surf, (x0, 0))
+        return scale
+
+    def _draw_hand(self, pts: NDArray, scale: float, color: tuple[int, int, int], r: int) -> None:
+        p = [(float(u) * scale, float(v) * scale) for u, v in pts]
+        for a, b in BONES:
+            self.pg.draw.line(self.screen, color, p[a], p[b], 2)
+        for q in p:
+            self.pg.draw.circle(self.screen, color, q, r)
+
+    def update(
+        self,
+        operator_image: NDArray | None,
+        frame: HandFrame | None,
+        wrist: WristPose | None,
+        intrinsics: CameraIntrinsics | None,
+        sim_image: NDArray | None,
+        status: str,
+    ) -> None:
+        self._pump()
+        self.screen.fill((24, 24, 28))
+        if operator_image is None and frame is not None:
+            w, h = frame.image_size
+            operator_image = np.full((h, w, 3), 60, np.uint8)  # a virtual camera: no pixels
+        if operator_image is not None:
+            if operator_image.ndim == 2:
+                operator_image = np.repeat(operator_image[..., None], 3, axis=2)
+            scale = self._blit_image(operator_image, 0)
+            if frame is not None:
+                self._draw_hand(frame.landmarks_2d, scale, DETECTED, 4)
+                if wrist is not None and wrist.valid and intrinsics is not None:
+                    self._draw_hand(reprojection(frame, wrist, intrinsics), scale, REPROJECTED, 3)
+        if sim_image is not None:
+            self._blit_image(sim_image, self.size[0] // 2)
+        legend = self.font.render(
+            "green: detected landmarks   blue: reprojected from the wrist estimate",
+            True,
+            (200, 200, 200),
+        )
+        self.screen.blit(legend, (8, self.panel_h + 4))
+        self.screen.blit(self.font.render(status, True, (255, 255, 255)), (8, self.panel_h + 26))
+        self.pg.display.flip()
+
+    def screenshot(self, path: str) -> None:
+        self.pg.image.save(self.screen, path)
+
+    def close(self) -> None:
+        self.pg.display.quit()

@@ -1,0 +1,101 @@
+"""The OAT interface: a hand source through the OAT pipeline into env actions.
+
+    HandSource ─HandFrame|None─▶ TeleopPipeline.step(frame, robot ee pose) ─TeleopCommand─▶ action
+      ▲ (synthetic operator only)
+      └── intent: the expert's wrist target + grasp closure, and the robot pose it sees
+
+The synthetic operator is wired here, where both the env (its expert) and the source are known.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from oat_teleop.pipeline import TeleopPipeline
+
+from collect.interfaces import Step, _ExpertPlan
+from oat_teleop.sources.synthetic import SyntheticOperator
+from oat_teleop.types import CameraIntrinsics
+
+
+class StreamEnded(RuntimeError):
+    """The hand source has no more frames (a camera was lost, a video or replay ended)."""
+
+
+class OATInterface:
+    """Drives the env from a HandSource through the OAT pipeline.
+
+    Args:
+        source: an iterator of `HandFrame | None` (webcam, video, replay, or a SyntheticOperator).
+        pipeline: the OAT pipeline (estimator, retargeter, stabilizer, camera→robot mapping).
+        intrinsics: the camera intrinsics in use (for the live view's reprojection).
+        auto_engage: engage the clutch on the first valid frame of each episode (the synthetic
+            operator, a replay); a person engages with the clutch key instead.
+    """
+
+    name = "oat"
+
+    def __init__(
+        self,
+        source: Any,
+        pipeline: TeleopPipeline,
+        intrinsics: CameraIntrinsics,
+        auto_engage: bool = True,
+    ) -> None:
+        self.source = source
+        self.pipeline = pipeline
+        self.intrinsics = intrinsics
+        self.auto_engage = auto_engage
+        self.operator = source if isinstance(source, SyntheticOperator) else None
+        self.plan = _ExpertPlan() if self.operator is not None else None
+        self.env: Any = None
+        self.want_engaged = False
+
+    def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
+        self.env = env
+        self.pipeline.reset()
+        self.want_engaged = False
+        if self.operator is not None:
+            self.operator.reset(seed)
+            assert self.plan is not None
+            self.plan.reset(env)
+
+    def toggle_clutch(self) -> None:
+        self.want_engaged = not self.want_engaged
+
+    def act(self, obs: dict) -> Step:
+        u = self.env.unwrapped
+        ee_pos, ee_rot = u.ee_pose()
+        if self.operator is not None:
+            assert self.plan is not None
+            pos, rot, _ = self.plan.intent(obs)
+            self.operator.command(pos, rot, self.plan.closure, robot_pos=ee_pos)
+        try:
+            frame = next(self.source)
+        except StopIteration as e:
+            raise StreamEnded("the hand source ended") from e
+        if self.auto_engage and not self.want_engaged and frame is not None:
+            self.want_engaged = True
+        if self.want_engaged != self.pipeline.engaged:
+            if self.want_engaged:
+                self.pipeline.engage()
+            else:
+                self.pipeline.disengage()
+        cmd = self.pipeline.step(frame, (ee_pos, ee_rot))
+        if self.operator is not None and self.pipeline.engaged and not self.operator.engaged:
+            self.operator.engage(*self.pipeline.robot_anchor)
+        action = cmd.to_action(u.action_layout)
+        return Step(
+            action=action,
+            frame=frame,
+            wrist=self.pipeline.last_wrist,
+            engaged=cmd.engaged,
+            info={"timings": dict(self.pipeline.timings)},
+        )
+
+    def settings(self) -> dict:
+        out = {"interface": self.name, "pipeline": self.pipeline.settings()}
+        if self.operator is not None:
+            out["synthetic_operator"] = self.operator.settings()
+        out["intrinsics"] = self.intrinsics.to_dict()
+        return out

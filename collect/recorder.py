@@ -1,0 +1,273 @@
+"""Episodes -> a LeRobot v3 dataset, written with lerobot's own `LeRobotDataset`.
+
+    env.step ──obs, action, reward, success──▶ EpisodeRecorder.add_frame ──▶ LeRobotDataset buffer
+    HandFrame / WristPose (the human signal) ─┘                               │
+                         save_episode() (kept) / discard_episode() (dropped) ─┘
+                         finalize() on normal exit, Ctrl-C, SIGTERM and errors
+
+The dataset is always left loadable: `finalize()` is idempotent and called from `close()`,
+which the caller runs in a `finally` (or through the context manager).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_teleop.types import HandFrame, WristPose, rot6_from_matrix
+
+log = logging.getLogger(__name__)
+
+SETTINGS_FILE = "oat_settings.json"
+"""OAT settings (intrinsics, mapping, filters, interface, versions) saved beside the dataset."""
+
+HUMAN_KEYS = (
+    "observation.human.landmarks_2d",
+    "observation.human.landmarks_3d",
+    "observation.human.wrist_pose",
+    "observation.human.valid",
+)
+
+# SVT-AV1 prints a banner per video stream; keep the terminal readable.
+os.environ.setdefault("SVT_LOG", "1")
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """What the dataset holds: derived from the env, never typed in twice."""
+
+    fps: int
+    robot_type: str
+    task: str
+    state_names: tuple[str, ...]
+    env_state_names: tuple[str, ...]
+    action_names: tuple[str, ...]
+    cameras: dict[str, tuple[int, int]]  # name -> (height, width)
+
+    @classmethod
+    def from_env(cls, env: Any, fps: int) -> DatasetSpec:
+        u = env.unwrapped
+        obs_space = env.observation_space
+        cams: dict[str, tuple[int, int]] = {}
+        if "pixels" in obs_space.spaces:
+            for name, space in obs_space["pixels"].spaces.items():
+                cams[name] = (int(space.shape[0]), int(space.shape[1]))
+        return cls(
+            fps=fps,
+            robot_type=u.robot.name,
+            task=u.task_description,
+            state_names=tuple(u.agent_pos_names),
+            env_state_names=tuple(u.environment_state_names),
+            action_names=tuple(u.action_layout.names),
+            cameras=cams,
+        )
+
+    def features(self) -> dict[str, dict]:
+        """LeRobot feature schema `{name: {dtype, shape, names}}` (DESIGN: dataset contract)."""
+
+        def vec(names: tuple[str, ...] | list[str], dtype: str = "float32") -> dict:
+            return {"dtype": dtype, "shape": (len(names),), "names": list(names)}
+
+        lm2 = [f"lm{i}_{a}" for i in range(21) for a in ("u", "v")]
+        lm3 = [f"lm{i}_{a}" for i in range(21) for a in ("x", "y", "z")]
+        pose = ["x", "y", "z"] + [f"r{row}{col}" for col in range(2) for row in range(3)]
+        feats: dict[str, dict] = {
+            "observation.state": vec(self.state_names),
+            "observation.environment_state": vec(self.env_state_names),
+            "action": vec(self.action_names),
+            "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
+            "next.done": {"dtype": "bool", "shape": (1,), "names": None},
+            "next.success": {"dtype": "bool", "shape": (1,), "names": None},
+            "observation.human.landmarks_2d": vec(lm2),
+            "observation.human.landmarks_3d": vec(lm3),
+            "observation.human.wrist_pose": vec(pose),
+            "observation.human.valid": {"dtype": "bool", "shape": (1,), "names": None},
+        }
+        for cam, (h, w) in self.cameras.items():
+            feats[f"observation.images.{cam}"] = {
+                "dtype": "video",
+                "shape": (h, w, 3),
+                "names": ["height", "width", "channels"],
+            }
+        return feats
+
+
+def human_signal(frame: HandFrame | None, wrist: WristPose | None) -> dict[str, NDArray]:
+    """The human signal that produced an action; zeros and valid=False when there was none."""
+    valid = frame is not None and wrist is not None and wrist.valid
+    out = {
+        "observation.human.landmarks_2d": np.zeros(42, np.float32),
+        "observation.human.landmarks_3d": np.zeros(63, np.float32),
+        "observation.human.wrist_pose": np.zeros(9, np.float32),
+        "observation.human.valid": np.array([valid]),
+    }
+    if frame is not None:
+        out["observation.human.landmarks_2d"] = frame.landmarks_2d.reshape(-1).astype(np.float32)
+        out["observation.human.landmarks_3d"] = frame.landmarks_3d.reshape(-1).astype(np.float32)
+    if wrist is not None and wrist.valid:
+        out["observation.human.wrist_pose"] = np.concatenate(
+            [wrist.position, rot6_from_matrix(wrist.rotation)]
+        ).astype(np.float32)
+    return out
+
+
+def check_root(root: Path, resume: bool) -> None:
+    """Fail before any recording starts when `root` cannot be used."""
+    root = Path(root)
+    if root.exists() and not resume:
+        raise FileExistsError(
+            f"dataset root {root} already exists. Pass --resume to append episodes to it, "
+            "or choose another --root / --repo-id."
+        )
+    if resume and not (root / "meta" / "info.json").is_file():
+        raise FileNotFoundError(
+            f"--resume given but {root} holds no LeRobot dataset (no meta/info.json); "
+            "drop --resume to create a new one."
+        )
+    parent = root if root.exists() else root.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(
+            f"cannot write under {parent} (for dataset root {root}); choose --root"
+        )
+
+
+class EpisodeRecorder:
+    """Buffers one episode at a time; keeps or drops it; always leaves a loadable dataset."""
+
+    def __init__(
+        self,
+        root: Path,
+        repo_id: str,
+        spec: DatasetSpec,
+        resume: bool = False,
+        streaming_encoding: bool = True,
+        settings: dict | None = None,
+    ) -> None:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        self.root = Path(root)
+        self.spec = spec
+        check_root(self.root, resume)
+        if resume:
+            self.dataset = LeRobotDataset.resume(
+                repo_id, root=self.root, video_backend="pyav", streaming_encoding=streaming_encoding
+            )
+            have = self.dataset.meta.features
+            want = spec.features()
+            missing = sorted(set(want) - set(have))
+            if missing or self.dataset.meta.fps != spec.fps:
+                self.dataset.finalize()
+                raise ValueError(
+                    f"cannot resume {self.root}: it was recorded with other settings "
+                    f"(fps {self.dataset.meta.fps} vs {spec.fps}; missing features {missing}). "
+                    "Use the same --task/--robot/camera options or a new --root."
+                )
+        else:
+            self.dataset = LeRobotDataset.create(
+                repo_id,
+                fps=spec.fps,
+                features=spec.features(),
+                root=self.root,
+                robot_type=spec.robot_type,
+                use_videos=True,
+                video_backend="pyav",
+                streaming_encoding=streaming_encoding,
+            )
+        self.frames_in_episode = 0
+        self.episodes_saved = 0
+        self._created = not resume
+        self._finalized = False
+        if settings is not None:
+            self.write_settings(settings)
+
+    # ------------------------------------------------------------------ per frame
+    def add_frame(
+        self,
+        obs: dict,
+        action: NDArray,
+        reward: float,
+        done: bool,
+        success: bool,
+        human: dict[str, NDArray],
+    ) -> None:
+        frame: dict[str, Any] = {
+            "observation.state": np.asarray(obs["agent_pos"], np.float32),
+            "observation.environment_state": np.asarray(obs["environment_state"], np.float32),
+            "action": np.asarray(action, np.float32),
+            "next.reward": np.array([reward], np.float32),
+            "next.done": np.array([done]),
+            "next.success": np.array([success]),
+            "task": self.spec.task,
+            **human,
+        }
+        for cam in self.spec.cameras:
+            frame[f"observation.images.{cam}"] = obs["pixels"][cam]
+        self.dataset.add_frame(frame)
+        self.frames_in_episode += 1
+
+    # ------------------------------------------------------------------ per episode
+    def save_episode(self) -> None:
+        if self.frames_in_episode == 0:
+            return
+        self.dataset.save_episode()
+        self.frames_in_episode = 0
+        self.episodes_saved += 1
+
+    def discard_episode(self) -> None:
+        if self.frames_in_episode == 0:
+            return
+        self.dataset.clear_episode_buffer()
+        self.frames_in_episode = 0
+
+    # ------------------------------------------------------------------ lifetime
+    def write_settings(self, settings: dict) -> None:
+        path = self.root / SETTINGS_FILE
+        history = []
+        if path.is_file():
+            history = json.loads(path.read_text()).get("sessions", [])
+        history.append({"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **settings})
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"sessions": history}, indent=2, default=_jsonable))
+        tmp.replace(path)
+
+    def close(self) -> None:
+        """Drop an unfinished episode and finalize; safe to call more than once."""
+        if self._finalized:
+            return
+        self._finalized = True
+        try:
+            self.discard_episode()
+        finally:
+            self.dataset.finalize()
+        if self._created and self.episodes_saved == 0:
+            log.info("no episode was saved; removing the empty dataset at %s", self.root)
+            shutil.rmtree(self.root, ignore_errors=True)
+
+    def __enter__(self) -> EpisodeRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    if hasattr(x, "to_dict"):
+        return x.to_dict()
+    return str(x)
