@@ -1,0 +1,339 @@
+"""`OatEnv`: one Gymnasium env class for every task x robot, driven by a wrist pose + hand ctrl.
+
+    action ──layout.unpack──▶ (wrist pos, wrist rot, hand ctrl)
+        wrist pose ──mink IK (ArmIK)──▶ arm joint targets ─┐
+        hand ctrl ──────────────────────────────────────────┴▶ position servos ─▶ 16 x mj_step
+
+Observation (dict): `agent_pos` = [arm q, hand q, ee pos (3), ee quat (4, w x y z)] with names
+in `agent_pos_names`; `environment_state` = object poses (+ task extras), names in
+`environment_state_names`; `pixels` = {camera: (H, W, 3) uint8} when obs_type is
+"pixels_agent_pos". `info`: `is_success`, one entry per dense reward term, `ik_position_error`
+[m], `ik_rotation_error` [rad], `ik_reachable`. reward = float(is_success) + sum(terms).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_envs.ik import ArmIK, IKConfig, arm_only_model
+from oat_envs.robots import ROBOTS
+from oat_envs.scene import CAMERA_NAMES, N_SUBSTEPS, TIMESTEP, build_scene, subtree_geoms
+from oat_envs.tasks.base import Task
+
+ObsType = Literal["state", "pixels_agent_pos"]
+OBS_TYPES: tuple[str, ...] = ("state", "pixels_agent_pos")
+RENDER_MODES: tuple[str | None, ...] = ("rgb_array", "human", None)
+DEFAULT_CAMERA_HEIGHT = 96
+DEFAULT_CAMERA_WIDTH = 128
+POSITION_LOW = (-0.4, -0.9, -0.1)  # m; action_space bounds of the wrist position
+POSITION_HIGH = (1.0, 0.9, 1.1)
+
+
+class OatEnv(gym.Env):
+    """A task performed by a robot arm + hand on a table (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+
+    def __init__(
+        self,
+        task: Task | str = "Stack",
+        robot: str = "ur5e_2f85",
+        obs_type: ObsType = "state",
+        cameras: tuple[str, ...] = CAMERA_NAMES,
+        camera_height: int = DEFAULT_CAMERA_HEIGHT,
+        camera_width: int = DEFAULT_CAMERA_WIDTH,
+        render_mode: str | None = None,
+        ik_config: IKConfig | None = None,
+    ) -> None:
+        if obs_type not in OBS_TYPES:
+            raise ValueError(f"unknown obs_type {obs_type!r}; valid: {list(OBS_TYPES)}")
+        if render_mode not in RENDER_MODES:
+            raise ValueError(f"unknown render_mode {render_mode!r}; valid: {list(RENDER_MODES)}")
+        if isinstance(task, str):
+            from oat_envs.tasks import make_task
+
+            task = make_task(task)
+        cameras = tuple(cameras)
+        bad = [c for c in cameras if c not in CAMERA_NAMES]
+        if bad or not cameras:
+            raise ValueError(f"unknown cameras {bad or cameras}; valid: {list(CAMERA_NAMES)}")
+        if camera_height <= 0 or camera_width <= 0:
+            raise ValueError(f"camera size must be positive, got {camera_height}x{camera_width}")
+        self.task = task
+        self.robot = ROBOTS.get_spec(robot)
+        self.obs_type = obs_type
+        self.cameras = cameras
+        self.camera_height = int(camera_height)
+        self.camera_width = int(camera_width)
+        self.render_mode = render_mode
+        self.layout = self.robot.action_layout
+        self.task_description = task.description
+        self.control_dt = TIMESTEP * N_SUBSTEPS  # s (30 Hz)
+        self.n_substeps = N_SUBSTEPS
+
+        spec = build_scene(
+            self.robot, max_render_size=(max(480, camera_height), max(640, camera_width))
+        )
+        task.add_objects(spec)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+
+        r = self.robot
+        self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in r.arm_joint_names])
+        self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in r.hand_joint_names])
+        self._hand_dadr = np.array([m.joint(j).dofadr[0] for j in r.hand_joint_names])
+        self._arm_act = np.array([m.actuator(a).id for a in r.arm_actuator_names])
+        self._hand_act = np.array([m.actuator(a).id for a in r.hand_actuator_names])
+        self._ee_site = m.site(r.ee_site).id
+        hand_root = m.site_bodyid[self._ee_site]
+        self._hand_geoms = subtree_geoms(m, hand_root)
+        self._hand_geom_set = set(self._hand_geoms)
+        self._table_geom = m.geom("table").id
+        ik_model = arm_only_model(build_scene(self.robot), r.arm_joint_names)
+        ik_hand_root = ik_model.site_bodyid[ik_model.site(r.ee_site).id]
+        ik_geoms = subtree_geoms(ik_model, ik_model.body_parentid[ik_hand_root])
+        self._obj_body = {n: m.body(n).id for n in task.object_names}
+        self._obj_qadr = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
+        self._obj_dadr = {n: m.jnt_dofadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
+        self._obj_geoms = {
+            n: {g for g in range(m.ngeom) if m.geom_bodyid[g] == b}
+            for n, b in self._obj_body.items()
+        }
+        self._home_qpos = m.qpos0.copy()
+        self._home_qpos[self._arm_qadr] = r.home_arm_q
+        self.ik = ArmIK(
+            ik_model,
+            r.ee_site,
+            r.arm_joint_names,
+            np.asarray(r.home_arm_q),
+            r.arm_joint_velocity_limits,
+            hand_geoms=ik_geoms,
+            table_geoms=[ik_model.geom("table").id],
+            config=ik_config,
+        )
+        self.tcp_offset = np.asarray(r.grasp.tcp_offset, dtype=float)
+
+        # Names of the observation vectors (derived from the model, never typed twice).
+        self.agent_pos_names: list[str] = (
+            [f"{j}.pos" for j in r.arm_joint_names]
+            + [f"{j}.pos" for j in r.hand_joint_names]
+            + ["ee.x", "ee.y", "ee.z", "ee.qw", "ee.qx", "ee.qy", "ee.qz"]
+        )
+        self.environment_state_names: list[str] = [
+            f"{n}.{c}" for n in task.object_names for c in ("x", "y", "z", "qw", "qx", "qy", "qz")
+        ] + task.extra_state_names()
+        self.reward_term_names: tuple[str, ...] = task.reward_term_names
+
+        self.action_space = gym.spaces.Box(
+            low=np.array([*POSITION_LOW, *([-1.0] * 6), *self.layout.hand_low], dtype=np.float32),
+            high=np.array([*POSITION_HIGH, *([1.0] * 6), *self.layout.hand_high], dtype=np.float32),
+            dtype=np.float32,
+        )
+        obs_spaces: dict[str, gym.Space] = {
+            "agent_pos": gym.spaces.Box(
+                -np.inf, np.inf, (len(self.agent_pos_names),), dtype=np.float64
+            ),
+            "environment_state": gym.spaces.Box(
+                -np.inf, np.inf, (len(self.environment_state_names),), dtype=np.float64
+            ),
+        }
+        if obs_type == "pixels_agent_pos":
+            obs_spaces["pixels"] = gym.spaces.Dict(
+                {
+                    c: gym.spaces.Box(0, 255, (self.camera_height, self.camera_width, 3), np.uint8)
+                    for c in cameras
+                }
+            )
+        self.observation_space = gym.spaces.Dict(obs_spaces)
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._viewer = None
+        self._last_info: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ state access
+
+    def set_object_pose(self, name: str, pos: NDArray, quat: NDArray) -> None:
+        """Place free object `name` at pos (3,) [m], quat (4,) (w x y z); zero its velocity."""
+        a = self._obj_qadr[name]
+        self.data.qpos[a : a + 3] = pos
+        self.data.qpos[a + 3 : a + 7] = np.asarray(quat) / np.linalg.norm(quat)
+        d = self._obj_dadr[name]
+        self.data.qvel[d : d + 6] = 0.0
+
+    def object_pose(self, name: str) -> tuple[NDArray, NDArray]:
+        """(position (3,) [m], quaternion (4,) w x y z) of object `name`."""
+        a = self._obj_qadr[name]
+        return self.data.qpos[a : a + 3].copy(), self.data.qpos[a + 3 : a + 7].copy()
+
+    def object_velocity(self, name: str) -> NDArray:
+        """Linear velocity (3,) [m/s] of object `name`."""
+        d = self._obj_dadr[name]
+        return self.data.qvel[d : d + 3].copy()
+
+    def ee_pose(self) -> tuple[NDArray, NDArray]:
+        """Current ee site (position (3,) [m], rotation (3, 3)) in the robot base frame."""
+        s = self._ee_site
+        return self.data.site_xpos[s].copy(), self.data.site_xmat[s].reshape(3, 3).copy()
+
+    def tcp_position(self) -> NDArray:
+        """Grasp centre (3,) [m]: the ee pose applied to the robot's tcp_offset."""
+        p, r = self.ee_pose()
+        return p + r @ self.tcp_offset
+
+    def contacts(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
+        """Whether any active contact joins a geom of `geoms_a` and one of `geoms_b`."""
+        d = self.data
+        for i in range(d.ncon):
+            g1, g2 = d.contact.geom1[i], d.contact.geom2[i]
+            if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b):
+                return True
+        return False
+
+    def hand_touches(self, obj: str) -> bool:
+        """Whether the hand touches object `obj` (or a set of geoms, see `geom_ids`)."""
+        return self.contacts(self._hand_geom_set, self._obj_geoms[obj])
+
+    def geom_ids(self, *names: str) -> set[int]:
+        return {self.model.geom(n).id for n in names}
+
+    @property
+    def hand_geoms(self) -> set[int]:
+        return set(self._hand_geom_set)
+
+    @property
+    def table_geoms(self) -> set[int]:
+        return {self._table_geom}
+
+    # ------------------------------------------------------------------ gym API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Home the robot, open the hand and place the objects from the seed."""
+        super().reset(seed=seed)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = self._home_qpos
+        hand_open = np.asarray(self.robot.grasp.open_ctrl, dtype=float)
+        d.qpos[self._hand_qadr] = self.robot.hand_q_from_ctrl(hand_open)
+        self.task.reset_counters()
+        self.task.place(self, self.np_random)
+        d.ctrl[self._arm_act] = self.robot.home_arm_q
+        d.ctrl[self._hand_act] = hand_open
+        mujoco.mj_forward(m, d)
+        self.ik.reset(d.qpos[self._arm_qadr])
+        # Let the objects settle on the table with the robot holding still.
+        for _ in range(self.n_substeps * 3):
+            mujoco.mj_step(m, d)
+        self.task.reset_counters()
+        success, terms = self.task.evaluate(self)
+        pos, rot = self.ee_pose()
+        info = {
+            "is_success": bool(success),
+            **{k: float(v) for k, v in terms.items()},
+            "ik_position_error": 0.0,
+            "ik_rotation_error": 0.0,
+            "ik_reachable": True,
+        }
+        self._last_info = info
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), info
+
+    def step(self, action: NDArray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Apply one 30 Hz action: [wrist pos (3), wrist rot6 (6), hand ctrl (n)]."""
+        pos, rot, hand = self.layout.unpack(action)  # ValueError on a bad action
+        m, d = self.model, self.data
+        ik = self.ik.solve(pos, rot, self.control_dt)
+        lo = np.asarray(self.layout.hand_low)
+        hi = np.asarray(self.layout.hand_high)
+        d.ctrl[self._arm_act] = ik.arm_q
+        d.ctrl[self._hand_act] = np.clip(hand, lo, hi)
+        for _ in range(self.n_substeps):
+            mujoco.mj_step(m, d)
+        if not np.all(np.isfinite(d.qpos)):
+            raise RuntimeError(
+                "simulation diverged (non-finite qpos); this is a bug: report the seed and actions"
+            )
+        success, terms = self.task.evaluate(self)
+        reward = float(success) + float(sum(terms.values()))
+        info = {
+            "is_success": bool(success),
+            **{k: float(v) for k, v in terms.items()},
+            "ik_position_error": ik.position_error,
+            "ik_rotation_error": ik.rotation_error,
+            "ik_reachable": ik.reachable,
+        }
+        self._last_info = info
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), reward, False, False, info
+
+    # ------------------------------------------------------------------ observation
+
+    def agent_pos(self) -> NDArray:
+        """(n,) [arm q, hand q, ee pos, ee quat (w x y z)], names in `agent_pos_names`."""
+        d = self.data
+        pos, rot = self.ee_pose()
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rot.reshape(-1))
+        return np.concatenate([d.qpos[self._arm_qadr], d.qpos[self._hand_qadr], pos, quat])
+
+    def environment_state(self) -> NDArray:
+        """(m,) object poses [pos (3), quat (4)] per object + task extras."""
+        parts = [np.concatenate(self.object_pose(n)) for n in self.task.object_names]
+        parts.append(self.task.extra_state(self))
+        return np.concatenate(parts)
+
+    def _get_obs(self) -> dict[str, Any]:
+        obs: dict[str, Any] = {
+            "agent_pos": self.agent_pos(),
+            "environment_state": self.environment_state(),
+        }
+        if self.obs_type == "pixels_agent_pos":
+            obs["pixels"] = {
+                c: self.render_camera(c, self.camera_height, self.camera_width)
+                for c in self.cameras
+            }
+        return obs
+
+    # ------------------------------------------------------------------ rendering
+
+    def render_camera(self, camera: str, height: int, width: int) -> NDArray:
+        """(height, width, 3) uint8 image from `camera`; one Renderer per size, reused."""
+        key = (int(height), int(width))
+        if key not in self._renderers:
+            self._renderers[key] = mujoco.Renderer(self.model, height=key[0], width=key[1])
+        r = self._renderers[key]
+        r.update_scene(self.data, camera=camera)
+        return r.render().copy()
+
+    def render(self) -> NDArray | None:
+        """rgb_array: the front camera image (H, W, 3) uint8; human: sync a passive viewer."""
+        if self.render_mode == "rgb_array":
+            return self.render_camera("front", self.camera_height, self.camera_width)
+        if self.render_mode == "human":
+            if self._viewer is None:
+                try:
+                    import mujoco.viewer
+
+                    self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+                except Exception as e:  # no display: say what to do instead
+                    raise RuntimeError(
+                        f"render_mode='human' needs a display ({e}); use render_mode='rgb_array'"
+                    ) from e
+            self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

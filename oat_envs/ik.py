@@ -1,0 +1,186 @@
+"""Differential IK for the arm with mink: wrist (ee site) pose target -> arm joint targets.
+
+Each control step runs a few QP iterations (FrameTask + PostureTask, configuration and velocity
+limits, collision avoidance between the hand/wrist and the table) starting from the previous
+commanded configuration, so the command is smooth and independent of tracking errors. Only the
+arm dofs move: IK runs on its own arm-only model (`arm_only_model`: the robot + table with
+every non-arm joint removed, so the hand is rigid at its zero pose and no object is present).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    """IK settings.
+
+    Attributes:
+        iterations: QP solves per control step.
+        position_cost, orientation_cost: FrameTask weights [1/m], [1/rad].
+        posture_cost: PostureTask weight on the arm joints (pulls towards home) [1/rad].
+        damping: Levenberg-Marquardt damping of the solve.
+        min_table_distance: the hand/wrist geoms keep at least this from the table [m].
+        reach_tolerance: (position [m], rotation [rad]) below which the target counts as reached.
+    """
+
+    iterations: int = 4
+    position_cost: float = 1.0
+    orientation_cost: float = 1.0
+    posture_cost: float = 1e-3
+    damping: float = 1e-4
+    min_table_distance: float = 0.002
+    reach_tolerance: tuple[float, float] = (0.005, np.deg2rad(2.0))
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of one control step of IK: arm q (n_arm,) [rad], errors [m], [rad]."""
+
+    arm_q: NDArray
+    position_error: float
+    rotation_error: float
+    reachable: bool
+
+
+def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> mujoco.MjModel:
+    """Compile `spec` with every joint but the arm's removed (with what refers to them)."""
+    keep = set(arm_joint_names)
+    for eq in list(spec.equalities):
+        spec.delete(eq)
+    for act in list(spec.actuators):
+        if act.target not in keep:
+            spec.delete(act)
+    for ten in list(spec.tendons):
+        spec.delete(ten)
+    for ex in list(spec.excludes):
+        spec.delete(ex)
+    for j in list(spec.joints):
+        if j.name not in keep:
+            spec.delete(j)
+    for key in list(spec.keys):
+        spec.delete(key)
+    return spec.compile()
+
+
+class ArmIK:
+    """mink IK on the env's own model (a private MjData; the simulation is never touched)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        ee_site: str,
+        arm_joint_names: tuple[str, ...],
+        home_arm_q: NDArray,
+        velocity_limits: tuple[float, ...],
+        hand_geoms: list[int],
+        table_geoms: list[int],
+        config: IKConfig | None = None,
+    ) -> None:
+        self.model = model
+        self.config = config or IKConfig()
+        self.configuration = mink.Configuration(model)
+        self.arm_qpos_adr = np.array([model.joint(j).qposadr[0] for j in arm_joint_names])
+        self.arm_dof_adr = np.array([model.joint(j).dofadr[0] for j in arm_joint_names])
+        self.home_arm_q = np.asarray(home_arm_q, dtype=float)
+        c = self.config
+        self.frame_task = mink.FrameTask(
+            ee_site, "site", position_cost=c.position_cost, orientation_cost=c.orientation_cost
+        )
+        posture_cost = np.zeros(model.nv)
+        posture_cost[self.arm_dof_adr] = c.posture_cost
+        self.posture_task = mink.PostureTask(model, cost=posture_cost)
+        if model.nv != len(arm_joint_names):
+            raise ValueError(
+                f"the IK model must have only the arm's {len(arm_joint_names)} dofs, has "
+                f"{model.nv}; build it with arm_only_model()"
+            )
+        self.limits: list[mink.Limit] = [
+            mink.ConfigurationLimit(model),
+            mink.VelocityLimit(model, dict(zip(arm_joint_names, velocity_limits, strict=True))),
+        ]
+        if hand_geoms and table_geoms:
+            self.limits.append(
+                mink.CollisionAvoidanceLimit(
+                    model,
+                    geom_pairs=[(hand_geoms, table_geoms)],
+                    minimum_distance_from_collisions=c.min_table_distance,
+                    collision_detection_distance=c.min_table_distance + 0.03,
+                )
+            )
+        self.ee_site_id = model.site(ee_site).id
+        self._q = np.zeros(model.nq)
+        self._posture_q = np.zeros(model.nq)
+
+    def reset(self, arm_q: NDArray) -> None:
+        """Start from arm configuration `arm_q` (n_arm,) [rad]."""
+        self._q = np.zeros(self.model.nq)
+        self._q[self.arm_qpos_adr] = arm_q
+        posture = np.zeros(self.model.nq)
+        posture[self.arm_qpos_adr] = self.home_arm_q
+        self.posture_task.set_target(posture)
+
+    @property
+    def arm_q(self) -> NDArray:
+        """The last commanded arm configuration (n_arm,) [rad]."""
+        return self._q[self.arm_qpos_adr].copy()
+
+    def fk(self, arm_q: NDArray) -> tuple[NDArray, NDArray]:
+        """ee site (position (3,), rotation (3, 3)) for arm configuration arm_q (n_arm,)."""
+        q = np.zeros(self.model.nq)
+        q[self.arm_qpos_adr] = arm_q
+        self.configuration.update(q)
+        return self._site_pose()
+
+    def _site_pose(self) -> tuple[NDArray, NDArray]:
+        d = self.configuration.data
+        return d.site_xpos[self.ee_site_id].copy(), d.site_xmat[self.ee_site_id].reshape(
+            3, 3
+        ).copy()
+
+    def solve(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
+        """One control step: move the commanded arm q towards the ee target.
+
+        Args:
+            position: (3,) target ee position [m], robot base (= world) frame.
+            rotation: (3, 3) target ee rotation.
+            dt: control period [s]; the velocity limits bound the motion within it.
+        """
+        self.configuration.update(self._q)
+        target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
+        self.frame_task.set_target(target)
+        tasks = [self.frame_task, self.posture_task]
+        sub_dt = dt / self.config.iterations
+        for _ in range(self.config.iterations):
+            vel = mink.solve_ik(
+                self.configuration,
+                tasks,
+                sub_dt,
+                solver="daqp",
+                damping=self.config.damping,
+                limits=self.limits,
+            )
+            vel[~np.isfinite(vel)] = 0.0
+            self.configuration.integrate_inplace(vel, sub_dt)
+        self._q = self.configuration.q.copy()
+        pos, rot = self._site_pose()
+        pos_err = float(np.linalg.norm(pos - position))
+        r_err = rot.T @ rotation
+        rot_err = float(np.arccos(np.clip((np.trace(r_err) - 1.0) / 2.0, -1.0, 1.0)))
+        tol_p, tol_r = self.config.reach_tolerance
+        return IKResult(
+            arm_q=self.arm_q,
+            position_error=pos_err,
+            rotation_error=rot_err,
+            reachable=bool(pos_err <= tol_p and rot_err <= tol_r),
+        )

@@ -1,0 +1,96 @@
+"""Scene assembly: robot + table + lights + cameras (+ the task's objects), via MjSpec.
+
+World frame = robot base frame: origin at the arm's base, z up, the table top at z = 0, the
+workspace in front of the robot along +x.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_envs.robots.spec import RobotSpec
+
+TABLE_SIZE = (0.45, 0.6, 0.02)  # half extents [m]
+TABLE_CENTRE = (0.45, 0.0, -0.02)  # the top face is at z = 0
+CAMERA_NAMES = ("front", "wrist")
+TIMESTEP = 1.0 / 480.0  # s; 16 physics steps per 30 Hz control step
+N_SUBSTEPS = 16
+
+
+def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -> NDArray:
+    """Quaternion (w, x, y, z) of a MuJoCo camera at `eye` looking at `target` (it looks along -z)."""
+    eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
+    back = eye - target
+    back /= np.linalg.norm(back)
+    right = np.cross(up, back)
+    if np.linalg.norm(right) < 1e-9:
+        right = np.cross(np.array([0.0, 1.0, 0.0]), back)
+    right /= np.linalg.norm(right)
+    cam_up = np.cross(back, right)
+    mat = np.stack([right, cam_up, back], axis=1)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, mat.reshape(-1))
+    return quat
+
+
+def build_scene(robot: RobotSpec, max_render_size: tuple[int, int] = (640, 640)) -> mujoco.MjSpec:
+    """The robot on a table, with a front and a wrist camera. Objects are added by the task."""
+    spec = robot.build_spec()
+    spec.modelname = f"oat_{robot.name}"
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Rendering is software (llvmpipe): no shadows, no multisampling, a small offscreen buffer.
+    spec.visual.quality.shadowsize = 0
+    spec.visual.quality.offsamples = 0
+    spec.visual.global_.offwidth = int(max_render_size[1])
+    spec.visual.global_.offheight = int(max_render_size[0])
+    spec.visual.headlight.ambient = np.array([0.45, 0.45, 0.45])
+    spec.visual.headlight.diffuse = np.array([0.5, 0.5, 0.5])
+    spec.stat.center = np.array([0.45, 0.0, 0.2])
+    spec.stat.extent = 1.0
+
+    world = spec.worldbody
+    world.add_light(name="top", pos=[0.5, 0.0, 1.5], dir=[0.0, 0.0, -1.0], castshadow=False)
+    world.add_geom(
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(TABLE_SIZE),
+        pos=list(TABLE_CENTRE),
+        rgba=[0.62, 0.55, 0.45, 1.0],
+        friction=[1.0, 0.005, 0.0001],
+    )
+    eye = np.array([1.25, 0.0, 0.55])
+    world.add_camera(
+        name="front", pos=list(eye), quat=list(look_at_quat(eye, [0.45, 0.0, 0.05])), fovy=50.0
+    )
+    # Wrist camera: on the hand, behind the palm side, looking at the space between the fingers.
+    ee_parent = spec.site(robot.ee_site).parent
+    site = spec.site(robot.ee_site)
+    r_site = np.zeros(9)
+    mujoco.mju_quat2Mat(r_site, np.asarray(site.quat, dtype=float))
+    r_site = r_site.reshape(3, 3)
+    eye_ee = np.array([-0.10, 0.0, 0.0])
+    target_ee = np.array([0.0, 0.0, 0.20])
+    eye_b = site.pos + r_site @ eye_ee
+    target_b = site.pos + r_site @ target_ee
+    ee_parent.add_camera(
+        name="wrist",
+        pos=list(eye_b),
+        quat=list(look_at_quat(eye_b, target_b, up=r_site @ np.array([-1.0, 0.0, 0.0]))),
+        fovy=75.0,
+    )
+    return spec
+
+
+def subtree_geoms(model: mujoco.MjModel, root_body: int) -> list[int]:
+    """Collidable geom ids in the subtree of `root_body`."""
+    out = []
+    for g in range(model.ngeom):
+        b = model.geom_bodyid[g]
+        while b != 0 and b != root_body:
+            b = model.body_parentid[b]
+        if b == root_body and (model.geom_contype[g] or model.geom_conaffinity[g]):
+            out.append(g)
+    return out

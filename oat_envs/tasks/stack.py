@@ -1,0 +1,73 @@
+"""Stack: put cube A onto cube B; success = A resting on B, released, stable."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from oat_envs.tasks.base import PlacementSampler, Task, add_free_box, yaw_quat
+
+if TYPE_CHECKING:
+    from oat_envs.env import OatEnv
+
+CUBE_A_HALF = 0.02  # m
+CUBE_B_HALF = 0.025  # m
+
+
+class StackTask(Task):
+    name = "Stack"
+    description = "Pick up the red cube and stack it on top of the green cube."
+    horizon_s = 20.0
+    object_names = ("cube_a", "cube_b")
+    reward_term_names = ("reward_reach", "reward_align")
+    stable_steps = 5  # consecutive control steps A must rest on B, released [-]
+
+    def __init__(self) -> None:
+        self.sampler_a = PlacementSampler((0.42, 0.58), (-0.20, -0.02), (-np.pi / 4, np.pi / 4))
+        self.sampler_b = PlacementSampler((0.42, 0.58), (0.04, 0.20), (-np.pi / 4, np.pi / 4))
+        self._count = 0
+
+    def add_objects(self, spec: mujoco.MjSpec) -> None:
+        w = spec.worldbody
+        add_free_box(w, "cube_a", (CUBE_A_HALF,) * 3, (0.85, 0.15, 0.15, 1.0), 0.08)
+        add_free_box(w, "cube_b", (CUBE_B_HALF,) * 3, (0.15, 0.7, 0.2, 1.0), 0.15)
+
+    def place(self, env: OatEnv, rng: np.random.Generator) -> None:
+        xy_a, yaw_a = self.sampler_a.sample(rng)
+        xy_b, yaw_b = self.sampler_b.sample(rng, avoid=[xy_a], min_distance=0.12)
+        env.set_object_pose("cube_a", [*xy_a, CUBE_A_HALF], yaw_quat(yaw_a))
+        env.set_object_pose("cube_b", [*xy_b, CUBE_B_HALF], yaw_quat(yaw_b))
+
+    def reset_counters(self) -> None:
+        self._count = 0
+
+    def a_on_b(self, env: OatEnv) -> bool:
+        """A's centre above B's top face (within 1 cm of resting height, 2 cm laterally)."""
+        pa, _ = env.object_pose("cube_a")
+        pb, _ = env.object_pose("cube_b")
+        dz = pa[2] - pb[2] - (CUBE_A_HALF + CUBE_B_HALF)
+        return bool(np.linalg.norm(pa[:2] - pb[:2]) < CUBE_B_HALF and abs(dz) < 0.01)
+
+    def evaluate(self, env: OatEnv) -> tuple[bool, dict[str, float]]:
+        pa, _ = env.object_pose("cube_a")
+        pb, _ = env.object_pose("cube_b")
+        resting = (
+            self.a_on_b(env)
+            and not env.hand_touches("cube_a")
+            and np.linalg.norm(env.object_velocity("cube_a")) < 0.05
+            and pb[2] < CUBE_B_HALF + 0.005
+        )
+        self._count = self._count + 1 if resting else 0
+        d_reach = float(np.linalg.norm(env.tcp_position() - pa))
+        goal = pb + np.array([0.0, 0.0, CUBE_A_HALF + CUBE_B_HALF])
+        d_goal = float(np.linalg.norm(pa - goal))
+        terms = {
+            "reward_reach": 0.1 * (1.0 - np.tanh(10.0 * d_reach)),
+            "reward_align": 0.2 * (1.0 - np.tanh(10.0 * d_goal)),
+        }
+        return self._count >= self.stable_steps, terms
+
+    def extra_state_names(self) -> list[str]:
+        return []
