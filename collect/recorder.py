@@ -136,10 +136,17 @@ def check_root(root: Path, resume: bool) -> None:
     parent = root if root.exists() else root.parent
     while not parent.exists():
         parent = parent.parent
-    if not os.access(parent, os.W_OK | os.X_OK):
+    probe = parent / f".oat_write_probe_{os.getpid()}"
+    try:
+        if not parent.is_dir():
+            raise NotADirectoryError(f"{parent} is not a directory")
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as e:
         raise PermissionError(
-            f"cannot write under {parent} (for dataset root {root}); choose --root"
-        )
+            f"cannot write under {parent} (for dataset root {root}): {e.strerror or e}; "
+            "choose another --root"
+        ) from e
 
 
 class EpisodeRecorder:

@@ -1,0 +1,110 @@
+"""EpisodeRecorder on the real LeRobotDataset: schema, keep/drop, resume, refusal cases."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+from collect.recorder import HUMAN_KEYS, DatasetSpec, EpisodeRecorder, check_root, human_signal
+from oat_teleop.types import HandFrame, WristPose
+
+SPEC = DatasetSpec(
+    fps=30,
+    robot_type="test_robot",
+    task="stack the red cube on the green cube",
+    state_names=("q0", "q1", "q2"),
+    env_state_names=("x", "y"),
+    action_names=tuple(f"a{i}" for i in range(10)),
+    cameras={"front": (32, 48)},
+)
+
+
+def _obs(i: int) -> dict:
+    return {
+        "agent_pos": np.full(3, i, np.float32),
+        "environment_state": np.zeros(2, np.float32),
+        "pixels": {"front": np.full((32, 48, 3), (i * 10) % 255, np.uint8)},
+    }
+
+
+def _frame() -> tuple[HandFrame, WristPose]:
+    rng = np.random.default_rng(0)
+    l3 = rng.normal(0, 0.03, (21, 3))
+    l3[0] = 0
+    f = HandFrame(0.0, rng.uniform(0, 100, (21, 2)), l3, "right", 0.9, (640, 480))
+    return f, WristPose(np.array([0.01, 0.02, 0.5]), np.eye(3))
+
+
+def _record(rec: EpisodeRecorder, n: int, value: float) -> None:
+    frame, wrist = _frame()
+    for i in range(n):
+        rec.add_frame(
+            _obs(i), np.full(10, value), 0.0, i == n - 1, False, human_signal(frame, wrist)
+        )
+
+
+def test_kept_and_dropped_episodes_and_human_signal(tmp_path: Path):
+    root = tmp_path / "ds"
+    with EpisodeRecorder(root, "local/t", SPEC, settings={"interface": "oat"}) as rec:
+        _record(rec, 12, 1.0)
+        rec.save_episode()
+        _record(rec, 7, 2.0)
+        rec.discard_episode()
+        _record(rec, 9, 3.0)
+        rec.save_episode()
+        _record(rec, 5, 4.0)  # unfinished when closed: dropped
+    ds = LeRobotDataset("local/t", root=root, video_backend="pyav")
+    assert ds.num_episodes == 2 and len(ds) == 21
+    assert set(SPEC.features()) <= set(ds.meta.features)
+    actions = np.stack([ds[i]["action"].numpy() for i in range(len(ds))])
+    np.testing.assert_allclose(actions[:12], 1.0)
+    np.testing.assert_allclose(actions[12:], 3.0)
+    item = ds[3]
+    assert item["observation.images.front"].shape == (3, 32, 48)
+    frame, wrist = _frame()
+    np.testing.assert_allclose(
+        item["observation.human.landmarks_2d"].numpy(), frame.landmarks_2d.ravel(), rtol=1e-6
+    )
+    np.testing.assert_allclose(item["observation.human.wrist_pose"].numpy()[:3], [0.01, 0.02, 0.5])
+    assert bool(item["observation.human.valid"])
+    assert (root / "oat_settings.json").is_file()
+
+
+def test_human_signal_without_a_hand_is_zero_and_invalid():
+    sig = human_signal(None, None)
+    assert set(sig) == set(HUMAN_KEYS)
+    assert not sig["observation.human.valid"][0]
+    assert all(np.all(v == 0) for k, v in sig.items() if k != "observation.human.valid")
+
+
+def test_resume_appends_and_existing_root_is_refused(tmp_path: Path):
+    root = tmp_path / "ds"
+    with EpisodeRecorder(root, "local/t", SPEC) as rec:
+        _record(rec, 6, 1.0)
+        rec.save_episode()
+    with pytest.raises(FileExistsError, match="--resume"):
+        EpisodeRecorder(root, "local/t", SPEC)
+    with EpisodeRecorder(root, "local/t", SPEC, resume=True) as rec:
+        _record(rec, 4, 2.0)
+        rec.save_episode()
+    ds = LeRobotDataset("local/t", root=root, video_backend="pyav")
+    assert ds.num_episodes == 2 and len(ds) == 10
+
+
+def test_resume_without_dataset_and_unwritable_root_fail_early(tmp_path: Path):
+    with pytest.raises(FileNotFoundError, match="no LeRobot dataset"):
+        check_root(tmp_path / "nothing", resume=True)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a folder")
+    with pytest.raises(PermissionError, match="cannot write"):
+        check_root(a_file / "ds", resume=False)
+    with pytest.raises(PermissionError, match="cannot write"):
+        check_root(Path("/proc/oat_dataset"), resume=False)  # unwritable even for root
+
+
+def test_nothing_saved_leaves_no_empty_dataset(tmp_path: Path):
+    root = tmp_path / "ds"
+    with EpisodeRecorder(root, "local/t", SPEC) as rec:
+        _record(rec, 3, 1.0)
+    assert not root.exists()
