@@ -1,0 +1,75 @@
+"""The LeRobot plugin for our envs, so that `lerobot-eval` can run a policy in them:
+
+    lerobot-eval --env.discover_packages_path=collect.lerobot_env --env.type=oat \
+        --env.task=Stack-v0 --policy.path=<checkpoint>/pretrained_model ...
+
+LeRobot then imports `gym_oat` (which aliases `oat_envs/<Task>-v0` as `gym_oat/<Task>-v0`),
+builds the env with `gym_kwargs`, reads `info["is_success"]`, `max_episode_steps` and
+`render()`, and maps `pixels/<cam>` -> `observation.images.<cam>`, `agent_pos` ->
+`observation.state`, `environment_state` -> `observation.environment_state`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs.types import FeatureType, PolicyFeature
+from lerobot.envs.configs import EnvConfig
+from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
+
+
+@EnvConfig.register_subclass("oat")
+@dataclass
+class OatEnvConfig(EnvConfig):
+    """Our envs for LeRobot. `cameras` is comma-separated; sizes default to the env's."""
+
+    task: str | None = "Stack-v0"
+    fps: int = 30
+    robot: str = "ur5e_2f85"
+    obs_type: str = "pixels_agent_pos"
+    render_mode: str = "rgb_array"
+    cameras: str = "front,wrist"
+    camera_height: int = 96
+    camera_width: int = 128
+    features: dict[str, PolicyFeature] = field(default_factory=dict)
+    features_map: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        import gymnasium as gym
+
+        import gym_oat  # noqa: F401  (registers the ids)
+
+        env = gym.make(f"gym_oat/{self.task}", **self.gym_kwargs)
+        try:
+            spaces = env.observation_space
+            self.features = {
+                ACTION: PolicyFeature(type=FeatureType.ACTION, shape=env.action_space.shape),
+                "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=spaces["agent_pos"].shape),
+                "environment_state": PolicyFeature(
+                    type=FeatureType.ENV, shape=spaces["environment_state"].shape
+                ),
+            }
+            self.features_map = {
+                ACTION: ACTION,
+                "agent_pos": OBS_STATE,
+                "environment_state": OBS_ENV_STATE,
+            }
+            if "pixels" in spaces.spaces:
+                for cam, space in spaces["pixels"].spaces.items():
+                    self.features[f"pixels/{cam}"] = PolicyFeature(
+                        type=FeatureType.VISUAL, shape=space.shape
+                    )
+                    self.features_map[f"pixels/{cam}"] = f"{OBS_IMAGES}.{cam}"
+        finally:
+            env.close()
+
+    @property
+    def gym_kwargs(self) -> dict:
+        return {
+            "robot": self.robot,
+            "obs_type": self.obs_type,
+            "render_mode": self.render_mode,
+            "cameras": tuple(c.strip() for c in self.cameras.split(",") if c.strip()),
+            "camera_height": self.camera_height,
+            "camera_width": self.camera_width,
+        }

@@ -1,0 +1,20 @@
+"""LeRobot's name for our envs: `lerobot-eval --env.type=oat` imports `gym_oat` and makes
+`gym_oat/<Task>-v0`. The ids are aliases of `oat_envs/<Task>-v0` (same entry point, same
+time limit); the env config lives in `collect.lerobot_env`."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+import oat_envs
+
+for _name, _env_id in oat_envs.ENV_IDS.items():
+    _alias = f"gym_oat/{_name}-v0"
+    if _alias not in gym.registry:
+        _spec = gym.registry[_env_id]
+        gym.register(
+            id=_alias,
+            entry_point=_spec.entry_point,
+            kwargs=dict(_spec.kwargs),
+            max_episode_steps=_spec.max_episode_steps,
+        )
