@@ -205,7 +205,39 @@ class StackExpert(ScriptedExpert):
         return pick + self.place_phases(goal, yaw, release_dz=0.008)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {"Stack": StackExpert}
+class PickPlaceExpert(ScriptedExpert):
+    def plan(self) -> list[Phase]:
+        from oat_envs.tasks.pick_place import BIN_FLOOR, OBJECT_HALF
+
+        pick, yaw = self.pick_phases(
+            "object", grasp_z=OBJECT_HALF + 0.002, yaw_period=np.pi / 2, lift=0.14
+        )
+        b = self.env.task.bin_position(self.env)
+        goal = b + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
+        return pick + self.place_phases(goal, yaw, release_dz=0.02)
+
+
+class TakeKnifeExpert(ScriptedExpert):
+    def plan(self) -> list[Phase]:
+        from oat_envs.tasks.take_knife import HANDLE_HALF
+
+        # The closing line runs across the handle: the knife's yaw + 90 deg (mod pi).
+        pick, yaw = self.pick_phases(
+            "knife",
+            grasp_z=HANDLE_HALF[2] + 0.009,
+            yaw_period=np.pi,
+            lift=0.16,
+            yaw_offset=np.pi / 2,
+        )
+        pick[-1].dwell = 2.0  # hold it up until the episode ends
+        return pick
+
+
+EXPERTS: dict[str, type[ScriptedExpert]] = {
+    "PickPlace": PickPlaceExpert,
+    "TakeKnife": TakeKnifeExpert,
+    "Stack": StackExpert,
+}
 
 
 def make_expert(env: gym.Env) -> ScriptedExpert:

@@ -20,7 +20,7 @@ N_SUBSTEPS = 16
 
 
 def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -> NDArray:
-    """Quaternion (w, x, y, z) of a MuJoCo camera at `eye` looking at `target` (it looks along -z)."""
+    """(w, x, y, z) quaternion of a MuJoCo camera at `eye` looking at `target` (along its -z)."""
     eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
     back = eye - target
     back /= np.linalg.norm(back)

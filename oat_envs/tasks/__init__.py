@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from oat_envs.tasks.base import PlacementSampler, Task
+from oat_envs.tasks.pick_place import PickPlaceTask
 from oat_envs.tasks.stack import StackTask
+from oat_envs.tasks.take_knife import TakeKnifeTask
 
 TASKS: dict[str, type[Task]] = {
+    "PickPlace": PickPlaceTask,
+    "TakeKnife": TakeKnifeTask,
     "Stack": StackTask,
 }
 
