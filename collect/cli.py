@@ -147,14 +147,20 @@ def _parse_size(text: str | None) -> tuple[int, int] | None:
     return h, w
 
 
-def make_env(task: str, robot: str, cameras: tuple[str, ...], size: tuple[int, int] | None):
+def make_env(
+    task: str,
+    robot: str,
+    cameras: tuple[str, ...],
+    size: tuple[int, int] | None,
+    obs_type: str = "pixels_agent_pos",
+):
     import gymnasium as gym
 
     import oat_envs  # noqa: F401  (registers the envs)
 
     kwargs: dict[str, Any] = {
         "robot": robot,
-        "obs_type": "pixels_agent_pos",
+        "obs_type": obs_type,
         "cameras": cameras,
         "render_mode": "rgb_array",
     }

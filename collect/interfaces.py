@@ -118,7 +118,7 @@ class _ExpertPlan:
         from oat_envs import make_expert
 
         self.expert = make_expert(env)
-        self.layout = env.unwrapped.action_layout
+        self.layout = env.unwrapped.robot.action_layout
 
     def intent(self, obs: dict) -> tuple[NDArray, NDArray, bool]:
         assert self.expert is not None and self.layout is not None

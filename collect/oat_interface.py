@@ -84,7 +84,7 @@ class OATInterface:
         cmd = self.pipeline.step(frame, (ee_pos, ee_rot))
         if self.operator is not None and self.pipeline.engaged and not self.operator.engaged:
             self.operator.engage(*self.pipeline.robot_anchor)
-        action = cmd.to_action(u.action_layout)
+        action = cmd.to_action(u.robot.action_layout)
         return Step(
             action=action,
             frame=frame,
