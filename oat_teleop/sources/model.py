@@ -20,6 +20,7 @@ Set-up step for a fresh checkout: ``uv run python -m oat_teleop.sources.model --
 from __future__ import annotations
 
 import argparse
+import http.client
 import importlib.util
 import logging
 import os
@@ -260,7 +261,7 @@ def resolve_model(
             out = download_model(url, target, timeout=timeout)
             log.info("downloaded hand model from %s to %s", url, out)
             return out
-        except (OSError, urllib.error.URLError, ValueError) as e:
+        except (OSError, urllib.error.URLError, ValueError, http.client.HTTPException) as e:
             tried.append(f"download {url}: {e}")
 
     dirs = [*(wheel_dirs or [])]
