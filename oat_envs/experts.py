@@ -30,14 +30,17 @@ ARRIVE_TOL = 0.01  # m, actual tcp within this of the target to finish a phase
 
 
 def topdown_rotation(yaw: float, tilt: float = 0.0) -> NDArray:
-    """(3, 3) ee rotation: approach straight down, closing line at `yaw`, tilted about x."""
+    """(3, 3) ee rotation: approach down, ee y at `yaw`; `tilt` turns the palm (+x) downwards.
+
+    With tilt b the world's down direction is (sin b, 0, cos b) in the ee frame.
+    """
     y = np.array([np.cos(yaw), np.sin(yaw), 0.0])
     z = np.array([0.0, 0.0, -1.0])
     x = np.cross(y, z)
     r = np.stack([x, y, z], axis=1)
     if tilt:
         c, s = np.cos(tilt), np.sin(tilt)
-        r = r @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        r = r @ np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
     return r
 
 
@@ -157,6 +160,7 @@ class ScriptedExpert:
     ) -> tuple[list[Phase], float]:
         """Approach above `obj`, descend to tcp height `grasp_z`, close, lift by `lift` m."""
         pos, quat = self.env.object_pose(obj)
+        yaw_offset += self.robot.grasp.closing_yaw_offset
         yaw = self.grasp_yaw(quat_yaw(quat) + yaw_offset, yaw_period)
         above = np.array([pos[0], pos[1], grasp_z + 0.12])
         at = np.array([pos[0], pos[1], grasp_z])

@@ -53,9 +53,28 @@ class IKResult:
     reachable: bool
 
 
+def _subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    out = [body]
+    for child in body.bodies:
+        out.extend(_subtree(child))
+    return out
+
+
 def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> mujoco.MjModel:
-    """Compile `spec` with every joint but the arm's removed (with what refers to them)."""
+    """Compile `spec` with every joint but the arm's removed (with what refers to them).
+
+    The geoms of moving hand parts (fingers) are removed too: table avoidance applies to the
+    arm, the wrist and the rigid palm/gripper base; the fingers touch the table physically.
+    """
     keep = set(arm_joint_names)
+    finger_bodies = {}
+    for j in spec.joints:
+        if j.name not in keep and j.type != mujoco.mjtJoint.mjJNT_FREE:
+            for b in _subtree(j.parent):
+                finger_bodies[b.name] = b
+    for b in finger_bodies.values():
+        for g in list(b.geoms):
+            spec.delete(g)
     for eq in list(spec.equalities):
         spec.delete(eq)
     for act in list(spec.actuators):
@@ -63,7 +82,7 @@ def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> muj
             spec.delete(act)
     for ten in list(spec.tendons):
         spec.delete(ten)
-    for ex in list(spec.excludes):
+    for ex in list(spec.excludes) + list(spec.pairs):
         spec.delete(ex)
     for j in list(spec.joints):
         if j.name not in keep:

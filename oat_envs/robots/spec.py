@@ -56,9 +56,11 @@ class GraspProfile:
         close_ctrl: (n,) hand ctrl for a firm grasp (may squeeze beyond contact).
         tcp_offset: (3,) grasp centre in the ee frame [m] (the point that should meet the
             object's grasp point).
-        approach_tilt: extra rotation of the hand about its own x axis for the grasp [rad]
-            (0 for a straight top-down approach).
+        approach_tilt: tilt of the hand about its own y axis for the grasp [rad], turning
+            the palm side (+x) downwards (0 for a straight top-down approach).
         close_time: seconds to hold after commanding `close_ctrl` before lifting [s].
+        closing_yaw_offset: yaw of the closing line relative to the ee y axis [rad]
+            (0 when the hand closes along y, -pi/2 when it closes along x).
     """
 
     open_ctrl: tuple[float, ...]
@@ -66,6 +68,7 @@ class GraspProfile:
     tcp_offset: tuple[float, float, float]
     approach_tilt: float = 0.0
     close_time: float = 0.5
+    closing_yaw_offset: float = 0.0
 
 
 @dataclass(frozen=True)
