@@ -1,0 +1,385 @@
+"""Wrist pose in the camera frame from one HandFrame (paper Sec. III-B).
+
+Rotation: a least-squares plane through the palm landmarks (0, 5, 9, 13, 17). Position: Eq. 2,
+the reprojection of `landmarks_3d + p` through the intrinsics matched to `landmarks_2d`:
+
+    p* = argmin_p  sum_i rho(|| pi(v_i^w + p) - u_i ||)  +  beta2 * || p - p_prev ||^2
+
+with rho a robust loss on each landmark's pixel distance (Huber or Cauchy; the paper writes the
+plain, unsquared distance, which Huber approaches for large residuals), beta2 [px^2 / m^2] the
+velocity penalty. Three unknowns: a closed-form linear initialisation (exact for noise-free data)
+and a few iteratively reweighted Gauss-Newton steps solve it in tens of microseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_teleop.types import PALM, CameraIntrinsics, Handedness, HandFrame, WristPose
+
+RobustLoss = Literal["huber", "cauchy", "l2"]
+
+
+def palm_rotation(landmarks_3d: NDArray, handedness: Handedness) -> NDArray:
+    """camera_R_hand (3, 3) from (21, 3) landmarks [m] in camera axes (wrist-relative or not).
+
+    Columns (see `hand_model`): x from the wrist towards the middle MCP projected into the
+    least-squares palm plane through landmarks 0, 5, 9, 13, 17; z the plane normal pointing out
+    of the palm (the palmar side, where the fingers flex); y = z x x. A left hand is a mirrored
+    right hand: if M mirrors the landmarks, R_left(M l) = M R_right(l) diag(1, -1, 1).
+
+    Raises ValueError for a wrong shape, non-finite values or a degenerate (collinear) palm.
+    """
+    lm = np.asarray(landmarks_3d, dtype=np.float64)
+    if lm.shape != (21, 3):
+        raise ValueError(f"landmarks_3d must have shape (21, 3), got {lm.shape}")
+    if handedness not in ("left", "right"):
+        raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
+    if not np.all(np.isfinite(lm[_PALM_IDX])):
+        raise ValueError("palm landmarks contain NaN or inf; drop the frame")
+    return _palm_rotation(lm, handedness == "left")
+
+
+def _palm_rotation(lm: NDArray, left: bool) -> NDArray:
+    """palm_rotation on validated input, in plain floats (numpy per-call overhead dominates)."""
+    pts = lm[_PALM_IDX].tolist()  # 5 x [x, y, z]
+    mx = sum(q[0] for q in pts) / 5.0
+    my = sum(q[1] for q in pts) / 5.0
+    mz = sum(q[2] for q in pts) / 5.0
+    c00 = c01 = c02 = c11 = c12 = c22 = 0.0
+    for qx, qy, qz in pts:
+        dx, dy, dz = qx - mx, qy - my, qz - mz
+        c00 += dx * dx
+        c01 += dx * dy
+        c02 += dx * dz
+        c11 += dy * dy
+        c12 += dy * dz
+        c22 += dz * dz
+    evals, n = _plane_normal((c00, c01, c02, c11, c12, c22))
+    if evals[2] < 1e-10 or evals[1] < 1e-4 * evals[2]:
+        raise ValueError(
+            f"degenerate palm: landmarks 0, 5, 9, 13, 17 are (nearly) collinear or coincident "
+            f"(scatter eigenvalues {[round(v, 8) for v in evals]} m^2); no palm plane can be "
+            "fitted"
+        )
+    w, i5, m9, _, p17 = pts
+    side = _cross3(
+        (i5[0] - w[0], i5[1] - w[1], i5[2] - w[2]), (p17[0] - w[0], p17[1] - w[1], p17[2] - w[2])
+    )  # out of the palm for a right hand
+    sgn = n[0] * side[0] + n[1] * side[1] + n[2] * side[2]
+    if (sgn < 0.0) != left:
+        n = (-n[0], -n[1], -n[2])
+    x = (m9[0] - w[0], m9[1] - w[1], m9[2] - w[2])
+    xn = x[0] * n[0] + x[1] * n[1] + x[2] * n[2]
+    x = (x[0] - xn * n[0], x[1] - xn * n[1], x[2] - xn * n[2])
+    nx = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) ** 0.5
+    if nx < 1e-5:
+        raise ValueError("degenerate palm: the wrist-to-middle-MCP direction is along the normal")
+    x = (x[0] / nx, x[1] / nx, x[2] / nx)
+    y = _cross3(n, x)
+    return np.array([[x[0], y[0], n[0]], [x[1], y[1], n[1]], [x[2], y[2], n[2]]])
+
+
+_PALM_IDX = list(PALM)
+
+
+def _cross3(a: tuple | list, b: tuple | list) -> tuple[float, float, float]:
+    """Cross product of two 3-sequences of floats (np.cross costs ~50 us per call)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _plane_normal(c: tuple) -> tuple[list[float], tuple[float, float, float]]:
+    """Eigenvalues (ascending) of the symmetric 3x3 scatter matrix c = (c00, c01, c02, c11,
+    c12, c22) and the unit eigenvector of the smallest: the least-squares plane normal. Closed
+    form (trigonometric); numpy's eigh when eigenvalues nearly coincide."""
+    a00, a01, a02, a11, a12, a22 = c
+    q = (a00 + a11 + a22) / 3.0
+    p1 = a01 * a01 + a02 * a02 + a12 * a12
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p = ((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1) / 6.0) ** 0.5
+    if p > 1e-15:
+        det = (
+            b00 * (b11 * b22 - a12 * a12)
+            - a01 * (a01 * b22 - a12 * a02)
+            + a02 * (a01 * a12 - b11 * a02)
+        )
+        r = min(1.0, max(-1.0, det / (2.0 * p * p * p)))
+        phi = math.acos(r) / 3.0
+        l_hi = q + 2.0 * p * math.cos(phi)
+        l_lo = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+        l_mid = 3.0 * q - l_hi - l_lo
+        # rows of (C - l_lo I); their largest cross product spans the null space
+        r0 = (a00 - l_lo, a01, a02)
+        r1 = (a01, a11 - l_lo, a12)
+        r2 = (a02, a12, a22 - l_lo)
+        best = max(
+            (_cross3(r0, r1), _cross3(r0, r2), _cross3(r1, r2)),
+            key=lambda v: v[0] * v[0] + v[1] * v[1] + v[2] * v[2],
+        )
+        nb = (best[0] * best[0] + best[1] * best[1] + best[2] * best[2]) ** 0.5
+        gap = l_mid - l_lo
+        if nb > 1e-12 * max(1.0, l_hi * l_hi) and gap > 1e-9 * max(l_hi, 1e-30):
+            return [l_lo, l_mid, l_hi], (best[0] / nb, best[1] / nb, best[2] / nb)
+    m = np.array([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
+    w, v = np.linalg.eigh(m)
+    return w.tolist(), tuple(v[:, 0].tolist())
+
+
+@dataclass(frozen=True)
+class WristSolution:
+    """Result of one Eq. 2 solve: position [m] (3,), rms reprojection error [px], iterations."""
+
+    position: NDArray
+    rms_px: float
+    iterations: int
+    converged: bool
+
+
+class WristEstimator:
+    """Eq. 2 wrist position plus palm-plane rotation, one HandFrame at a time.
+
+    Args:
+        intrinsics: camera intrinsics for the frames' image size.
+        beta2: velocity penalty weight [px^2 / m^2] on ||p - p_prev||^2 (0 disables it).
+        initial_depth: [m] depth of the start point on the wrist's viewing ray, used when the
+            linear initialisation is unusable (the paper starts every solve there).
+        loss: robust loss on each landmark's pixel distance.
+        loss_scale_px: the robust loss's scale [px] (Huber threshold / Cauchy width).
+        max_iterations: Gauss-Newton steps after the linear initialisation.
+        min_depth: [m] every landmark must be at least this far in front of the camera.
+        use_linear_init: start from the closed-form solution (True) or, like the paper, from
+            the previous position / `initial_depth` on the wrist's ray (False).
+    """
+
+    def __init__(
+        self,
+        intrinsics: CameraIntrinsics,
+        beta2: float = 1.0e4,
+        initial_depth: float = 0.5,
+        loss: RobustLoss = "huber",
+        loss_scale_px: float = 3.0,
+        max_iterations: int = 5,
+        tolerance: float = 1e-9,
+        min_depth: float = 0.02,
+        use_linear_init: bool = True,
+    ) -> None:
+        if not isinstance(intrinsics, CameraIntrinsics):
+            raise ValueError(f"intrinsics must be a CameraIntrinsics, got {type(intrinsics)}")
+        if loss not in ("huber", "cauchy", "l2"):
+            raise ValueError(f"loss must be one of 'huber', 'cauchy', 'l2', got {loss!r}")
+        if beta2 < 0 or initial_depth <= 0 or loss_scale_px <= 0 or max_iterations < 1:
+            raise ValueError(
+                "need beta2 >= 0, initial_depth > 0, loss_scale_px > 0, max_iterations >= 1; got "
+                f"{beta2}, {initial_depth}, {loss_scale_px}, {max_iterations}"
+            )
+        self.intrinsics = intrinsics
+        self.beta2 = float(beta2)
+        self.initial_depth = float(initial_depth)
+        self.loss: RobustLoss = loss
+        self.loss_scale_px = float(loss_scale_px)
+        self.max_iterations = int(max_iterations)
+        self.tolerance = float(tolerance)
+        self.min_depth = float(min_depth)
+        self.use_linear_init = bool(use_linear_init)
+        self._f = np.array([[intrinsics.fx], [intrinsics.fy]])  # (2, 1)
+        self._c = np.array([[intrinsics.cx], [intrinsics.cy]])  # (2, 1)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous position (the velocity term restarts) and the statistics."""
+        self._prev_position: NDArray | None = None
+        self._prev_rotation: NDArray | None = None
+        self.last_error: str | None = None
+        self.last_solution: WristSolution | None = None
+        self.num_frames = 0
+        self.num_invalid = 0
+
+    def settings(self) -> dict:
+        return {
+            "intrinsics": self.intrinsics.to_dict(),
+            "beta2_px2_per_m2": self.beta2,
+            "initial_depth_m": self.initial_depth,
+            "loss": self.loss,
+            "loss_scale_px": self.loss_scale_px,
+            "max_iterations": self.max_iterations,
+            "min_depth_m": self.min_depth,
+            "use_linear_init": self.use_linear_init,
+        }
+
+    # ------------------------------------------------------------------ Eq. 2
+    def linear_init(self, landmarks_2d: NDArray, landmarks_3d: NDArray) -> NDArray | None:
+        """Closed-form p from u_i (z_i + pz) = fx (x_i + px) + cx (z_i + pz) (and v likewise),
+        linear in p; None when its 3x3 normal equations are singular. (N, 2) px, (N, 3) m."""
+        return self._linear_init_t(
+            np.asarray(landmarks_2d, dtype=np.float64).T, np.asarray(landmarks_3d, np.float64).T
+        )
+
+    def _linear_init_t(self, l2t: NDArray, l3t: NDArray) -> NDArray | None:
+        k = self.intrinsics
+        d = l2t - self._c  # (2, N) [du, dv]
+        # rows [fx, 0, -du] p = du z - fx x ; [0, fy, -dv] p = dv z - fy y
+        bb = d * l3t[2] - self._f * l3t[:2]  # (2, N)
+        n = float(l2t.shape[1])
+        sd = d.sum(axis=1)
+        sb = bb.sum(axis=1)
+        # normal equations [[a00,0,a02],[0,a11,a12],[a02,a12,a22]] p = b, closed form
+        a00, a11 = k.fx * k.fx * n, k.fy * k.fy * n
+        a02, a12 = -k.fx * float(sd[0]), -k.fy * float(sd[1])
+        a22 = float((d * d).sum())
+        b0, b1 = k.fx * float(sb[0]), k.fy * float(sb[1])
+        b2 = -float((d * bb).sum())
+        s22 = a22 - a02 * a02 / a00 - a12 * a12 / a11
+        if not s22 > 1e-12 * max(a22, 1e-300):
+            return None
+        pz = (b2 - a02 * b0 / a00 - a12 * b1 / a11) / s22
+        return np.array([(b0 - a02 * pz) / a00, (b1 - a12 * pz) / a11, pz])
+
+    def solve(
+        self, landmarks_2d: NDArray, landmarks_3d: NDArray, p_prev: NDArray | None = None
+    ) -> WristSolution:
+        """Solve Eq. 2 for (21, 2) pixels and (21, 3) wrist-relative metres; p_prev (3,) [m]
+        enables the velocity term. Raises ValueError for wrong shapes or non-finite input."""
+        l2 = np.asarray(landmarks_2d, dtype=np.float64)
+        l3 = np.asarray(landmarks_3d, dtype=np.float64)
+        if l2.ndim != 2 or l2.shape[1] != 2 or l3.shape != (l2.shape[0], 3) or len(l2) < 3:
+            raise ValueError(
+                f"need landmarks_2d (N, 2) and landmarks_3d (N, 3), N >= 3; got {l2.shape}, "
+                f"{l3.shape}"
+            )
+        if not (np.all(np.isfinite(l2)) and np.all(np.isfinite(l3))):
+            raise ValueError("landmarks contain NaN or inf; drop the frame")
+        return self._solve(l2.T.copy(), l3.T.copy(), p_prev)
+
+    def _solve(self, l2t: NDArray, l3t: NDArray, p_prev: NDArray | None) -> WristSolution:
+        """Eq. 2 on validated, transposed input: l2t (2, N) [px], l3t (3, N) [m]."""
+        k = self.intrinsics
+        p = self._linear_init_t(l2t, l3t) if self.use_linear_init else None
+        if p is not None and np.all(np.isfinite(p)) and l3t[2].min() + p[2] <= self.min_depth:
+            # the global least-squares fit puts the hand behind the camera: the 2D and 3D
+            # landmarks are inconsistent; report it rather than polish a spurious local minimum
+            return WristSolution(p, float("inf"), 0, False)
+        if p is None or not np.all(np.isfinite(p)):
+            # the paper's start: on the wrist's ray at initial_depth (or the previous position)
+            if p_prev is not None:
+                p = np.array(p_prev, dtype=np.float64)
+            else:
+                d = self.initial_depth
+                p = np.array([(l2t[0, 0] - k.cx) / k.fx * d, (l2t[1, 0] - k.cy) / k.fy * d, d])
+        use_prev = p_prev is not None and self.beta2 > 0.0
+        beta = self.beta2 if use_prev else 0.0
+        pp = np.asarray(p_prev, dtype=np.float64) if use_prev else p
+        f, c = self._f, self._c
+        converged = False
+        it = 0
+        e = None
+        for it in range(1, self.max_iterations + 1):  # noqa: B007 - reported below
+            x = l3t + p[:, None]  # (3, N) camera-frame landmarks
+            if x[2].min() <= 1e-9:
+                e = None
+                break
+            iz = 1.0 / x[2]
+            a = f * iz  # (2, N) d(u, v)/d(px, py)
+            xy = x[:2] * iz  # (2, N) normalised image coordinates
+            e = a * x[:2] + c - l2t  # (2, N) residual [px]
+            bz = -a * xy  # (2, N) d(u, v)/d(pz)
+            w = self._weights(e)
+            wa = w * a
+            hd = (wa * a).sum(axis=1)
+            ho = (wa * bz).sum(axis=1)
+            ga = (wa * e).sum(axis=1)
+            wb = w * bz
+            h22 = float((wb * bz).sum()) + beta
+            g2 = float((wb * e).sum()) + beta * (p[2] - pp[2])
+            h00, h11 = float(hd[0]) + beta, float(hd[1]) + beta
+            h02, h12 = float(ho[0]), float(ho[1])
+            g0 = float(ga[0]) + beta * (p[0] - pp[0])
+            g1 = float(ga[1]) + beta * (p[1] - pp[1])
+            # closed-form solve of [[h00,0,h02],[0,h11,h12],[h02,h12,h22]] dp = -g
+            s22 = h22 - h02 * h02 / h00 - h12 * h12 / h11
+            if not s22 > 0.0:
+                break
+            dz = -(g2 - h02 * g0 / h00 - h12 * g1 / h11) / s22
+            dp = np.array([-(g0 + h02 * dz) / h00, -(g1 + h12 * dz) / h11, dz])
+            p = p + dp
+            if dp @ dp < self.tolerance * self.tolerance:
+                converged = True
+                break
+        x = l3t + p[:, None]
+        if x[2].min() > 1e-9:
+            e = f * x[:2] / x[2] + c - l2t
+            rms = float(np.sqrt((e * e).sum() / e.shape[1]))
+        else:
+            rms = float("inf")
+        return WristSolution(p, rms, it, converged)
+
+    def _weights(self, e: NDArray) -> NDArray:
+        """(N,) IRLS weights of the robust loss for (2, N) pixel residuals."""
+        if self.loss == "l2":
+            return np.ones(e.shape[1])
+        r = np.sqrt((e * e).sum(axis=0))
+        s = self.loss_scale_px
+        if self.loss == "huber":
+            return np.minimum(1.0, s / np.maximum(r, 1e-12))
+        return 1.0 / (1.0 + (r / s) ** 2)
+
+    # ------------------------------------------------------------------ the stage
+    def estimate(self, frame: HandFrame) -> WristPose:
+        """WristPose (camera frame) for one frame; `valid=False` (holding the last valid pose
+        values, never NaN) for a degenerate palm, a solution behind the camera or a diverged
+        solve, with the reason in `last_error`."""
+        if not isinstance(frame, HandFrame):
+            raise ValueError(f"estimate() takes a HandFrame, got {type(frame).__name__}")
+        k = self.intrinsics
+        if tuple(frame.image_size) != (k.width, k.height):
+            raise ValueError(
+                f"frame image_size {frame.image_size} differs from the intrinsics' "
+                f"{(k.width, k.height)}: rescale the intrinsics to the detector's image size"
+            )
+        self.num_frames += 1
+        self.last_error = None
+        try:
+            rot = _palm_rotation(frame.landmarks_3d, frame.handedness == "left")
+        except ValueError as exc:
+            return self._invalid(str(exc))
+        # HandFrame already guarantees shapes and finiteness
+        sol = self._solve(frame.landmarks_2d.T, frame.landmarks_3d.T, self._prev_position)
+        self.last_solution = sol
+        p = sol.position
+        if not np.all(np.isfinite(p)):
+            return self._invalid("the wrist solve diverged (non-finite result)")
+        if frame.landmarks_3d[:, 2].min() + p[2] <= self.min_depth:
+            return self._invalid(
+                f"solution behind or too close to the camera (wrist depth {p[2]:.3f} m); the 2D "
+                "and 3D landmarks are inconsistent"
+            )
+        if not np.isfinite(sol.rms_px):
+            return self._invalid("the wrist solve diverged (non-finite reprojection error)")
+        self._prev_position = p
+        self._prev_rotation = rot
+        return WristPose(p, rot, valid=True)
+
+    def _invalid(self, reason: str) -> WristPose:
+        self.num_invalid += 1
+        self.last_error = reason
+        pos = self._prev_position
+        if pos is None:
+            pos = np.array([0.0, 0.0, self.initial_depth])
+        rot = self._prev_rotation if self._prev_rotation is not None else np.eye(3)
+        return WristPose(pos, rot, valid=False)
+
+
+def matching_error(
+    landmarks_2d: NDArray,
+    landmarks_3d: NDArray,
+    position: NDArray,
+    intrinsics: CameraIntrinsics,
+) -> float:
+    """Paper Eq. 5: sum_i ||u_i - pi(v_i + p)|| / sum_i ||u_i|| (dimensionless)."""
+    proj = intrinsics.project(np.asarray(landmarks_3d) + np.asarray(position))
+    u = np.asarray(landmarks_2d)
+    return float(np.linalg.norm(u - proj, axis=1).sum() / np.linalg.norm(u, axis=1).sum())
