@@ -34,6 +34,30 @@ POSITION_LOW = (-0.4, -0.9, -0.1)  # m; action_space bounds of the wrist positio
 POSITION_HIGH = (1.0, 0.9, 1.1)
 
 
+class ActionBox(gym.spaces.Box):
+    """The action Box; `sample()` returns valid actions (the 6D rotation part orthonormal).
+
+    A uniform sample of the 6 rotation entries can be degenerate (near-parallel columns),
+    which `step` rejects; the sample is therefore projected onto a rotation (Gram-Schmidt).
+    """
+
+    def sample(self, mask: Any = None, probability: Any = None) -> NDArray:
+        a = super().sample(mask=mask, probability=probability)
+        for _ in range(100):
+            c1, c2 = a[3:6].astype(np.float64), a[6:9].astype(np.float64)
+            n1 = np.linalg.norm(c1)
+            if n1 > 1e-3:
+                x = c1 / n1
+                y = c2 - (x @ c2) * x
+                ny = np.linalg.norm(y)
+                if ny > 0.2 * max(np.linalg.norm(c2), 1e-9) and ny > 1e-3:
+                    a[3:6] = x
+                    a[6:9] = y / ny
+                    return a
+            a[3:9] = self.np_random.uniform(-1.0, 1.0, 6).astype(a.dtype)
+        raise RuntimeError("could not sample a valid rotation")  # practically unreachable
+
+
 class OatEnv(gym.Env):
     """A task performed by a robot arm + hand on a table (see the module docstring)."""
 
@@ -130,7 +154,7 @@ class OatEnv(gym.Env):
         ] + task.extra_state_names()
         self.reward_term_names: tuple[str, ...] = task.reward_term_names
 
-        self.action_space = gym.spaces.Box(
+        self.action_space = ActionBox(
             low=np.array([*POSITION_LOW, *([-1.0] * 6), *self.layout.hand_low], dtype=np.float32),
             high=np.array([*POSITION_HIGH, *([1.0] * 6), *self.layout.hand_high], dtype=np.float32),
             dtype=np.float32,
