@@ -248,7 +248,8 @@ class WristEstimator:
         l3 = np.asarray(landmarks_3d, dtype=np.float64)
         if l2.ndim != 2 or l2.shape[1] != 2 or l3.shape != (l2.shape[0], 3) or len(l2) < 3:
             raise ValueError(
-                f"need landmarks_2d (N, 2) and landmarks_3d (N, 3), N >= 3; got {l2.shape}, "
+                f"need landmarks_2d of shape (N, 2) and landmarks_3d (N, 3), N >= 3; got "
+                f"{l2.shape}, "
                 f"{l3.shape}"
             )
         if not (np.all(np.isfinite(l2)) and np.all(np.isfinite(l3))):
