@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +40,9 @@ class VideoRun:
 
 @pytest.fixture(scope="session")
 def video_run(human_hand_video: Path, tmp_path_factory: pytest.TempPathFactory) -> VideoRun:
-    shared = tmp_path_factory.getbasetemp().parent  # common to all xdist workers of a run
+    shared = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = shared.parent  # common to all xdist workers of this run (and only this run)
     rec = shared / f"human_hand_video_stride{VIDEO_STRIDE}.jsonl"
     done = rec.with_suffix(".done.json")
     with open(shared / "human_hand_video.lock", "w") as lock:
