@@ -1,7 +1,7 @@
 """Kinova Jaco arm + its three-finger hand (dm_control's models, Apache-2.0).
 
 dm_control ships the kinematics and meshes without actuators; we add position servos (arm:
-kp 300/100 N m/rad, fingers: kp 8 N m/rad) and gravity compensation. Finger 1 is the thumb
+kp 500/150 N m/rad, fingers: kp 8 N m/rad) and gravity compensation. Finger 1 is the thumb
 (`thumb_tip`), finger 2 `index_tip`, finger 3 `pinky_tip`. Each finger has one joint (the
 distal link is rigid in this model), so the hand q equals the hand ctrl (identity map).
 """
@@ -61,13 +61,16 @@ def _hand_spec(with_actuators: bool) -> mujoco.MjSpec:
 def _build_robot() -> mujoco.MjSpec:
     arm = mujoco.MjSpec.from_file(str(assets.kinova_dir() / "jaco_arm.xml"))
     for i, name in enumerate(ARM_JOINTS):
-        kp = 300.0 if i < 3 else 100.0
+        kp = 500.0 if i < 3 else 150.0
         add_position_actuator(
             arm, ARM_ACTUATORS[i], name, kp=kp, kv=0.1 * kp, ctrlrange=(-7.0, 7.0),
             forcerange=(-40.0, 40.0) if i < 3 else (-15.0, 15.0),
         )
         j = arm.joint(name)
         j.damping = np.array([1.0, 0.0, 0.0])
+        # dm_control's 1-2 N m joint friction leaves a 4-7 mrad servo dead band; the real arm's
+        # controller compensates, so keep only a little.
+        j.frictionloss = 0.1
     enable_gravcomp(arm.body("b_base"))
     hand = _hand_spec(with_actuators=True)
     enable_gravcomp(hand.body("hand"))

@@ -1,0 +1,63 @@
+"""mink IK: tracking of random reachable targets, and unreachable targets flagged."""
+
+from __future__ import annotations
+
+import mink
+import numpy as np
+import pytest
+
+import oat_envs
+from oat_envs.experts import topdown_rotation
+
+
+def _rot_err(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.linalg.norm(mink.SO3.from_matrix(a.T @ b).log()))
+
+
+@pytest.mark.parametrize("robot", ["ur5e_2f85", "jaco_three_finger"])
+def test_ik_tracks_random_reachable_targets(robot: str, env_cache) -> None:
+    """Hold random targets in the workspace: the simulated ee ends <= 2 mm and <= 1 deg off."""
+    env = env_cache("Stack", robot)
+    u = env.unwrapped
+    rng = np.random.default_rng(7)
+    hand = np.asarray(u.robot.grasp.open_ctrl)
+    worst_p = worst_r = 0.0
+    for _ in range(4):
+        env.reset(seed=0)
+        pos = np.array([rng.uniform(0.35, 0.6), rng.uniform(-0.2, 0.2), rng.uniform(0.2, 0.4)])
+        yaw = rng.uniform(-np.pi, 0.0)
+        tilt = rng.uniform(-0.4, 0.4)
+        rot = topdown_rotation(yaw, tilt)
+        action = u.layout.pack(pos, rot, hand)
+        for _ in range(75):  # 2.5 s
+            _, _, _, _, info = env.step(action)
+        p, r = u.ee_pose()
+        worst_p = max(worst_p, float(np.linalg.norm(p - pos)))
+        worst_r = max(worst_r, _rot_err(r, rot))
+        assert info["ik_reachable"]
+        assert info["ik_position_error"] < 1e-3
+    assert worst_p <= 0.002, worst_p
+    assert np.rad2deg(worst_r) <= 1.0, np.rad2deg(worst_r)
+
+
+def test_unreachable_target_is_approached_and_flagged(env_cache) -> None:
+    env = env_cache("Stack", "ur5e_2f85")
+    u = env.unwrapped
+    env.reset(seed=0)
+    rot = topdown_rotation(-np.pi / 2)
+    far = u.layout.pack(np.array([2.0, 0.0, 0.3]), rot, [0.0])  # beyond the 0.85 m reach
+    for _ in range(60):
+        obs, _, _, _, info = env.step(far)
+    assert not info["ik_reachable"]
+    assert info["ik_position_error"] > 0.9
+    assert np.all(np.isfinite(obs["agent_pos"]))
+    p, _ = u.ee_pose()
+    assert p[0] > 0.7  # it went as far as it could
+    below = u.layout.pack(np.array([0.5, 0.0, -0.2]), rot, [0.0])  # under the table
+    for _ in range(45):
+        _, _, _, _, info = env.step(below)
+    assert not info["ik_reachable"]
+    assert u.data.warning.number.sum() == 0
+    # The rigid hand base stays above the table (collision avoidance in the IK).
+    p, r = u.ee_pose()
+    assert p[2] > 0.0
