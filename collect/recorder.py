@@ -30,11 +30,13 @@ log = logging.getLogger(__name__)
 SETTINGS_FILE = "oat_settings.json"
 """OAT settings (intrinsics, mapping, filters, interface, versions) saved beside the dataset."""
 
+# The human signal is stored under `human.*`, not `observation.human.*`: LeRobot turns every
+# `observation.*` key into a policy input, and a policy evaluated in simulation has no hand.
 HUMAN_KEYS = (
-    "observation.human.landmarks_2d",
-    "observation.human.landmarks_3d",
-    "observation.human.wrist_pose",
-    "observation.human.valid",
+    "human.landmarks_2d",
+    "human.landmarks_3d",
+    "human.wrist_pose",
+    "human.valid",
 )
 
 # SVT-AV1 prints a banner per video stream; keep the terminal readable.
@@ -87,10 +89,10 @@ class DatasetSpec:
             "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
             "next.done": {"dtype": "bool", "shape": (1,), "names": None},
             "next.success": {"dtype": "bool", "shape": (1,), "names": None},
-            "observation.human.landmarks_2d": vec(lm2),
-            "observation.human.landmarks_3d": vec(lm3),
-            "observation.human.wrist_pose": vec(pose),
-            "observation.human.valid": {"dtype": "bool", "shape": (1,), "names": None},
+            "human.landmarks_2d": vec(lm2),
+            "human.landmarks_3d": vec(lm3),
+            "human.wrist_pose": vec(pose),
+            "human.valid": {"dtype": "bool", "shape": (1,), "names": None},
         }
         for cam, (h, w) in self.cameras.items():
             feats[f"observation.images.{cam}"] = {
@@ -105,16 +107,16 @@ def human_signal(frame: HandFrame | None, wrist: WristPose | None) -> dict[str, 
     """The human signal that produced an action; zeros and valid=False when there was none."""
     valid = frame is not None and wrist is not None and wrist.valid
     out = {
-        "observation.human.landmarks_2d": np.zeros(42, np.float32),
-        "observation.human.landmarks_3d": np.zeros(63, np.float32),
-        "observation.human.wrist_pose": np.zeros(9, np.float32),
-        "observation.human.valid": np.array([valid]),
+        "human.landmarks_2d": np.zeros(42, np.float32),
+        "human.landmarks_3d": np.zeros(63, np.float32),
+        "human.wrist_pose": np.zeros(9, np.float32),
+        "human.valid": np.array([valid]),
     }
     if frame is not None:
-        out["observation.human.landmarks_2d"] = frame.landmarks_2d.reshape(-1).astype(np.float32)
-        out["observation.human.landmarks_3d"] = frame.landmarks_3d.reshape(-1).astype(np.float32)
+        out["human.landmarks_2d"] = frame.landmarks_2d.reshape(-1).astype(np.float32)
+        out["human.landmarks_3d"] = frame.landmarks_3d.reshape(-1).astype(np.float32)
     if wrist is not None and wrist.valid:
-        out["observation.human.wrist_pose"] = np.concatenate(
+        out["human.wrist_pose"] = np.concatenate(
             [wrist.position, rot6_from_matrix(wrist.rotation)]
         ).astype(np.float32)
     return out

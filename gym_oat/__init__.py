@@ -1,6 +1,6 @@
 """LeRobot's name for our envs: `lerobot-eval --env.type=oat` imports `gym_oat` and makes
 `gym_oat/<Task>-v0`. The ids are aliases of `oat_envs/<Task>-v0` (same entry point, same
-time limit); the env config lives in `collect.lerobot_env`."""
+time limit); the env config lives in `gym_oat.lerobot_config`."""
 
 from __future__ import annotations
 

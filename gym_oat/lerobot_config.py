@@ -1,6 +1,6 @@
 """The LeRobot plugin for our envs, so that `lerobot-eval` can run a policy in them:
 
-    lerobot-eval --env.discover_packages_path=collect.lerobot_env --env.type=oat \
+    lerobot-eval --env.discover_packages_path=gym_oat --env.type=oat \
         --env.task=Stack-v0 --policy.path=<checkpoint>/pretrained_model ...
 
 LeRobot then imports `gym_oat` (which aliases `oat_envs/<Task>-v0` as `gym_oat/<Task>-v0`),
@@ -31,6 +31,7 @@ class OatEnvConfig(EnvConfig):
     cameras: str = "front,wrist"
     camera_height: int = 96
     camera_width: int = 128
+    episode_length: int | None = None  # control steps; None = the task's own time limit
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -65,7 +66,8 @@ class OatEnvConfig(EnvConfig):
 
     @property
     def gym_kwargs(self) -> dict:
-        return {
+        extra = {} if self.episode_length is None else {"max_episode_steps": self.episode_length}
+        return extra | {
             "robot": self.robot,
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,

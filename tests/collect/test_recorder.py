@@ -64,18 +64,18 @@ def test_kept_and_dropped_episodes_and_human_signal(tmp_path: Path):
     assert item["observation.images.front"].shape == (3, 32, 48)
     frame, wrist = _frame()
     np.testing.assert_allclose(
-        item["observation.human.landmarks_2d"].numpy(), frame.landmarks_2d.ravel(), rtol=1e-6
+        item["human.landmarks_2d"].numpy(), frame.landmarks_2d.ravel(), rtol=1e-6
     )
-    np.testing.assert_allclose(item["observation.human.wrist_pose"].numpy()[:3], [0.01, 0.02, 0.5])
-    assert bool(item["observation.human.valid"])
+    np.testing.assert_allclose(item["human.wrist_pose"].numpy()[:3], [0.01, 0.02, 0.5])
+    assert bool(item["human.valid"])
     assert (root / "oat_settings.json").is_file()
 
 
 def test_human_signal_without_a_hand_is_zero_and_invalid():
     sig = human_signal(None, None)
     assert set(sig) == set(HUMAN_KEYS)
-    assert not sig["observation.human.valid"][0]
-    assert all(np.all(v == 0) for k, v in sig.items() if k != "observation.human.valid")
+    assert not sig["human.valid"][0]
+    assert all(np.all(v == 0) for k, v in sig.items() if k != "human.valid")
 
 
 def test_resume_appends_and_existing_root_is_refused(tmp_path: Path):

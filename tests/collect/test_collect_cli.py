@@ -1,0 +1,158 @@
+"""`collect` end to end: the synthetic operator through the OAT pipeline into a LeRobot dataset."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import av
+import numpy as np
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1"}
+
+
+def _collect(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "collect", "--view", "none", "--quiet", *args]
+    return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def _episodes_log(root: Path) -> list[dict]:
+    path = root / "oat_episodes.jsonl"
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+@pytest.fixture(scope="module")
+def stack_dataset(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("collect") / "stack"
+    r = _collect("--task", "stack", "--source", "synthetic", "--episodes", "3", "--root", str(root))
+    assert r.returncode == 0, r.stderr[-3000:]
+    return root
+
+
+def test_dataset_has_the_promised_features_and_episodes(stack_dataset: Path):
+    from collect.recorder import HUMAN_KEYS
+
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
+    assert ds.num_episodes == 3
+    expected = {
+        "observation.state",
+        "observation.environment_state",
+        "observation.images.front",
+        "observation.images.wrist",
+        "action",
+        "next.reward",
+        "next.done",
+        "next.success",
+        *HUMAN_KEYS,
+    }
+    defaults = {"timestamp", "frame_index", "episode_index", "index", "task_index"}
+    assert set(ds.meta.features) == expected | defaults
+    assert ds.meta.fps == 30 and ds.meta.robot_type == "ur5e_2f85"
+    assert len(ds.meta.features["action"]["names"]) == 10
+    settings = json.loads((stack_dataset / "oat_settings.json").read_text())["sessions"][0]
+    assert settings["interface"] == "oat" and "intrinsics" in settings
+    log = _episodes_log(stack_dataset)
+    assert [e["kept"] for e in log].count(True) == 3 and all(e["success"] for e in log if e["kept"])
+
+
+def test_episodes_end_in_success_with_monotonic_timestamps(stack_dataset: Path):
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
+    hf = ds.hf_dataset.with_format("numpy")
+    ep = np.asarray(hf["episode_index"])
+    ts = np.asarray(hf["timestamp"], dtype=np.float64)
+    success = np.asarray(hf["next.success"]).reshape(-1)
+    valid = np.asarray(hf["human.valid"]).reshape(-1)
+    for e in range(3):
+        sel = ep == e
+        np.testing.assert_allclose(np.diff(ts[sel]), 1 / 30, atol=1e-4)
+        assert ts[sel][0] == pytest.approx(0.0)
+        assert success[sel][-10:].all(), "success must hold over the last 1/3 s"
+        assert valid[sel].mean() > 0.8  # the synthetic operator drops a few frames on purpose
+
+
+def test_video_frame_counts_equal_dataset_frame_counts(stack_dataset: Path):
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
+    for cam in ("front", "wrist"):
+        key = f"observation.images.{cam}"
+        files = sorted((stack_dataset / "videos" / key).rglob("*.mp4"))
+        n_video = 0
+        for f in files:
+            with av.open(str(f)) as c:
+                n_video += sum(1 for _ in c.decode(video=0))
+        assert n_video == len(ds), f"{key}: {n_video} video frames for {len(ds)} dataset frames"
+
+
+def test_recorded_actions_replay_to_the_recorded_trajectory(stack_dataset: Path):
+    import gymnasium as gym
+
+    import oat_envs  # noqa: F401
+
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
+    hf = ds.hf_dataset.with_format("numpy")
+    ep = np.asarray(hf["episode_index"])
+    states = np.asarray(hf["observation.state"])
+    actions = np.asarray(hf["action"])
+    seed = next(e["seed"] for e in _episodes_log(stack_dataset) if e["kept"])
+    env = gym.make("oat_envs/Stack-v0")
+    obs, _ = env.reset(seed=seed)
+    sel = np.flatnonzero(ep == 0)
+    errs = []
+    for i in sel:
+        errs.append(np.max(np.abs(obs["agent_pos"] - states[i])))
+        obs, *_ = env.step(actions[i].astype(np.float64))
+    env.close()
+    # float32 storage of actions is the only difference: the replay stays within 1e-3.
+    assert max(errs) < 1e-3, f"max state deviation {max(errs):.2e}"
+
+
+def _start(root: Path, *extra: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "collect", "--view", "none", "--quiet", "--task", "stack"]
+    cmd += ["--source", "synthetic", "--root", str(root), *extra]
+    return subprocess.Popen(cmd, cwd=REPO, env=ENV, stderr=subprocess.PIPE, text=True)
+
+
+def _interrupt_after(proc: subprocess.Popen, root: Path, n_kept: int, sig: int) -> str:
+    deadline = time.time() + 400
+    while sum(e["kept"] for e in _episodes_log(root)) < n_kept:
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        assert time.time() < deadline, "collect did not finish its episodes in time"
+        time.sleep(0.2)
+    time.sleep(1.0)  # well inside the next episode
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    return err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_during_episode_3_keeps_the_first_2_and_resume_appends(tmp_path: Path, sig):
+    root = tmp_path / "ds"
+    err = _interrupt_after(_start(root, "--episodes", "5"), root, 2, sig)
+    assert "interrupted" in err
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=root, video_backend="pyav")
+    assert ds.num_episodes == 2
+    if sig == signal.SIGTERM:
+        return
+    r = _collect("--task", "stack", "--source", "synthetic", "--root", str(root), "--episodes", "1",
+                 "--resume", "--seed", "10")  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=root, video_backend="pyav")
+    assert ds.num_episodes == 3
+
+
+def test_existing_root_without_resume_and_unwritable_root_are_refused(tmp_path: Path):
+    root = tmp_path / "exists"
+    root.mkdir()
+    r = _collect("--task", "stack", "--source", "synthetic", "--root", str(root))
+    assert r.returncode == 2 and "--resume" in r.stderr
+    r = _collect("--task", "stack", "--source", "synthetic", "--root", "/proc/oat_ds")
+    assert r.returncode == 2 and "cannot write" in r.stderr
