@@ -7,8 +7,10 @@ a HandFrame); frames are decoded beforehand. VIDEO mode tracks between frames (t
 streams), IMAGE mode runs palm detection on every frame (stills). 1280x720 is the native size
 and the default (`detect_width=None`); 640x360 is `detect_width=640`, the detector's downscale
 (landmarks still in native pixels). `num_hands=2` is the default (so the configured hand can be
-picked when both are in view); with 2, MediaPipe keeps running palm detection while it tracks
-only one hand, so `num_hands=1` is the fast setting when one hand is ever in view.
+picked when both are in view). MediaPipe keeps running palm detection while it tracks fewer
+hands than it looks for, so in the stream modes the detector tracks with a 1-hand graph until
+another hand is reported (`single_hand_tracking=True`, the default); the
+`single_hand_tracking=False` row always uses the 2-hand graph.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def load_frames(video: Path, n: int) -> list[np.ndarray]:
 class Row:
     mode: str
     size: str
-    num_hands: int
+    graph: str  # the MediaPipe graph(s) used: "1-hand", "2-hand", "1/2-hand"
     median_ms: float
     p95_ms: float
     detected: float  # fraction of frames with the hand
@@ -69,13 +71,14 @@ class Row:
 
 def measure(frames: Sequence[np.ndarray], config: DetectorConfig, warmup: int = 5) -> Row:
     """Per-frame latency of `config` over `frames` (the first `warmup` calls not counted)."""
-    times, hits = [], 0
+    times, hits, graphs = [], 0, set()
     with HandDetector(config) as det:
         for i, img in enumerate(frames):
             t0 = time.perf_counter()
             f = det.detect(img, t=i / 30.0)
             dt = time.perf_counter() - t0
             hits += f is not None
+            graphs.add(det.active_hands)
             if i >= warmup:
                 times.append(dt)
     h, w = frames[0].shape[:2]
@@ -85,7 +88,7 @@ def measure(frames: Sequence[np.ndarray], config: DetectorConfig, warmup: int = 
     return Row(
         config.mode.upper(),
         f"{w}x{h}",
-        config.num_hands,
+        "/".join(str(g) for g in sorted(graphs)) + "-hand",
         float(np.median(ms)),
         float(np.percentile(ms, 95)),
         hits / len(frames),
@@ -95,7 +98,8 @@ def measure(frames: Sequence[np.ndarray], config: DetectorConfig, warmup: int = 
 CONFIGS = (
     DetectorConfig(mode="video"),
     DetectorConfig(mode="video", detect_width=640),
-    DetectorConfig(mode="video", num_hands=1),
+    DetectorConfig(mode="video", single_hand_tracking=False),
+    DetectorConfig(mode="live_stream"),
     DetectorConfig(mode="image"),
     DetectorConfig(mode="image", detect_width=640),
 )
@@ -117,25 +121,28 @@ def markdown_section(frames: int = 300, video: str | None = None) -> str:
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, no GPU; "
         "`uv run python -m benchmarks.bench_mediapipe`.",
         "",
-        "| setting | mode | detector input | num_hands | median [ms] | p95 [ms] | rate [Hz] "
+        "| setting | mode | detector input | graph | median [ms] | p95 [ms] | rate [Hz] "
         "| hand found |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for c, r in zip(CONFIGS, rows, strict=True):
-        default = " (default)" if c == DetectorConfig() else ""
+        name = "ours (default)" if c == DetectorConfig() else "ours"
+        if not c.single_hand_tracking:
+            name += ", single_hand_tracking=False"
         lines.append(
-            f"| ours{default} | {r.mode} | {r.size} | {r.num_hands} | {r.median_ms:.1f} | "
+            f"| {name} | {r.mode} | {r.size} | {r.graph} | {r.median_ms:.1f} | "
             f"{r.p95_ms:.1f} | {1000.0 / r.median_ms:.0f} | {r.detected:.0%} |"
         )
-    video, video640, one = rows[0], rows[1], rows[2]
+    video, video640, two = rows[0], rows[1], rows[2]
     lines += [
         f"| paper Table I (MediaPipe row) | - | - | - | {PAPER_MEDIAPIPE_MS} | - | 53-100 | - |",
         "",
-        "Default: VIDEO mode at the native 1280x720, num_hands=2 (so the configured hand can be "
-        f"picked when both are in view). Here, downscaling to 640x360 changes the VIDEO median by "
-        f"{_pct(video640.median_ms, video.median_ms)} and num_hands=1 (no palm detection while "
-        f"a hand is tracked) by {_pct(one.median_ms, video.median_ms)}. The paper's figures are "
-        "from GPU laptops/desktops; ours come from CPUs shared with other jobs: upper bounds.",
+        "Default: VIDEO mode at the native 1280x720, num_hands=2, tracked with the 1-hand graph "
+        "while no other hand is seen. Here, downscaling to 640x360 changes the VIDEO median by "
+        f"{_pct(video640.median_ms, video.median_ms)}; always using the 2-hand graph (palm "
+        f"detection on every frame) changes it by {_pct(two.median_ms, video.median_ms)}. "
+        "The paper's figures are from GPU laptops/desktops; ours come from CPUs shared with "
+        "other jobs: upper bounds.",
         "",
     ]
     return "\n".join(lines)

@@ -17,6 +17,11 @@ Conversion done once, here (DESIGN.md):
 Running modes: "video" (tracking between frames; timestamps must increase), "live_stream"
 (MediaPipe's asynchronous graph, which also tracks; `detect` waits for its own result) and
 "image" (each image independent, for stills).
+
+Several hands in view: MediaPipe looks for `num_hands` (2) and the configured hand is reported.
+Because MediaPipe keeps running its palm detector while it tracks fewer hands than it looks for,
+stream modes track with a 1-hand graph until another hand shows up, then use the 2-hand graph
+(`single_hand_tracking`).
 """
 
 from __future__ import annotations
@@ -57,6 +62,12 @@ class DetectorConfig:
             most confident).
         mirrored: the input images are horizontally mirrored (selfie view); undone here.
         num_hands: hands MediaPipe looks for (2 lets us pick the configured one).
+        single_hand_tracking: in the stream modes, track with a 1-hand graph while no other
+            hand is reported, and switch to a `num_hands` graph when one is (back after
+            `switch_back_frames` frames without one). MediaPipe runs its palm detector on every
+            frame while it tracks fewer than `num_hands` hands, so this roughly halves the cost
+            of the usual one-hand case. False: always the `num_hands` graph.
+        switch_back_frames: frames without another hand before returning to the 1-hand graph.
         min_detection_confidence / min_presence_confidence / min_tracking_confidence: MediaPipe's
             thresholds in [0, 1].
         detect_width: resize images to this width [px] before MediaPipe (aspect kept;
@@ -69,6 +80,8 @@ class DetectorConfig:
     hand: HandChoice = "right"
     mirrored: bool = False
     num_hands: int = 2
+    single_hand_tracking: bool = True
+    switch_back_frames: int = 30
     min_detection_confidence: float = 0.5
     min_presence_confidence: float = 0.5
     min_tracking_confidence: float = 0.5
@@ -93,6 +106,8 @@ class DetectorConfig:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
         if self.detect_width is not None and self.detect_width < 32:
             raise ValueError(f"detect_width must be >= 32 px or None, got {self.detect_width}")
+        if self.switch_back_frames < 1:
+            raise ValueError(f"switch_back_frames must be >= 1, got {self.switch_back_frames}")
         if self.live_timeout <= 0:
             raise ValueError(f"live_timeout must be positive [s], got {self.live_timeout}")
 
@@ -130,7 +145,9 @@ def as_rgb(image: NDArray, color: ColorOrder = "rgb") -> NDArray:
 class HandDetector:
     """MediaPipe HandLandmarker that returns the configured hand as a `HandFrame` (or None).
 
-    Use as a context manager or call `close()`: MediaPipe's graph holds native resources.
+    Use as a context manager or call `close()`: MediaPipe's graphs hold native resources.
+    Attributes: `switches` counts changes to the `num_hands` graph; `active_hands` is the
+    graph in use (1 or `num_hands`).
     """
 
     def __init__(self, config: DetectorConfig | None = None, **overrides: object) -> None:
@@ -140,12 +157,28 @@ class HandDetector:
             raise ValueError("pass either a DetectorConfig or keyword overrides, not both")
         self.config = config
         self.model_path = str(resolve_model(config.model_path))
-        self._last_ms = -1
         self._cond = threading.Condition()
         self._live_results: dict[int, object] = {}
-        self._landmarker = self._create()
+        self._graphs: dict[int, object] = {}
+        self._closed = False
+        self._start()
+        self._graph(self.active_hands)  # load now: a bad model fails here, not mid-stream
 
-    def _create(self):  # -> vision.HandLandmarker
+    def _start(self) -> None:
+        c = self.config
+        single = c.single_hand_tracking and c.mode != "image" and c.hand != "any"
+        self._adaptive = single and c.num_hands > 1
+        self.active_hands = 1 if single else c.num_hands
+        self.switches = 0
+        self._clean_frames = 0
+        self._last_ms = -1
+
+    def _graph(self, num_hands: int):  # -> vision.HandLandmarker
+        if num_hands not in self._graphs:
+            self._graphs[num_hands] = self._create(num_hands)
+        return self._graphs[num_hands]
+
+    def _create(self, num_hands: int):  # -> vision.HandLandmarker
         from mediapipe.tasks.python import BaseOptions, vision
 
         c = self.config
@@ -157,7 +190,7 @@ class HandDetector:
         opts = vision.HandLandmarkerOptions(
             base_options=BaseOptions(model_asset_path=self.model_path),
             running_mode=mode,
-            num_hands=c.num_hands,
+            num_hands=num_hands,
             min_hand_detection_confidence=c.min_detection_confidence,
             min_hand_presence_confidence=c.min_presence_confidence,
             min_tracking_confidence=c.min_tracking_confidence,
@@ -173,10 +206,14 @@ class HandDetector:
             ) from e
 
     # ------------------------------------------------------------------ lifecycle
+    def _close_graphs(self) -> None:
+        graphs, self._graphs = self._graphs, {}
+        for g in graphs.values():
+            g.close()
+
     def close(self) -> None:
-        lm, self._landmarker = self._landmarker, None
-        if lm is not None:
-            lm.close()
+        self._closed = True
+        self._close_graphs()
 
     def __enter__(self) -> HandDetector:
         return self
@@ -190,9 +227,11 @@ class HandDetector:
 
     def reset(self) -> None:
         """Forget tracking state (a new stream starts; timestamps may restart)."""
-        self.close()
-        self._last_ms = -1
-        self._landmarker = self._create()
+        if self._closed:
+            raise RuntimeError("HandDetector is closed")
+        self._close_graphs()
+        self._start()
+        self._graph(self.active_hands)
 
     # ------------------------------------------------------------------ detection
     def _on_live_result(self, result: object, image: object, timestamp_ms: int) -> None:
@@ -207,6 +246,24 @@ class HandDetector:
         self._last_ms = ms
         return ms
 
+    def _run(self, num_hands: int, mp_image: object, ms: int, t: float) -> object | None:
+        graph = self._graph(num_hands)
+        mode = self.config.mode
+        if mode == "image":
+            return graph.detect(mp_image)
+        if mode == "video":
+            return graph.detect_for_video(mp_image, ms)
+        graph.detect_async(mp_image, ms)
+        with self._cond:
+            ok = self._cond.wait_for(
+                lambda: ms in self._live_results, timeout=self.config.live_timeout
+            )
+            result = self._live_results.pop(ms, None)
+            self._live_results = {k: v for k, v in self._live_results.items() if k > ms}
+        if not ok:
+            log.warning("live-stream result for t=%.3f s did not arrive; frame dropped", t)
+        return result
+
     def detect(self, image: NDArray, t: float = 0.0, color: ColorOrder = "rgb") -> HandFrame | None:
         """Detect the configured hand in one image.
 
@@ -219,7 +276,7 @@ class HandDetector:
         """
         import mediapipe as mp
 
-        if self._landmarker is None:
+        if self._closed:
             raise RuntimeError("HandDetector is closed")
         rgb = as_rgb(image, color)
         h, w = rgb.shape[:2]
@@ -228,28 +285,32 @@ class HandDetector:
             dh = max(16, int(round(h * dw / w)))
             rgb = cv2.resize(rgb, (dw, dh), interpolation=cv2.INTER_AREA)
         mp_image = mp.Image(image_format=mp.ImageFormat.SRGB, data=rgb)
-        mode = self.config.mode
-        if mode == "image":
-            result = self._landmarker.detect(mp_image)
-        elif mode == "video":
-            result = self._landmarker.detect_for_video(mp_image, self._timestamp_ms(t))
-        else:
-            ms = self._timestamp_ms(t)
-            self._landmarker.detect_async(mp_image, ms)
-            with self._cond:
-                ok = self._cond.wait_for(
-                    lambda: ms in self._live_results, timeout=self.config.live_timeout
-                )
-                result = self._live_results.pop(ms, None)
-                self._live_results = {k: v for k, v in self._live_results.items() if k > ms}
-            if not ok:
-                log.warning("live-stream result for t=%.3f s did not arrive; frame dropped", t)
-                return None
-        return self._to_frame(result, t, (w, h))
+        ms = self._timestamp_ms(t) if self.config.mode != "image" else 0
+        result = self._run(self.active_hands, mp_image, ms, t)
+        frame, others = self._to_frame(result, t, (w, h))
+        if self._adaptive:
+            if others and self.active_hands == 1:
+                # another hand holds the 1-hand tracker: look for the configured one as well
+                self.active_hands, self.switches = self.config.num_hands, self.switches + 1
+                self._clean_frames = 0
+                log.info("another hand in view: tracking up to %d hands", self.active_hands)
+                result = self._run(self.active_hands, mp_image, ms, t)
+                frame, others = self._to_frame(result, t, (w, h))
+            elif self.active_hands > 1:
+                self._clean_frames = 0 if others else self._clean_frames + 1
+                if self._clean_frames >= self.config.switch_back_frames:
+                    self.active_hands, self._clean_frames = 1, 0
+        return frame
 
-    def _to_frame(self, result: object, t: float, size: tuple[int, int]) -> HandFrame | None:
+    def _to_frame(
+        self, result: object | None, t: float, size: tuple[int, int]
+    ) -> tuple[HandFrame | None, int]:
+        """MediaPipe result -> (the configured hand or None, number of other hands seen)."""
         w, h = size
         best: HandFrame | None = None
+        others = 0
+        if result is None:
+            return None, 0
         for cats, lms, wlms in zip(
             result.handedness, result.hand_landmarks, result.hand_world_landmarks, strict=True
         ):
@@ -266,6 +327,7 @@ class HandDetector:
                 uv[:, 0] = 1.0 - uv[:, 0]
                 xyz[:, 0] = -xyz[:, 0]
             if self.config.hand != "any" and label != self.config.hand:
+                others += 1
                 continue
             if best is not None and score <= best.score:
                 continue
@@ -279,4 +341,4 @@ class HandDetector:
                 score=score,
                 image_size=(w, h),
             )
-        return best
+        return best, others

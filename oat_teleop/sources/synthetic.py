@@ -109,6 +109,8 @@ class SyntheticOperator:
         self.max_correction = max_correction
         self.dt = 1.0 / fps
         self.hand = HandModel(handedness)
+        self.image_size = (intrinsics.width, intrinsics.height)
+        self.last_image = None  # a virtual camera has no pixels (the live view draws a canvas)
         self.seed = seed
         self.reset(seed)
 
@@ -220,6 +222,9 @@ class SyntheticOperator:
         if np.any(l2 < 0) or np.any(l2[:, 0] >= w) or np.any(l2[:, 1] >= h):
             return None  # the hand left the image: the detector sees nothing
         return HandFrame(self.t, l2, l3, self.handedness, 0.95, (w, h))
+
+    def close(self) -> None:
+        """Nothing to release; present for the source protocol."""
 
     def settings(self) -> dict:
         return {

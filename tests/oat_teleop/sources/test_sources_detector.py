@@ -8,6 +8,8 @@ import pytest
 
 from oat_teleop.sources import DetectorConfig, HandDetector, as_rgb
 
+KEYS = (100, 300, 500)
+
 
 def _px(a, b) -> float:
     """Median landmark distance [px] between two HandFrames."""
@@ -108,6 +110,37 @@ def test_two_hands_in_view_picks_the_configured_hand(keyframes) -> None:
     assert a.score == max(r.score, l.score)
     with HandDetector(mode="image", hand="left", num_hands=2) as det:
         assert det.detect(half) is None  # only the right hand in view: no left hand
+
+
+def test_two_hands_in_a_tracked_stream(keyframes) -> None:
+    """VIDEO mode tracks with a 1-hand graph; another hand in view switches to the 2-hand one."""
+    halves = [cv2.resize(keyframes[i], (640, 360), interpolation=cv2.INTER_AREA) for i in KEYS]
+    one = [np.ascontiguousarray(np.hstack([h, np.zeros_like(h)])) for h in halves]
+    two = [np.ascontiguousarray(np.hstack([h, h[:, ::-1]])) for h in halves]  # right | left
+    seq = one + two + one  # the left hand enters, then leaves again
+    switches = 0
+    for hand, side in (("right", 0), ("left", 1)):
+        with HandDetector(mode="video", hand=hand, switch_back_frames=2) as det:
+            assert det.active_hands == 1
+            out = [det.detect(img, t=i / 30) for i, img in enumerate(seq)]
+            switches += det.switches
+            # right: back to one hand once the left one has left; left: the right hand stays
+            # in view, so the 2-hand graph stays in use
+            assert det.active_hands == (1 if hand == "right" else 2)
+        for i, f in enumerate(out):
+            present = side == 0 or len(one) <= i < len(one) + len(two)
+            assert (f is not None) == present, f"frame {i}, {hand} hand"
+            if f is not None:
+                assert f.handedness == hand
+                inside = f.landmarks_2d[:, 0] < 640 if side == 0 else f.landmarks_2d[:, 0] > 640
+                assert np.all(inside), f"frame {i}: the {hand} hand was taken from the wrong half"
+    assert switches >= 1  # at least one of the two runs needed the 2-hand graph
+    # without the adaptive graphs the answers are the same
+    with HandDetector(mode="video", single_hand_tracking=False) as det:
+        assert det.active_hands == 2
+        out2 = [det.detect(img, t=i / 30) for i, img in enumerate(seq)]
+        assert det.switches == 0
+    assert all(f is not None and np.all(f.landmarks_2d[:, 0] < 640) for f in out2)
 
 
 def test_frames_without_a_hand_are_none(still, keyframes) -> None:
