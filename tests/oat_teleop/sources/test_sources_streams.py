@@ -80,6 +80,25 @@ def test_video_source_yields_none_without_a_hand(short_video) -> None:
     assert next(src, "end") == "end"  # closed and exhausted
 
 
+def test_mirrored_video_is_undone_in_landmarks_and_live_image(tmp_path, small) -> None:
+    path = tmp_path / "selfie.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, SIZE)
+    for _ in range(3):
+        writer.write(np.ascontiguousarray(small["hand"][:, ::-1, ::-1]))  # mirrored, BGR
+    writer.release()
+    raw = cv2.VideoCapture(str(path))
+    ok, first = raw.read()
+    raw.release()
+    assert ok
+    with open_source(f"video:{path}", mirrored=True) as src:
+        f = next(src)
+        # the live image is shown in the geometry of the landmarks: un-mirrored, RGB
+        np.testing.assert_array_equal(src.last_image, first[:, ::-1, ::-1])
+    assert f is not None and f.handedness == "right"
+    with open_source(f"video:{path}") as src:  # not told: a (mirrored) right hand is "left"
+        assert next(src) is None
+
+
 def test_video_stride_and_max_frames(short_video) -> None:
     with open_source(f"video:{short_video}", stride=3, max_frames=2) as src:
         items = list(src)
