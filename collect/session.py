@@ -1,0 +1,135 @@
+"""Wiring: a source spec + an interface name + an env -> a ready interface.
+
+This is the one place where the env (its robot, its scripted expert) meets the hand sources
+and the OAT pipeline, so the synthetic operator is built here (DESIGN: the synthetic operator).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+from oat_teleop.types import CameraIntrinsics
+
+log = logging.getLogger("collect")
+
+# The synthetic operator's virtual camera: a 640x480 webcam with a 56 degree horizontal field of
+# view (focal 600 px), as a calibrated camera would report it.
+VIRTUAL_CAMERA = CameraIntrinsics(600.0, 600.0, 320.0, 240.0, 640, 480)
+
+
+def load_intrinsics(path: Path) -> CameraIntrinsics:
+    try:
+        return CameraIntrinsics.from_dict(json.loads(Path(path).read_text()))
+    except FileNotFoundError as e:
+        raise FileNotFoundError(f"--intrinsics: no such file {path}") from e
+    except (KeyError, ValueError, TypeError) as e:
+        raise ValueError(
+            f"--intrinsics {path}: expected JSON with fx, fy, cx, cy, width, height ({e})"
+        ) from e
+
+
+def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale: float):
+    from oat_teleop.pipeline import build_pipeline
+
+    robot = env.unwrapped.robot
+    return build_pipeline(
+        intrinsics,
+        robot.hand_model(),
+        robot.end_effector,
+        ctrl_from_q=robot.hand_ctrl_from_q,
+        placement=placement,
+        position_scale=scale,
+    )
+
+
+def make_synthetic_operator(
+    intrinsics: CameraIntrinsics, placement: str, scale: float, seed: int = 0, errors=None
+):
+    from oat_teleop.mapping import base_R_camera_for
+    from oat_teleop.sources.synthetic import SyntheticOperator
+
+    return SyntheticOperator(
+        intrinsics,
+        camera_R_base=base_R_camera_for(placement).T,
+        position_scale=scale,
+        errors=errors,
+        seed=seed,
+    )
+
+
+def make_oat_interface(
+    env: Any,
+    source: str = "synthetic",
+    intrinsics: CameraIntrinsics | None = None,
+    placement: str = "below",
+    scale: float = 1.0,
+    errors: Any = None,
+):
+    """The OAT interface on `source` ("synthetic", or a spec for `open_source`)."""
+    from collect.oat_interface import OATInterface
+    from oat_teleop.sources import open_source
+
+    if source.startswith("synthetic"):
+        cam = intrinsics or VIRTUAL_CAMERA
+        operator = make_synthetic_operator(VIRTUAL_CAMERA, placement, scale, errors=errors)
+        pipeline = make_pipeline(env, cam, placement, scale)
+        return OATInterface(operator, pipeline, cam, auto_engage=True)
+    src = open_source(source, intrinsics=intrinsics)
+    cam = intrinsics or src.intrinsics
+    if intrinsics is None:
+        log.warning(
+            "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "
+            "image centre (pass --intrinsics FILE or --calibrate for metric depth)",
+            cam.fx,
+        )
+    pipeline = make_pipeline(env, cam, placement, scale)
+    person = source.startswith("webcam")
+    return OATInterface(src, pipeline, cam, auto_engage=not person)
+
+
+def _resolve_auto_source() -> str:
+    """The webcam if one opens, else the synthetic operator; says which it chose."""
+    import cv2
+
+    cap = cv2.VideoCapture(0)
+    ok = cap.isOpened() and cap.read()[0]
+    cap.release()
+    choice = "webcam:0" if ok else "synthetic"
+    print(
+        f"collect: --source auto -> {choice}"
+        + ("" if ok else " (no webcam opened; the synthetic operator demonstrates)"),
+        file=sys.stderr,
+    )
+    return choice
+
+
+def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
+    """(interface, realtime) for the CLI options."""
+    from collect.interfaces import DeltaController
+
+    layout = env.unwrapped.robot.action_layout
+    if args.interface == "keyboard":
+        from collect.devices import KeyboardDevice
+
+        iface = DeltaController("keyboard", KeyboardDevice(view), layout)
+        return iface, True if args.realtime is None else args.realtime
+    if args.interface == "spacemouse":
+        from collect.devices import SpaceMouseDevice
+
+        iface = DeltaController("spacemouse", SpaceMouseDevice(), layout)
+        return iface, True if args.realtime is None else args.realtime
+    source = _resolve_auto_source() if args.source == "auto" else args.source
+    intrinsics = load_intrinsics(args.intrinsics) if args.intrinsics else None
+    iface = make_oat_interface(
+        env, source, intrinsics, placement=args.camera_placement, scale=args.scale
+    )
+    if args.calibrate:
+        log.warning("--calibrate: self-calibration runs offline on a window of frames; see "
+                    "`python -m oat_teleop.calibrate --help`")  # fmt: skip
+    person = source.startswith("webcam")
+    realtime = person if args.realtime is None else args.realtime
+    return iface, realtime
