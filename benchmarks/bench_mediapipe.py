@@ -66,21 +66,23 @@ class Row:
     graph: str  # the MediaPipe graph(s) used: "1-hand", "2-hand", "1/2-hand"
     median_ms: float
     p95_ms: float
+    cpu_ms: float  # median process CPU time per frame, all threads (less load-sensitive)
     detected: float  # fraction of frames with the hand
 
 
 def measure(frames: Sequence[np.ndarray], config: DetectorConfig, warmup: int = 5) -> Row:
     """Per-frame latency of `config` over `frames` (the first `warmup` calls not counted)."""
-    times, hits, graphs = [], 0, set()
+    times, cpu, hits, graphs = [], [], 0, set()
     with HandDetector(config) as det:
         for i, img in enumerate(frames):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             f = det.detect(img, t=i / 30.0)
-            dt = time.perf_counter() - t0
+            dt, dc = time.perf_counter() - t0, time.process_time() - c0
             hits += f is not None
             graphs.add(det.active_hands)
             if i >= warmup:
                 times.append(dt)
+                cpu.append(dc)
     h, w = frames[0].shape[:2]
     if config.detect_width and config.detect_width < w:
         w, h = config.detect_width, round(h * config.detect_width / w)
@@ -91,6 +93,7 @@ def measure(frames: Sequence[np.ndarray], config: DetectorConfig, warmup: int = 
         "/".join(str(g) for g in sorted(graphs)) + "-hand",
         float(np.median(ms)),
         float(np.percentile(ms, 95)),
+        float(np.median(cpu) * 1000.0),
         hits / len(frames),
     )
 
@@ -122,8 +125,8 @@ def markdown_section(frames: int = 300, video: str | None = None) -> str:
         "`uv run python -m benchmarks.bench_mediapipe`.",
         "",
         "| setting | mode | detector input | graph | median [ms] | p95 [ms] | rate [Hz] "
-        "| hand found |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| CPU [ms] | hand found |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for c, r in zip(CONFIGS, rows, strict=True):
         name = "ours (default)" if c == DetectorConfig() else "ours"
@@ -131,18 +134,20 @@ def markdown_section(frames: int = 300, video: str | None = None) -> str:
             name += ", single_hand_tracking=False"
         lines.append(
             f"| {name} | {r.mode} | {r.size} | {r.graph} | {r.median_ms:.1f} | "
-            f"{r.p95_ms:.1f} | {1000.0 / r.median_ms:.0f} | {r.detected:.0%} |"
+            f"{r.p95_ms:.1f} | {1000.0 / r.median_ms:.0f} | {r.cpu_ms:.1f} | {r.detected:.0%} |"
         )
     video, video640, two = rows[0], rows[1], rows[2]
     lines += [
-        f"| paper Table I (MediaPipe row) | - | - | - | {PAPER_MEDIAPIPE_MS} | - | 53-100 | - |",
+        f"| paper Table I (MediaPipe row) | - | - | - | {PAPER_MEDIAPIPE_MS} | - | 53-100 | - "
+        "| - |",
         "",
         "Default: VIDEO mode at the native 1280x720, num_hands=2, tracked with the 1-hand graph "
         "while no other hand is seen. Here, downscaling to 640x360 changes the VIDEO median by "
         f"{_pct(video640.median_ms, video.median_ms)}; always using the 2-hand graph (palm "
         f"detection on every frame) changes it by {_pct(two.median_ms, video.median_ms)}. "
         "The paper's figures are from GPU laptops/desktops; ours come from CPUs shared with "
-        "other jobs: upper bounds.",
+        "other jobs: upper bounds. CPU [ms] is the process CPU time per frame summed over "
+        "MediaPipe's threads (median), which other jobs disturb less than wall time.",
         "",
     ]
     return "\n".join(lines)

@@ -198,7 +198,7 @@ class HandDetector:
         )
         try:
             return vision.HandLandmarker.create_from_options(opts)
-        except (RuntimeError, ValueError) as e:
+        except (RuntimeError, ValueError, OSError) as e:  # MediaPipe maps statuses to these
             raise RuntimeError(
                 f"MediaPipe could not load the hand model {self.model_path}: {e}. Delete it "
                 "and run `uv run python -m oat_teleop.sources.model --build`, or point "

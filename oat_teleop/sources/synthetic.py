@@ -13,8 +13,10 @@ measuring errors only).
 Error model (defaults, per landmark unless stated):
 - 2D pixel error: a slowly varying bias (AR(1), time constant `bias_tau_s`, std
   `pixel_bias_px`) plus white jitter (`pixel_jitter_px`), both x1.5 at the wrist and thumb base
-  (landmarks 0, 1, 2), where MediaPipe is worst. Defaults give a median 2D error of ~6 px on a
-  ~230 px hand, as measured for MediaPipe on real photos with ground truth.
+  (landmarks 0, 1, 2), where MediaPipe is worst. The stds are stated for a hand 256 px across
+  and scale with the hand's size in the image (MediaPipe works on a resized hand crop).
+  Defaults give a median 2D error of ~6 px on a 256-px hand, as measured for MediaPipe on real
+  photos with ground truth.
 - 3D shape error: AR(1) noise of `shape_noise_m` on the wrist-relative 3D landmarks, and a
   per-episode hand-scale error (`scale_error` std, relative): MediaPipe's metric 3D hand is an
   average hand, so a real hand of another size is reported at the wrong scale — which is what
@@ -88,7 +90,7 @@ class SyntheticOperator:
         position_scale: float = 1.0,
         handedness: Handedness = "right",
         errors: ErrorModel | None = None,
-        home_depth: float = 0.5,
+        home_depth: float = 0.65,
         feedback_gain: float = 1.5,
         max_correction: float = 0.05,
         fps: float = 30.0,
@@ -215,6 +217,8 @@ class SyntheticOperator:
         )
         weight = np.ones((21, 1))
         weight[list(_WEAK_LANDMARKS)] = 1.5
+        extent = np.ptp(frame.landmarks_2d, axis=0).max()
+        weight *= extent / 256.0  # the error model is stated for a 256-px hand
         l2 = frame.landmarks_2d + weight * (self._bias2d + jitter)
         l3 = frame.landmarks_3d * self._scale_err + self._bias3d
         l3 = l3 - l3[0]
