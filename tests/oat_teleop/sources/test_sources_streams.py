@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -195,6 +196,37 @@ def test_replay_of_the_real_video_is_identical_twice(video_run) -> None:
         est = wrist.WristEstimator(CameraIntrinsics.default_guess(1280, 720))
         poses.append(np.stack([est.estimate(f).position for f in frames if f is not None]))
     assert np.array_equal(poses[0], poses[1])
+
+
+def test_replay_through_the_pipeline_twice_gives_identical_commands(video_run) -> None:
+    pipeline = pytest.importorskip("oat_teleop.pipeline")
+    oat_envs = pytest.importorskip("oat_envs")
+    robot = oat_envs.ROBOTS[oat_envs.DEFAULT_ROBOT]
+    k = CameraIntrinsics.default_guess(1280, 720)
+    runs = []
+    for _ in range(2):
+        pipe = pipeline.build_pipeline(
+            k, robot.hand_model(), robot.end_effector, robot.hand_ctrl_from_q
+        )
+        pipe.engage()
+        ee = (np.array([0.45, 0.0, 0.25]), np.diag([1.0, -1.0, -1.0]))
+        cmds = []
+        with open_source(f"replay:{video_run.recording}") as src:
+            for frame in itertools.islice(src, 150):
+                cmd = pipe.step(frame, ee)
+                ee = (cmd.wrist_position, cmd.wrist_rotation)  # a robot that tracks perfectly
+                cmds.append(
+                    np.concatenate(
+                        [cmd.wrist_position, cmd.wrist_rotation.ravel(), cmd.hand, [cmd.engaged]]
+                    )
+                )
+        runs.append(np.stack(cmds))
+    a, b = runs
+    assert np.array_equal(a, b)
+    # and the commands do something: engaged, the wrist moves, the gripper target changes
+    assert a[:, -1].mean() > 0.9
+    assert np.ptp(a[:, :3], axis=0).max() > 0.01
+    assert np.ptp(a[:, 12:-1]) > 0.0
 
 
 def test_recorder_round_trip_with_none_items_and_header(tmp_path, small) -> None:
