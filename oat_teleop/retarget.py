@@ -94,8 +94,8 @@ class RetargetConfig:
     beta: float = 1.0e-4
     robot_R_human: tuple[tuple[float, ...], ...] = DEFAULT_ROBOT_R_HUMAN
     max_iterations: int = 30
-    tolerance: float = 1e-5
-    cost_tolerance: float = 1e-6
+    tolerance: float = 1e-4
+    cost_tolerance: float = 1e-4
     damping: float = 1e-6
     description: str = ""
 
@@ -368,7 +368,6 @@ class HandRetargeter:
         cfg = self.config
         beta = cfg.beta
         lo, hi = self.lower, self.upper
-        diag = self._diag
         q = qp.copy()
         e, jac = self._residual(q, tv_w, td)
         cost = float(e @ e)  # + beta * |q - qp|^2, zero at the start
@@ -379,7 +378,7 @@ class HandRetargeter:
             dq_prev = q - qp
             g = jac.T @ e + beta * dq_prev  # (nv,) half-gradient
             h = jac.T @ jac  # (nv, nv) Gauss-Newton Hessian
-            h[diag, diag] += beta
+            h.flat[:: self.nq + 1] += beta
             free = ~(((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0)))
             all_free = bool(free.all())
             if not all_free and not free.any():
@@ -425,7 +424,7 @@ class HandRetargeter:
         pinned at it and the rest re-solved (up to 4 times). Returns (q_new, ok)."""
         lo, hi = self.lower, self.upper
         a = h.copy()
-        a[self._diag, self._diag] += lam * hd + 1e-12
+        a.flat[:: self.nq + 1] += lam * hd + 1e-12
         idx = free.copy()
         delta = np.zeros(self.nq)  # moves of the pinned joints (0 for the active set)
         step = delta

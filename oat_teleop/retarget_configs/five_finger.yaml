@@ -6,7 +6,8 @@ alpha: 1.0
 beta: 1.0e-4
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 30
-tolerance: 1.0e-5       # [rad or m] stop when no joint moves more
+tolerance: 1.0e-4       # [rad or m] stop when no joint moves more
+cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
 vectors:
   - {human: [0, 4], robot: [base, thumb_tip]}
   - {human: [0, 8], robot: [base, index_tip]}

@@ -10,6 +10,7 @@ beta: 1.0e-4            # [m^2 / unit(q)^2] smoothness weight on |q - q_prev|^2
 # (+x wrist -> middle MCP, +z out of the palm, +y to the little finger of a right hand).
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 20
-tolerance: 1.0e-5       # [rad or m] stop when no joint moves more
+tolerance: 1.0e-4       # [rad or m] stop when no joint moves more
+cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
 vectors:
   - {human: [4, 8], robot: [right_pad, left_pad], kind: distance, offset: -0.02}

@@ -11,7 +11,8 @@ beta: 1.0e-4            # [m^2 / rad^2] smoothness weight on |q - q_prev|^2
 # (+x wrist -> middle MCP, +z out of the palm, +y to the little finger of a right hand).
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 30
-tolerance: 1.0e-5       # [rad] stop when no joint moves more
+tolerance: 1.0e-4       # [rad] stop when no joint moves more
+cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
 vectors:
   - {human: [4, 8], robot: [thumb_tip, index_tip], kind: distance, alpha: 2.0, weight: 2.0}
   - {human: [4, 12], robot: [thumb_tip, pinky_tip], kind: distance, alpha: 2.0, weight: 2.0}

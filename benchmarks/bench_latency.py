@@ -1,0 +1,229 @@
+"""Per-frame latency of wrist estimation (Eq. 2) and hand retargeting (Eq. 1): paper Table I.
+
+    uv run python -m benchmarks.bench_latency [--frames N] [--out FILE.md]
+
+Each of our solvers runs against a general-purpose scipy reference that solves the *same*
+objective from the same start in the same run (wrist: `least_squares` with the L2 loss and the
+beta2 term as extra residuals, compared with our estimator in L2 mode; retargeting:
+`least_squares` with bounds, residuals [sqrt(w) e_i, sqrt(beta) (q - q_prev)], FK and Jacobians
+from the same MuJoCo calls). The optima are checked to agree, and the table prints the speed ratio.
+Inputs: a synthetic hand moving and grasping at 30 fps with detector-like noise (0.5 px, 1.5 mm).
+Robot hands: `oat_envs.ROBOTS` when importable, else the stand-ins in `oat_teleop.toy_hands`.
+Timings are wall-clock on a shared machine: treat them as indicative.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from mink.lie import SO3
+from scipy.optimize import least_squares
+
+from oat_teleop.hand_model import HandModel, grasp_pose, hand_frame_from_keypoints
+from oat_teleop.retarget import HandRetargeter, load_config
+from oat_teleop.toy_hands import TOY_HANDS
+from oat_teleop.types import CameraIntrinsics, HandFrame
+from oat_teleop.wrist import WristEstimator
+
+CAMERA = CameraIntrinsics(796.0, 796.0, 320.0, 240.0, 640, 480)
+FACING = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+ROBOT_FOR = {
+    "parallel_gripper": "ur5e_2f85",
+    "three_finger": "jaco_three_finger",
+    "five_finger": "ur5e_shadow",
+}
+PAPER_RETARGET_MS = "1.5-2.4"  # Table I, hand retargeting (desktops 1.5, laptops 2.3/2.4)
+PAPER_WRIST_MS = "6.1-13"  # Table I, wrist retargeting (desktops 6.1, laptops 13)
+
+
+def sequence(n: int, seed: int = 0) -> list[HandFrame]:
+    """A hand that moves (10 cm circles, turning) and opens/closes, with detector noise."""
+    rng = np.random.default_rng(seed)
+    model = HandModel("right")
+    frames = []
+    for k in range(n):
+        t = k / 30.0
+        pos = np.array([0.1 * np.cos(t), 0.05 * np.sin(t), 0.55 + 0.05 * np.sin(0.7 * t)])
+        rot = SO3.exp(np.array([0.3 * np.sin(0.5 * t), 0.2 * np.cos(0.3 * t), 0.0])).as_matrix()
+        closure = 0.5 - 0.5 * np.cos(1.3 * t)
+        kp = model.keypoints(grasp_pose(closure), rot @ FACING, pos)
+        f = hand_frame_from_keypoints(kp, CAMERA, "right", t=t)
+        l3 = f.landmarks_3d + rng.normal(scale=0.0015, size=(21, 3))
+        l2 = f.landmarks_2d + rng.normal(scale=0.5, size=(21, 2))
+        frames.append(HandFrame(t, l2, l3 - l3[0], "right", 1.0, f.image_size))
+    return frames
+
+
+def stats_ms(times: Sequence[float]) -> tuple[float, float]:
+    a = np.asarray(times) * 1e3
+    return float(np.median(a)), float(np.percentile(a, 95))
+
+
+# ---------------------------------------------------------------------- wrist
+def scipy_wrist(est: WristEstimator, frame: HandFrame, p_prev: np.ndarray | None, x0: np.ndarray):
+    k = est.intrinsics
+    l2, l3 = frame.landmarks_2d, frame.landmarks_3d
+    sb = np.sqrt(est.beta2) if p_prev is not None else 0.0
+    pp = p_prev if p_prev is not None else np.zeros(3)
+
+    def res(p: np.ndarray) -> np.ndarray:
+        x = l3 + p
+        uv = np.stack([k.fx * x[:, 0] / x[:, 2] + k.cx, k.fy * x[:, 1] / x[:, 2] + k.cy], 1)
+        return np.concatenate([(uv - l2).reshape(-1), sb * (p - pp)])
+
+    return least_squares(res, x0, method="lm", xtol=1e-12, ftol=1e-12).x
+
+
+def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
+    rows = []
+    for loss in ("l2", "huber"):
+        est = WristEstimator(CAMERA, loss=loss)
+        times, ref_times, diffs = [], [], []
+        for f in frames:
+            p_prev = est._prev_position
+            t0 = time.perf_counter()
+            w = est.estimate(f)
+            times.append(time.perf_counter() - t0)
+            if loss == "l2":  # the same objective for scipy, from the paper's 0.5 m start
+                x0 = p_prev if p_prev is not None else np.array([0.0, 0.0, 0.5])
+                t0 = time.perf_counter()
+                p_ref = scipy_wrist(est, f, p_prev, x0)
+                ref_times.append(time.perf_counter() - t0)
+                diffs.append(float(np.linalg.norm(w.position - p_ref)))
+        med, p95 = stats_ms(times)
+        if loss == "l2":
+            rmed, rp95 = stats_ms(ref_times)
+            agree = f"max |dp| {max(diffs):.1e} m"
+            rows.append(
+                f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {rmed:.3f} | "
+                f"{rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_WRIST_MS} |"
+            )
+        else:
+            rows.append(
+                f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | - | "
+                f"- | - | - | {PAPER_WRIST_MS} |"
+            )
+    return rows
+
+
+# ---------------------------------------------------------------------- retargeting
+def hand_models() -> dict[str, tuple[str, object, Callable | None]]:
+    out = {}
+    try:
+        from oat_envs.robots import ROBOTS  # benchmarks may use the envs; oat_teleop may not
+
+        for ee, name in ROBOT_FOR.items():
+            spec = ROBOTS[name]
+            out[ee] = (name, spec.hand_model(), spec.hand_ctrl_from_q)
+    except Exception as exc:  # noqa: BLE001 - fall back to the stand-ins, and say so
+        print(f"oat_envs robots unavailable ({exc!r}); using oat_teleop.toy_hands")
+        out = {ee: (f"toy {ee}", make(), None) for ee, make in TOY_HANDS.items()}
+    return out
+
+
+def scipy_retarget(rt: HandRetargeter, lm_hand: np.ndarray, q_prev: np.ndarray):
+    tv, td = rt.targets(lm_hand)
+    tvw = tv.reshape(-1) * rt._sqrt_wv
+    sb = np.sqrt(rt.config.beta)
+    lo = np.where(np.isfinite(rt.lower), rt.lower, -1e6)
+    hi = np.where(np.isfinite(rt.upper), rt.upper, 1e6)
+
+    def fun(q: np.ndarray) -> np.ndarray:
+        e, _ = rt._residual(q, tvw, td)
+        return np.concatenate([e, sb * (q - q_prev)])
+
+    def jac(q: np.ndarray) -> np.ndarray:
+        _, j = rt._residual(q, tvw, td)
+        return np.vstack([j, sb * np.eye(rt.nq)])
+
+    x0 = np.clip(q_prev, lo, hi)
+    sol = least_squares(
+        fun, x0, jac=jac, bounds=(lo, hi), method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-12
+    )
+    r = fun(sol.x)
+    return sol.x, float(r @ r)
+
+
+def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
+    rows = []
+    rot_est = WristEstimator(CAMERA)
+    rotations = [rot_est.estimate(f).rotation for f in frames]
+    for ee, (robot, model, ctrl_map) in hand_models().items():
+        rt = HandRetargeter(model, load_config(ee), ctrl_map)
+        times, ref_times, rel = [], [], []
+        for f, r in zip(frames, rotations, strict=True):
+            q_prev = rt.q.copy()
+            t0 = time.perf_counter()
+            rt.retarget(f.landmarks_3d, r, "right")
+            times.append(time.perf_counter() - t0)
+            lm_hand = f.landmarks_3d @ r
+            t0 = time.perf_counter()
+            _, cost_ref = scipy_retarget(rt, lm_hand, q_prev)
+            ref_times.append(time.perf_counter() - t0)
+            cost = rt.stats.last_cost
+            rel.append((cost - cost_ref) / max(cost_ref, 1e-12))
+        med, p95 = stats_ms(times)
+        rmed, rp95 = stats_ms(ref_times)
+        rel = np.asarray(rel)
+        agree = (
+            f"cost within 1e-3 rel. in {100 * np.mean(rel < 1e-3):.0f} % of frames "
+            f"(worst {rel.max():+.1e}); {rt.stats.failures} failed solves"
+        )
+        rows.append(
+            f"| Retargeting (Eq. 1), {ee} ({robot}, {model.nq} joints) | {med:.3f} | {p95:.3f} "
+            f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_RETARGET_MS} |"
+        )
+    return rows
+
+
+def markdown_section(frames: int = 300) -> str:
+    """Run the benchmark and return its markdown section (a heading, the table, notes)."""
+    seq = sequence(frames)
+    rows = wrist_rows(seq) + retarget_rows(seq)
+    cpu = platform.processor() or platform.machine()
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    lines = [
+        "## Per-frame latency of the OAT solvers (paper Table I)",
+        "",
+        f"{frames} frames of a moving, grasping synthetic hand; `python -m benchmarks."
+        f"bench_latency`; {os.cpu_count()} CPU(s), {cpu}, Python {platform.python_version()}, "
+        f"load average {load} at the end of the run (the machine is shared with other work: "
+        "treat the numbers as indicative).",
+        "",
+        "| Stage | Ours median (ms) | Ours p95 (ms) | scipy median (ms) | scipy p95 (ms) "
+        "| Speed-up | Optima agree | Paper (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        *rows,
+        "",
+        "Notes. Wrist: ours = closed-form linear initialisation + Gauss-Newton (IRLS for the "
+        "robust loss) + palm-plane rotation; scipy = `least_squares(method='lm')` from the "
+        "previous position (or the paper's 0.5 m start) on the same L2 objective. Retargeting: "
+        "ours = bounded Levenberg-Marquardt with active-set pinning, warm-started; scipy = "
+        "`least_squares(method='trf', bounds)` from the same warm start with the same "
+        "residuals, FK and Jacobians. Cost agreement is ours minus scipy's, relative "
+        "(negative = ours lower). The paper's figures are for its whole wrist and hand stages "
+        "on laptops/desktops (Table I).",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--out", help="also write the markdown section to this file")
+    args = ap.parse_args(argv)
+    md = markdown_section(args.frames)
+    print(md)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
