@@ -150,7 +150,10 @@ class WristEstimator:
             linear initialisation is unusable (the paper starts every solve there).
         loss: robust loss on each landmark's pixel distance.
         loss_scale_px: the robust loss's scale [px] (Huber threshold / Cauchy width).
-        max_iterations: Gauss-Newton steps after the linear initialisation.
+        max_iterations: Gauss-Newton steps after the linear initialisation (IRLS converges
+            linearly once some landmarks are in the robust loss's tail: 3 steps leave a few um,
+            far below the detector noise).
+        tolerance: [m] stop when a step is shorter.
         min_depth: [m] every landmark must be at least this far in front of the camera.
         use_linear_init: start from the closed-form solution (True) or, like the paper, from
             the previous position / `initial_depth` on the wrist's ray (False).
@@ -163,8 +166,8 @@ class WristEstimator:
         initial_depth: float = 0.5,
         loss: RobustLoss = "huber",
         loss_scale_px: float = 3.0,
-        max_iterations: int = 5,
-        tolerance: float = 1e-9,
+        max_iterations: int = 3,
+        tolerance: float = 1e-6,
         min_depth: float = 0.02,
         use_linear_init: bool = True,
     ) -> None:
