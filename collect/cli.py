@@ -103,7 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="where the operator's camera is: below the hand looking up (the paper's "
         "recommendation) or in front of the operator (a laptop webcam)",
     )
-    p.add_argument("--scale", type=float, default=1.0, help="robot metres per hand metre")
+    p.add_argument(
+        "--scale", type=float, default=2.5, help="robot metres per hand metre (clutch mapping)"
+    )
     p.add_argument(
         "--success-hold", type=float, default=1 / 3, help="success must hold this long [s]"
     )
@@ -119,6 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
         action=argparse.BooleanOptionalAction,
         default=None,
         help="pace the loop at --fps (default: on for a person, off for the synthetic operator)",
+    )
+    p.add_argument(
+        "--screenshot",
+        type=Path,
+        default=None,
+        help="save a PNG of the live view 2 s into the first episode (for docs and bug reports)",
     )
     p.add_argument("--push-to-hub", action="store_true", help="push the dataset when done")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -235,6 +243,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                 keys = view.take_key_presses() if view is not None else []
                 if view is not None:
                     _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt)
+                    if args.screenshot is not None and attempt == 1 and steps == 2 * args.fps:
+                        view.screenshot(str(args.screenshot))
                     if view.quit_requested or "q" in keys or "escape" in keys:
                         raise KeyboardInterrupt("quit from the live view")
                     if "space" in keys and hasattr(interface, "toggle_clutch"):

@@ -45,10 +45,17 @@ class LiveView:
     """A pygame window: [operator image | simulation image] over a status line."""
 
     def __init__(self, title: str = "OAT teleop", panel_height: int = 360) -> None:
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
         import pygame
 
         os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-        pygame.init()
+        # A software framebuffer: an SDL OpenGL/EGL context in this thread would fight MuJoCo's
+        # offscreen EGL context (EGL_BAD_ACCESS on eglMakeCurrent).
+        os.environ.setdefault("SDL_FRAMEBUFFER_ACCELERATION", "0")
+        os.environ.setdefault("SDL_RENDER_DRIVER", "software")
+        os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+        pygame.display.init()
+        pygame.font.init()
         self.pg = pygame
         self.panel_h = panel_height
         self.size = (2 * int(panel_height * 4 / 3), panel_height + 48)

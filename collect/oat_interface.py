@@ -11,9 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from oat_teleop.pipeline import TeleopPipeline
-
 from collect.interfaces import Step, _ExpertPlan
+from oat_teleop.pipeline import TeleopPipeline
 from oat_teleop.sources.synthetic import SyntheticOperator
 from oat_teleop.types import CameraIntrinsics
 
@@ -55,6 +54,7 @@ class OATInterface:
         self.env = env
         self.pipeline.reset()
         self.want_engaged = False
+        self._was_engaged = False
         if self.operator is not None:
             self.operator.reset(seed)
             assert self.plan is not None
@@ -82,8 +82,11 @@ class OATInterface:
             else:
                 self.pipeline.disengage()
         cmd = self.pipeline.step(frame, (ee_pos, ee_rot))
-        if self.operator is not None and self.pipeline.engaged and not self.operator.engaged:
+        if self.operator is not None and self.pipeline.engaged and not self._was_engaged:
+            # The pipeline (re-)anchored the clutch: the operator re-anchors with it, as a person
+            # who sees the robot follow again would.
             self.operator.engage(*self.pipeline.robot_anchor)
+        self._was_engaged = self.pipeline.engaged
         action = cmd.to_action(u.robot.action_layout)
         return Step(
             action=action,

@@ -16,9 +16,9 @@ from oat_teleop.types import CameraIntrinsics
 
 log = logging.getLogger("collect")
 
-# The synthetic operator's virtual camera: a 640x480 webcam with a 56 degree horizontal field of
-# view (focal 600 px), as a calibrated camera would report it.
-VIRTUAL_CAMERA = CameraIntrinsics(600.0, 600.0, 320.0, 240.0, 640, 480)
+# The synthetic operator's virtual camera: a 640x480 webcam with a 65 degree horizontal field of
+# view (focal 500 px), as a calibrated camera would report it.
+VIRTUAL_CAMERA = CameraIntrinsics(500.0, 500.0, 320.0, 240.0, 640, 480)
 
 
 def load_intrinsics(path: Path) -> CameraIntrinsics:
@@ -66,7 +66,7 @@ def make_oat_interface(
     source: str = "synthetic",
     intrinsics: CameraIntrinsics | None = None,
     placement: str = "below",
-    scale: float = 1.0,
+    scale: float = 2.5,
     errors: Any = None,
 ):
     """The OAT interface on `source` ("synthetic", or a spec for `open_source`)."""
