@@ -14,7 +14,8 @@ class IteratorSource(HandSource):
     """Wraps an iterable of `HandFrame | None`, e.g. the synthetic operator.
 
     If the wrapped object has `intrinsics`, `image_size`, `last_image` or `last_t` attributes
-    they are passed through (read after each item); its `close()` is called on close.
+    they are passed through (read after each item); its `close()` is called on close. The
+    wrapped object itself is `operator` (the caller feeds a closed-loop operator through it).
     """
 
     def __init__(
@@ -30,6 +31,7 @@ class IteratorSource(HandSource):
         super().__init__(intrinsics)
         self.name = name
         self._obj = items
+        self.operator = items
         self._it = iter(items)
         self.image_size = getattr(items, "image_size", None)
 

@@ -67,10 +67,12 @@ def keyframes(human_hand_video: Path) -> dict[int, NDArray]:
     """Video frame index -> (720, 1280, 3) uint8 RGB image, for `KEYFRAMES`."""
     cap = cv2.VideoCapture(str(human_hand_video))
     out: dict[int, NDArray] = {}
-    for idx in KEYFRAMES:
-        cap.set(cv2.CAP_PROP_POS_FRAMES, idx)
-        ok, bgr = cap.read()
-        assert ok, f"could not decode frame {idx} of {human_hand_video}"
-        out[idx] = np.ascontiguousarray(bgr[:, :, ::-1])
+    for idx in range(max(KEYFRAMES) + 1):  # sequential: cheaper than seeking an H.264 file
+        ok = cap.grab()
+        if ok and idx in KEYFRAMES:
+            ok, bgr = cap.retrieve()
+            out[idx] = np.ascontiguousarray(bgr[:, :, ::-1])
+        if not ok:
+            raise RuntimeError(f"could not decode frame {idx} of {human_hand_video}")
     cap.release()
     return out

@@ -317,6 +317,7 @@ def test_synthetic_needs_an_operator_and_wraps_it(video_run) -> None:
     op = Operator()
     with open_source("synthetic:stack", operator=op) as src:
         assert isinstance(src, IteratorSource) and src.intrinsics == op.intrinsics
+        assert src.operator is op
         items = list(src)
     assert op.closed and len(items) == 6 and items[-1] is None
     assert all(_same(a, b) for a, b in zip(items[:5], video_run.frames[:5], strict=True))
