@@ -156,3 +156,51 @@ def test_existing_root_without_resume_and_unwritable_root_are_refused(tmp_path: 
     assert r.returncode == 2 and "--resume" in r.stderr
     r = _collect("--task", "stack", "--source", "synthetic", "--root", "/proc/oat_ds")
     assert r.returncode == 2 and "cannot write" in r.stderr
+
+
+def test_lerobot_train_and_eval_run_offline_on_a_collected_dataset(stack_dataset: Path, tmp_path):
+    """The imitation-learning feed: ACT trains a few steps on the CPU, and the checkpoint runs
+    back in our env through lerobot-eval (the gym_oat plugin)."""
+    bindir = Path(sys.executable).parent
+    env = {**ENV, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    out = tmp_path / "train"
+    train = [
+        str(bindir / "lerobot-train"),
+        "--dataset.repo_id=local/oat_stack_ur5e_2f85",
+        f"--dataset.root={stack_dataset}",
+        "--dataset.video_backend=pyav",
+        "--policy.type=act",
+        "--policy.device=cpu",
+        "--policy.pretrained_backbone_weights=null",
+        "--policy.push_to_hub=false",
+        "--policy.chunk_size=10",
+        "--policy.n_action_steps=10",
+        "--steps=3",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_freq=3",
+        "--wandb.enable=false",
+        f"--output_dir={out}",
+    ]
+    r = subprocess.run(train, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    ckpt = out / "checkpoints" / "last" / "pretrained_model"
+    assert (ckpt / "model.safetensors").is_file()
+    eval_dir = tmp_path / "eval"
+    evaluate = [
+        str(bindir / "lerobot-eval"),
+        f"--policy.path={ckpt}",
+        "--policy.device=cpu",
+        "--env.discover_packages_path=gym_oat",
+        "--env.type=oat",
+        "--env.task=Stack-v0",
+        "--env.episode_length=20",
+        "--eval.n_episodes=1",
+        "--eval.batch_size=1",
+        f"--output_dir={eval_dir}",
+    ]
+    r = subprocess.run(evaluate, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    info = json.loads((eval_dir / "eval_info.json").read_text())
+    overall = info["overall"]
+    assert overall["n_episodes"] == 1 and 0.0 <= overall["pc_success"] <= 100.0
