@@ -72,6 +72,7 @@ def _build_hand() -> mujoco.MjSpec:
     """Open-chain stand-in of the 2F-85 in the ee frame: one hinge per pad (see README)."""
     spec = mujoco.MjSpec()
     spec.modelname = "robotiq_2f85_hand"
+    spec.compiler.degree = False  # MjSpec's default is degrees: the ranges below are radians
     base = spec.worldbody.add_body(name="base", pos=[0, 0, BASE_IN_EE_Z])
     base.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.04, 0.03], pos=[0, 0, 0.03])
     cy, cz = PAD_CENTRE_YZ
