@@ -19,7 +19,6 @@ from oat_teleop.sources.camera import VideoSource, WebcamSource
 from oat_teleop.sources.detector import DetectorConfig, HandDetector, as_rgb
 from oat_teleop.sources.images import ImageFolderSource
 from oat_teleop.sources.iterator import IteratorSource
-from oat_teleop.sources.model import ModelNotFoundError, resolve_model
 from oat_teleop.sources.replay import Recorder, ReplaySource, read_header, record
 from oat_teleop.types import CameraIntrinsics, HandFrame
 
@@ -41,6 +40,16 @@ __all__ = [
     "record",
     "resolve_model",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # model.py is imported on first use, so `python -m oat_teleop.sources.model` runs cleanly
+    if name in ("ModelNotFoundError", "resolve_model"):
+        from oat_teleop.sources import model
+
+        return getattr(model, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 SPEC_FORMS = ("webcam[:N]", "video:PATH", "images:DIR", "replay:PATH", "synthetic:<task>")
 _DETECTOR_KEYS = {f for f in DetectorConfig.__dataclass_fields__}

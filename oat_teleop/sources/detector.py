@@ -37,7 +37,6 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_teleop.sources.model import resolve_model
 from oat_teleop.types import WRIST, HandFrame
 
 os.environ.setdefault("GLOG_minloglevel", "2")  # silence MediaPipe's INFO chatter
@@ -155,6 +154,8 @@ class HandDetector:
             config = DetectorConfig(**overrides)  # type: ignore[arg-type]
         elif overrides:
             raise ValueError("pass either a DetectorConfig or keyword overrides, not both")
+        from oat_teleop.sources.model import resolve_model  # lazy: `-m ...model` stays clean
+
         self.config = config
         self.model_path = str(resolve_model(config.model_path))
         self._cond = threading.Condition()

@@ -117,6 +117,7 @@ def build_task(members: dict[str, bytes], out: str | os.PathLike) -> Path:
                 start = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra)
                 if start % ALIGNMENT:
                     raise RuntimeError(f"internal error: {info.filename} data not aligned")
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a model is not a secret
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):
@@ -201,6 +202,7 @@ def download_model(url: str, out: str | os.PathLike, timeout: float = 5.0) -> Pa
         with os.fdopen(fd, "wb") as f, urllib.request.urlopen(url, timeout=timeout) as r:
             shutil.copyfileobj(r, f)
         validate_model(tmp)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):
