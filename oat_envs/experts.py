@@ -6,8 +6,9 @@ and moves its *commanded* wrist pose towards each target at a bounded speed (<= 
 enough for a human hand to imitate (it drives the synthetic operator). It reads only
 `env.unwrapped`'s object poses, ee pose, robot spec and layout.
 
-Hand frame for a top-down grasp at yaw psi: z (approach) = -z_world, y (closing line) =
-(cos psi, sin psi, 0), x = y cross z.
+Grasp frame at yaw psi: z = -z_world (down), y (closing line) = (cos psi, sin psi, 0),
+x = y cross z. The ee frame is the grasp frame rotated by the robot's `grasp.grasp_rotvec`
+(identity for the 2F-85 and the Jaco; the Shadow hand pinches with its palm turned down).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ MAX_SPEED = 0.25  # m/s, commanded wrist translation
 MAX_ANGULAR_SPEED = 1.2  # rad/s, commanded wrist rotation
 HAND_RATE = 1.5  # hand ranges per second (full open->close in ~0.67 s)
 ARRIVE_TOL = 0.01  # m, actual tcp within this of the target to finish a phase
+STACK_RELEASE_DZ = 0.0  # m, cube A released at its resting height on B
 
 
 def topdown_rotation(yaw: float, tilt: float = 0.0) -> NDArray:
@@ -73,12 +75,16 @@ class ScriptedExpert:
         g = self.robot.grasp
         self.open = np.asarray(g.open_ctrl, dtype=float)
         self.close = np.asarray(g.close_ctrl, dtype=float)
-        self.tilt = g.approach_tilt
+        self.release = np.asarray(
+            g.release_ctrl if g.release_ctrl is not None else g.open_ctrl, dtype=float
+        )
+        self.r_grasp_ee = mink.SO3.exp(np.asarray(g.grasp_rotvec, dtype=float)).as_matrix()
         self.tcp_offset = np.asarray(g.tcp_offset, dtype=float)
         span = np.asarray(self.layout.hand_high) - np.asarray(self.layout.hand_low)
         self.hand_step = HAND_RATE * span * self.dt
         _, r_home = self.env.ik.fk(np.asarray(self.robot.home_arm_q))
-        self.home_yaw = float(np.arctan2(r_home[1, 1], r_home[0, 1]))
+        g_home = r_home @ self.r_grasp_ee.T  # the grasp frame at home
+        self.home_yaw = float(np.arctan2(g_home[1, 1], g_home[0, 1]))
         self.phases: list[Phase] = []
         self.reset()
 
@@ -129,7 +135,7 @@ class ScriptedExpert:
             ph.on_enter()
             self.memo[ph.name] = True
         tcp = ph.tcp() if callable(ph.tcp) else ph.tcp
-        rot_goal = topdown_rotation(ph.yaw, self.tilt)
+        rot_goal = topdown_rotation(ph.yaw) @ self.r_grasp_ee
         pos_goal = self.tcp_to_ee(np.asarray(tcp, dtype=float), rot_goal)
         # Bounded-speed motion of the commanded pose.
         delta = pos_goal - self.cmd_pos
@@ -158,29 +164,32 @@ class ScriptedExpert:
     def pick_phases(
         self, obj: str, grasp_z: float, yaw_period: float, lift: float, yaw_offset: float = 0.0
     ) -> tuple[list[Phase], float]:
-        """Approach above `obj`, descend to tcp height `grasp_z`, close, lift by `lift` m."""
+        """Approach above `obj`, descend to tcp height `grasp_z` (raised to the hand's
+        `min_tcp_height`), close, lift by `lift` m."""
         pos, quat = self.env.object_pose(obj)
-        yaw_offset += self.robot.grasp.closing_yaw_offset
+        grasp_z = max(grasp_z, self.robot.grasp.min_tcp_height)
         yaw = self.grasp_yaw(quat_yaw(quat) + yaw_offset, yaw_period)
         above = np.array([pos[0], pos[1], grasp_z + 0.12])
         at = np.array([pos[0], pos[1], grasp_z])
         up = np.array([pos[0], pos[1], grasp_z + lift])
 
-        def remember_offset() -> None:
-            # Where the object sits relative to the tcp once grasped (for placing).
-            p, _ = self.env.object_pose(obj)
-            self.memo["grasp_offset"] = p - self.env.tcp_position()
+        self.memo["object"] = obj
 
         g = self.robot.grasp
         return [
             Phase("above", above, yaw, self.open),
             Phase("descend", at, yaw, self.open, tol=0.008),
             Phase("close", at, yaw, self.close, dwell=g.close_time, tol=0.05),
-            Phase("lift", up, yaw, self.close, tol=0.03, on_enter=remember_offset),
+            Phase("lift", up, yaw, self.close, tol=0.03),
         ], yaw
 
     def place_phases(self, goal_obj_pos: NDArray, yaw: float, release_dz: float) -> list[Phase]:
         """Carry the grasped object above `goal_obj_pos`, lower it, open, retreat."""
+
+        def remember_offset() -> None:
+            # Where the object sits relative to the tcp once grasped (it may slip a little).
+            p, _ = self.env.object_pose(self.memo["object"])
+            self.memo["grasp_offset"] = p - self.env.tcp_position()
 
         def tcp_for(dz: float) -> Callable[[], NDArray]:
             def f() -> NDArray:
@@ -190,10 +199,18 @@ class ScriptedExpert:
             return f
 
         return [
-            Phase("carry", tcp_for(0.12), yaw, self.close, tol=0.03),
-            Phase("lower", tcp_for(release_dz), yaw, self.close, tol=0.015, dwell=0.2),
-            Phase("release", tcp_for(release_dz), yaw, self.open, dwell=0.4, tol=0.05),
-            Phase("retreat", tcp_for(0.15), yaw, self.open, tol=0.05),
+            Phase("carry", tcp_for(0.12), yaw, self.close, tol=0.03, on_enter=remember_offset),
+            Phase(
+                "lower",
+                tcp_for(release_dz),
+                yaw,
+                self.close,
+                tol=0.015,
+                dwell=0.2,
+                on_enter=remember_offset,
+            ),
+            Phase("release", tcp_for(release_dz), yaw, self.release, dwell=0.4, tol=0.05),
+            Phase("retreat", tcp_for(0.15), yaw, self.release, tol=0.05),
         ]
 
 
@@ -201,21 +218,17 @@ class StackExpert(ScriptedExpert):
     def plan(self) -> list[Phase]:
         from oat_envs.tasks.stack import CUBE_A_HALF, CUBE_B_HALF
 
-        pick, yaw = self.pick_phases(
-            "cube_a", grasp_z=CUBE_A_HALF + 0.004, yaw_period=np.pi / 2, lift=0.12
-        )
+        pick, yaw = self.pick_phases("cube_a", grasp_z=CUBE_A_HALF, yaw_period=np.pi / 2, lift=0.12)
         pb, _ = self.env.object_pose("cube_b")
         goal = pb + np.array([0.0, 0.0, CUBE_B_HALF + CUBE_A_HALF])
-        return pick + self.place_phases(goal, yaw, release_dz=0.008)
+        return pick + self.place_phases(goal, yaw, release_dz=STACK_RELEASE_DZ)
 
 
 class PickPlaceExpert(ScriptedExpert):
     def plan(self) -> list[Phase]:
         from oat_envs.tasks.pick_place import BIN_FLOOR, OBJECT_HALF
 
-        pick, yaw = self.pick_phases(
-            "object", grasp_z=OBJECT_HALF + 0.002, yaw_period=np.pi / 2, lift=0.14
-        )
+        pick, yaw = self.pick_phases("object", grasp_z=OBJECT_HALF, yaw_period=np.pi / 2, lift=0.14)
         b = self.env.task.bin_position(self.env)
         goal = b + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
         return pick + self.place_phases(goal, yaw, release_dz=0.02)
@@ -228,7 +241,7 @@ class TakeKnifeExpert(ScriptedExpert):
         # The closing line runs across the handle: the knife's yaw + 90 deg (mod pi).
         pick, yaw = self.pick_phases(
             "knife",
-            grasp_z=HANDLE_HALF[2] + 0.009,
+            grasp_z=HANDLE_HALF[2],
             yaw_period=np.pi,
             lift=0.16,
             yaw_offset=np.pi / 2,

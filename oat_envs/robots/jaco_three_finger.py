@@ -52,7 +52,12 @@ def _hand_spec(with_actuators: bool) -> mujoco.MjSpec:
     if with_actuators:
         for j in range(1, 4):
             add_position_actuator(
-                hand, f"finger_{j}_act", f"finger_{j}", kp=8.0, kv=0.0, ctrlrange=FINGER_RANGE,
+                hand,
+                f"finger_{j}_act",
+                f"finger_{j}",
+                kp=8.0,
+                kv=0.0,
+                ctrlrange=FINGER_RANGE,
                 forcerange=(-3.0, 3.0),
             )
     return hand
@@ -63,7 +68,12 @@ def _build_robot() -> mujoco.MjSpec:
     for i, name in enumerate(ARM_JOINTS):
         kp = 500.0 if i < 3 else 150.0
         add_position_actuator(
-            arm, ARM_ACTUATORS[i], name, kp=kp, kv=0.1 * kp, ctrlrange=(-7.0, 7.0),
+            arm,
+            ARM_ACTUATORS[i],
+            name,
+            kp=kp,
+            kv=0.1 * kp,
+            ctrlrange=(-7.0, 7.0),
             forcerange=(-40.0, 40.0) if i < 3 else (-15.0, 15.0),
         )
         j = arm.joint(name)
@@ -113,7 +123,14 @@ def make() -> RobotSpec:
         home_arm_q=HOME,
         hand_q_matrix=tuple(tuple(float(i == k) for k in range(n)) for i in range(n)),
         hand_q_offset=(0.0,) * n,
-        keypoint_sites=("thumb_tip", "index_tip", "pinky_tip", "thumb_mid", "index_mid", "pinky_mid"),
+        keypoint_sites=(
+            "thumb_tip",
+            "index_tip",
+            "pinky_tip",
+            "thumb_mid",
+            "index_mid",
+            "pinky_mid",
+        ),
         grasp=GraspProfile(
             open_ctrl=(0.2,) * n,
             close_ctrl=(1.3,) * n,

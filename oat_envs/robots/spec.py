@@ -56,19 +56,24 @@ class GraspProfile:
         close_ctrl: (n,) hand ctrl for a firm grasp (may squeeze beyond contact).
         tcp_offset: (3,) grasp centre in the ee frame [m] (the point that should meet the
             object's grasp point).
-        approach_tilt: tilt of the hand about its own y axis for the grasp [rad], turning
-            the palm side (+x) downwards (0 for a straight top-down approach).
+        grasp_rotvec: (3,) rotation vector of the ee frame in the *grasp frame* (z down,
+            y along the closing line, x = y cross z) [rad]; zero when the hand closes along its
+            own y axis approaching straight down (the 2F-85, the Jaco).
         close_time: seconds to hold after commanding `close_ctrl` before lifting [s].
-        closing_yaw_offset: yaw of the closing line relative to the ee y axis [rad]
-            (0 when the hand closes along y, -pi/2 when it closes along x).
+        release_ctrl: (n,) hand ctrl to let go of a placed object (defaults to open_ctrl);
+            a small opening that does not sweep the fingers across the scene.
+        min_tcp_height: the lowest grasp-centre height above the table the hand allows
+            (its fingers stay clear of the table) [m]; objects are grasped at their centre
+            height or this, whichever is higher.
     """
 
     open_ctrl: tuple[float, ...]
     close_ctrl: tuple[float, ...]
     tcp_offset: tuple[float, float, float]
-    approach_tilt: float = 0.0
+    grasp_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
     close_time: float = 0.5
-    closing_yaw_offset: float = 0.0
+    release_ctrl: tuple[float, ...] | None = None
+    min_tcp_height: float = 0.024
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,13 @@ import numpy as np
 
 from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
-from oat_envs.robots.ur5e_2f85 import UR5E_ACTUATORS, UR5E_HOME, UR5E_JOINTS, UR5E_VEL_LIMITS
-from oat_envs.robots.ur5e_2f85 import ur5e_arm_spec
+from oat_envs.robots.ur5e_2f85 import (
+    UR5E_ACTUATORS,
+    UR5E_HOME,
+    UR5E_JOINTS,
+    UR5E_VEL_LIMITS,
+    ur5e_arm_spec,
+)
 from oat_teleop.types import ActionLayout
 
 # Actuated joints, in the model's actuator order (wrist and distal joints removed).
@@ -30,6 +35,8 @@ HAND_JOINTS = (
 )  # fmt: skip
 # ee frame in the palm frame: z along the fingers, x out of the palm (= -y_palm).
 EE_QUAT_IN_PALM = (np.sqrt(0.5), 0.0, 0.0, -np.sqrt(0.5))
+FINGER_GAIN = 5.0  # x the model's position gains
+FINGER_FORCE = 2.0  # x the model's force ranges
 WRIST_IN_FLANGE = 0.01  # m, wrist body origin beyond the flange
 KEYPOINTS = {
     "thumb": ("thdistal", "thmiddle"),
@@ -40,6 +47,26 @@ KEYPOINTS = {
 }
 TIP_POS = {"thumb": (0.0, 0.0, 0.0275)}  # distal-body frame [m]; other fingers (0 0 0.026)
 MID_POS = (0.0, 0.0, 0.0125)  # middle phalanx centre, middle-body frame [m]
+
+
+# Expert grasp: a pinch between the thumb and the index + middle fingers, palm turned down.
+# Found with the hand model (FK least squares): PREGRASP leaves 9 cm between the thumb tip and
+# the index/middle tips around PINCH_CENTRE (ee frame [m]); PINCH closes them onto it. The
+# pinch axis is (0.687, -0.727, 0) in the ee frame; PINCH_ROTVEC orients the hand so that it
+# is horizontal and the world's down direction is (0.716, 0.676, 0.174) in the ee frame, which
+# makes the pinch centre the hand's lowest point (fingers clear of the table).
+PREGRASP = dict(
+    FFJ3=-0.35, FFJ2=1.13, FFJ1=0.77, MFJ3=0.35, MFJ2=1.24, MFJ1=0.76, RFJ2=1.24, RFJ1=0.76,
+    LFJ2=1.24, LFJ1=0.76, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31,
+)  # fmt: skip
+PINCH = dict(
+    FFJ3=0.28, FFJ2=0.89, FFJ1=1.42, MFJ3=0.17, MFJ2=0.95, MFJ1=1.41, RFJ2=0.95, RFJ1=1.41,
+    LFJ2=0.95, LFJ1=1.41, THJ4=0.29, THJ3=1.06, THJ2=0.19, THJ1=-0.25, THJ0=-0.78,
+)  # fmt: skip
+# Letting go: the fingers keep the pinch, the thumb swings back to its pre-grasp pose.
+RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
+PINCH_CENTRE = (0.058, 0.047, 0.095)
+PINCH_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
 def _load_hand() -> mujoco.MjSpec:
@@ -82,6 +109,10 @@ def _strip(spec: mujoco.MjSpec) -> mujoco.MjSpec:
         p.geomname2 = p.geomname2.replace("robot0:", "")
     for a in spec.actuators:
         a.target = a.target.replace("robot0:", "")
+        # Stiffer finger servos than OpenAI's (kp 1 N m/rad) so that a pinch holds a cube.
+        a.gainprm[0] *= FINGER_GAIN
+        a.biasprm[1] *= FINGER_GAIN
+        a.forcerange = np.asarray(a.forcerange) * FINGER_FORCE
     for group in (spec.bodies, spec.joints, spec.geoms, spec.sites, spec.actuators):
         for el in group:
             if el.name:
@@ -144,12 +175,8 @@ def make() -> RobotSpec:
         hi.append(float(r[1]))
     n = len(HAND_JOINTS)
     ctrl = dict.fromkeys(HAND_JOINTS, 0.0)
-    open_ctrl = dict(ctrl, THJ4=0.4, THJ3=0.2)
-    close_ctrl = dict(
-        ctrl,
-        FFJ2=0.9, FFJ1=0.9, MFJ2=0.9, MFJ1=0.9, RFJ2=0.9, RFJ1=0.9, LFJ2=0.9, LFJ1=0.9,
-        THJ4=1.0, THJ3=1.2, THJ1=0.3, THJ0=-0.3,
-    )  # fmt: skip
+    open_ctrl = dict(ctrl, **PREGRASP)
+    close_ctrl = dict(ctrl, **PINCH)
     return RobotSpec(
         name="ur5e_shadow",
         end_effector="five_finger",
@@ -168,9 +195,11 @@ def make() -> RobotSpec:
         grasp=GraspProfile(
             open_ctrl=tuple(open_ctrl[j] for j in HAND_JOINTS),
             close_ctrl=tuple(close_ctrl[j] for j in HAND_JOINTS),
-            tcp_offset=(0.04, 0.0, 0.11),
+            tcp_offset=PINCH_CENTRE,
+            grasp_rotvec=PINCH_ROTVEC,
             close_time=0.8,
-            closing_yaw_offset=-np.pi / 2,
+            release_ctrl=tuple(dict(ctrl, **RELEASE)[j] for j in HAND_JOINTS),
+            min_tcp_height=0.024,
         ),
         licence_files=(str(lic["ur5e"]), str(lic["shadow_hand"])),
         build_spec=_build_robot,

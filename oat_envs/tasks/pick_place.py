@@ -40,7 +40,10 @@ class PickPlaceTask(Task):
         rgba = [0.35, 0.35, 0.38, 1.0]
         outer = BIN_INNER_HALF + BIN_WALL[0]
         tray.add_geom(
-            name="bin_floor", type=box, size=[outer, outer, BIN_FLOOR], pos=[0, 0, BIN_FLOOR],
+            name="bin_floor",
+            type=box,
+            size=[outer, outer, BIN_FLOOR],
+            pos=[0, 0, BIN_FLOOR],
             rgba=rgba,
         )
         for i, (dx, dy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):

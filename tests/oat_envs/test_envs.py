@@ -131,9 +131,7 @@ def test_bad_input(env_cache) -> None:
 
 
 def test_pixels_and_render(env_cache) -> None:
-    env = env_cache(
-        "TakeKnife", "ur5e_2f85", obs_type="pixels_agent_pos", render_mode="rgb_array"
-    )
+    env = env_cache("TakeKnife", "ur5e_2f85", obs_type="pixels_agent_pos", render_mode="rgb_array")
     obs, _ = env.reset(seed=0)
     u = env.unwrapped
     assert set(obs["pixels"]) == {"front", "wrist"}

@@ -6,7 +6,6 @@ import mink
 import numpy as np
 import pytest
 
-import oat_envs
 from oat_envs.experts import topdown_rotation
 
 
