@@ -1,0 +1,89 @@
+"""Scripted experts: success over seeds (a few here; 20 in benchmarks/bench_envs.py) and
+smoothness of the commanded wrist motion (a human imitates it)."""
+
+from __future__ import annotations
+
+import mink
+import numpy as np
+import pytest
+
+import oat_envs
+from oat_envs.experts import MAX_ANGULAR_SPEED, MAX_SPEED
+
+TASK_NAMES = tuple(oat_envs.ENV_IDS)
+
+
+def run_expert(env, seed: int) -> tuple[bool, np.ndarray]:
+    """One episode; returns (success, commanded actions (T, n))."""
+    obs, _ = env.reset(seed=seed)
+    expert = oat_envs.make_expert(env)
+    actions = []
+    for _ in range(env.spec.max_episode_steps):
+        a = expert(obs)
+        actions.append(a)
+        obs, _, terminated, truncated, info = env.step(a)
+        if info["is_success"]:
+            return True, np.array(actions)
+    return False, np.array(actions)
+
+
+@pytest.mark.parametrize("task", TASK_NAMES)
+def test_expert_solves_task_ur5e_2f85(task: str, env_cache) -> None:
+    env = env_cache(task, "ur5e_2f85")
+    results = [run_expert(env, seed)[0] for seed in range(100, 105)]
+    assert np.mean(results) >= 0.8, results  # 20-seed rates: benchmarks/bench_envs.py
+
+
+@pytest.mark.parametrize("task", TASK_NAMES)
+def test_expert_solves_task_jaco(task: str, env_cache) -> None:
+    env = env_cache(task, "jaco_three_finger")
+    results = [run_expert(env, seed)[0] for seed in range(100, 103)]
+    assert np.mean(results) >= 2 / 3, results
+
+
+def test_expert_pick_place_shadow(env_cache) -> None:
+    env = env_cache("PickPlace", "ur5e_shadow")
+    results = [run_expert(env, seed)[0] for seed in range(100, 103)]
+    assert np.mean(results) >= 2 / 3, results
+
+
+def test_expert_motion_is_smooth_and_turns_to_the_knife(env_cache) -> None:
+    env = env_cache("TakeKnife", "ur5e_2f85")
+    u = env.unwrapped
+    ok, actions = run_expert(env, seed=11)
+    assert ok
+    dt = u.control_dt
+    pos = actions[:, :3].astype(float)
+    speed = np.linalg.norm(np.diff(pos, axis=0), axis=1) / dt
+    assert speed.max() <= MAX_SPEED * 1.001 + 1e-6
+    rots = [u.layout.unpack(a)[1] for a in actions]
+    ang = [
+        np.linalg.norm(mink.SO3.from_matrix(r0.T @ r1).log()) / dt
+        for r0, r1 in zip(rots[:-1], rots[1:], strict=True)
+    ]
+    assert max(ang) <= MAX_ANGULAR_SPEED * 1.01
+    # At the grasp the closing line (ee y) is across the knife (perpendicular to its axis).
+    _, q = u.object_pose("knife")
+    import mujoco
+
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, q)
+    knife_axis = mat.reshape(3, 3)[:, 0]
+    _, r = u.ee_pose()
+    assert abs(r[:, 1] @ knife_axis) < np.sin(np.deg2rad(10))
+    assert abs(r[:, 2] @ np.array([0, 0, -1.0])) > np.cos(np.deg2rad(10))
+
+
+def test_expert_reset_replans(env_cache) -> None:
+    env = env_cache("Stack", "ur5e_2f85")
+    obs, _ = env.reset(seed=1)
+    expert = oat_envs.make_expert(env)
+    for _ in range(5):
+        obs, *_ = env.step(expert(obs))
+    plan1 = [p.name for p in expert.phases]
+    obs, _ = env.reset(seed=2)
+    expert.reset()
+    a = expert(obs)
+    assert expert.phases and [p.name for p in expert.phases] == plan1
+    pos, _ = env.unwrapped.ee_pose()
+    assert np.linalg.norm(a[:3] - pos) <= MAX_SPEED * env.unwrapped.control_dt + 1e-3
