@@ -65,14 +65,13 @@ def build_scene(robot: RobotSpec, max_render_size: tuple[int, int] = (640, 640))
     world.add_camera(
         name="front", pos=list(eye), quat=list(look_at_quat(eye, [0.45, 0.0, 0.05])), fovy=50.0
     )
-    # Wrist camera: on the hand, behind the palm side, looking at the space between the fingers.
+    # Wrist camera: on the hand (robot.wrist_camera), looking at the space between the fingers.
     ee_parent = spec.site(robot.ee_site).parent
     site = spec.site(robot.ee_site)
     r_site = np.zeros(9)
     mujoco.mju_quat2Mat(r_site, np.asarray(site.quat, dtype=float))
     r_site = r_site.reshape(3, 3)
-    eye_ee = np.array([-0.10, 0.0, 0.0])
-    target_ee = np.array([0.0, 0.0, 0.20])
+    eye_ee, target_ee = (np.asarray(v, dtype=float) for v in robot.wrist_camera)
     eye_b = site.pos + r_site @ eye_ee
     target_b = site.pos + r_site @ target_ee
     ee_parent.add_camera(

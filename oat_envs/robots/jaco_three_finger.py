@@ -142,4 +142,5 @@ def make() -> RobotSpec:
         build_hand_spec=_build_hand,
         arm_joint_velocity_limits=VEL_LIMITS,
         description="Kinova Jaco arm with the Kinova three-finger hand (dm_control)",
+        wrist_camera=((-0.16, 0.0, 0.06), (0.0, 0.0, 0.24)),
     )

@@ -119,6 +119,11 @@ class RobotSpec:
     build_hand_spec: Callable[[], mujoco.MjSpec] = field(repr=False)
     arm_joint_velocity_limits: tuple[float, ...] = ()
     description: str = ""
+    wrist_camera: tuple[tuple[float, float, float], tuple[float, float, float]] = (
+        (-0.10, 0.0, 0.0),
+        (0.0, 0.0, 0.20),
+    )
+    """(eye, target) of the wrist camera in the ee frame [m]."""
 
     def __post_init__(self) -> None:
         if self.end_effector not in END_EFFECTORS:

@@ -94,6 +94,9 @@ def _strip(spec: mujoco.MjSpec) -> mujoco.MjSpec:
         spec.delete(t)
     for key in list(spec.keys):
         spec.delete(key)
+    for tex in list(spec.textures):
+        if tex.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX:  # keep the scene's own background
+            spec.delete(tex)
     removed = {"robot0:WRJ1", "robot0:WRJ0"} | {f"robot0:{f}J0" for f in ("FF", "MF", "RF", "LF")}
     for a in list(spec.actuators):
         if a.target in removed:
@@ -206,4 +209,5 @@ def make() -> RobotSpec:
         build_hand_spec=_build_hand,
         arm_joint_velocity_limits=UR5E_VEL_LIMITS,
         description="UR5e arm with the Shadow Dexterous Hand (five fingers, 18 actuators)",
+        wrist_camera=((-0.02, -0.12, 0.0), PINCH_CENTRE),
     )
