@@ -20,7 +20,9 @@ hold ends or starts:
   `debounce_frames` consecutive frames; the motion since the change began is then removed at
   once (the command jumps back to the pre-change pose) and absorbed until psi stops.
 
-Free wrist motion (psi quiet) passes unchanged, with the bias accumulated so far as an offset.
+Free wrist motion (psi quiet) passes unchanged, with the bias accumulated so far as an offset. A
+wrist moving faster than `max_hold_speed` is never held: grasp-induced drift is slow, and a false
+psi during a reach (or lifting right after closing) must not swallow the reach.
 """
 
 from __future__ import annotations
@@ -45,12 +47,15 @@ ARTICULATION_LANDMARKS = (2, 3, 4, 6, 7, 8, 10, 11, 12, 14, 15, 16, 18, 19, 20)
 class StabilizerConfig:
     """threshold: psi speed [m/s for landmarks, rad/s for q]; debounce_frames: Eq. 4's count;
     window_frames: frames over which the speed is measured (noise vs. reaction);
-    anchor_frames: outputs averaged into the held pose when a hold starts."""
+    anchor_frames: outputs averaged into the held pose when a hold starts;
+    max_hold_speed: [m/s] wrist speed above which a hold ends (grasp-induced drift is slow; a
+    faster wrist motion is intended and must not be absorbed)."""
 
     threshold: float = 0.08
     debounce_frames: int = 10
     window_frames: int = 5
     anchor_frames: int = 3
+    max_hold_speed: float = 0.1
     signal: HandSignal = "landmarks"
     mode: StabilizerMode = "hold_on_change"
     rotation: bool = True
@@ -65,6 +70,7 @@ class StabilizerConfig:
             and self.debounce_frames >= 0
             and self.window_frames >= 1
             and self.anchor_frames >= 1
+            and self.max_hold_speed > 0
         ):
             raise ValueError(
                 "need threshold > 0, debounce_frames >= 0, window_frames >= 1; got "
@@ -90,6 +96,8 @@ class GraspStabilizer:
         n = c.window_frames + c.debounce_frames + 2
         self._signals: deque[tuple[float, NDArray]] = deque(maxlen=c.window_frames + 1)
         self._poses: deque[tuple[NDArray, SO3]] = deque(maxlen=n)
+        self._times: deque[float] = deque(maxlen=n)
+        self.wrist_speed = 0.0
         self._outputs: deque[tuple[NDArray, SO3]] = deque(maxlen=n + c.anchor_frames)
         self.bias_position = np.zeros(3)
         self._bias_rot = SO3.identity()
@@ -124,6 +132,14 @@ class GraspStabilizer:
         d = s - s0  # (k, dim) displacement over the window
         return float(np.sqrt((d * d).sum(axis=1).mean())) / dt
 
+    def _wrist_speed(self, p: NDArray, t: float) -> float:
+        """[m/s] raw wrist speed over the detection window (0 until the window is full)."""
+        w = self.config.window_frames
+        if len(self._poses) < w:
+            return 0.0
+        dt = float(t) - self._times[-w]
+        return float(np.linalg.norm(p - self._poses[-w][0])) / dt if dt > 0 else 0.0
+
     def stabilize(self, wrist: WristPose, hand_signal: NDArray, t: float) -> WristPose:
         c = self.config
         p = np.asarray(wrist.position, dtype=np.float64)
@@ -142,6 +158,13 @@ class GraspStabilizer:
         else:
             want = self._moving > c.debounce_frames
             lookback = self._moving + c.window_frames - 1
+        self.wrist_speed = self._wrist_speed(p, t)
+        if want and self.wrist_speed > c.max_hold_speed:
+            # the wrist moves faster than grasp-induced drift does: an intended motion that
+            # happens to coincide with finger motion (or a false psi); let it through
+            want = False
+            self._static = c.debounce_frames + 1
+            self._moving = 0
         if self._poses:
             if want and not self.holding:
                 # start holding at the output prior to the change (averaged over a few frames,
@@ -161,6 +184,7 @@ class GraspStabilizer:
                     self._bias_rot = (r @ ra.inverse()) @ self._bias_rot
         self.holding = want
         self._poses.append((p.copy(), r))
+        self._times.append(float(t))
         out_so3 = self._bias_rot.inverse() @ r if c.rotation else r
         out_p = p - self.bias_position
         self._outputs.append((out_p, out_so3))

@@ -134,11 +134,18 @@ def test_q_signal_and_bad_config():
         )
     )
     w = WristPose(np.zeros(3), np.eye(3))
-    for k in range(5):
-        stab.stabilize(WristPose([0.01 * k, 0, 0], np.eye(3)), np.zeros(3), k / FPS)
+    for k in range(5):  # a slow wrist drift (3 cm/s), fingers still: passes
+        stab.stabilize(WristPose([0.001 * k, 0, 0], np.eye(3)), np.zeros(3), k / FPS)
     assert not stab.holding
-    out = stab.stabilize(WristPose([0.05, 0, 0], np.eye(3)), np.ones(3), 5 / FPS)  # fingers jump
-    assert stab.holding and out.position[0] == pytest.approx(0.04)  # held at the last pose
+    out = stab.stabilize(WristPose([0.005, 0, 0], np.eye(3)), np.ones(3), 5 / FPS)  # fingers jump
+    assert stab.holding and out.position[0] == pytest.approx(0.004)  # held at the last pose
+    # a fast wrist motion (0.3 m/s) with moving fingers is intended: it ends the hold, passes
+    start = out.position[0]
+    for k in range(6, 16):
+        x = 0.005 + 0.01 * (k - 5)
+        out = stab.stabilize(WristPose([x, 0, 0], np.eye(3)), np.ones(3) * k, k / FPS)
+    assert not stab.holding
+    assert out.position[0] - start > 0.07  # at most 3 of the 10 cm were held back
     with pytest.raises(ValueError, match="signal"):
         StabilizerConfig(signal="joints")
     with pytest.raises(ValueError, match="mode"):
