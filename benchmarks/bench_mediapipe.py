@@ -142,12 +142,12 @@ def markdown_section(frames: int = 300, video: str | None = None) -> str:
         "| - |",
         "",
         "Default: VIDEO mode at the native 1280x720, num_hands=2, tracked with the 1-hand graph "
-        "while no other hand is seen. Here, downscaling to 640x360 changes the VIDEO median by "
-        f"{_pct(video640.median_ms, video.median_ms)}; always using the 2-hand graph (palm "
-        f"detection on every frame) changes it by {_pct(two.median_ms, video.median_ms)}. "
-        "The paper's figures are from GPU laptops/desktops; ours come from CPUs shared with "
-        "other jobs: upper bounds. CPU [ms] is the process CPU time per frame summed over "
-        "MediaPipe's threads (median), which other jobs disturb less than wall time.",
+        "while no other hand is seen. In CPU time per frame (robust to the other jobs on this "
+        "machine), downscaling to 640x360 changes the default by "
+        f"{_pct(video640.cpu_ms, video.cpu_ms)} and always using the 2-hand graph (palm "
+        f"detection on every frame) by {_pct(two.cpu_ms, video.cpu_ms)}. The paper's figures "
+        "are from GPU laptops/desktops; our wall times come from CPUs shared with other jobs "
+        "(upper bounds). CPU [ms]: process CPU time per frame, all of MediaPipe's threads, median.",
         "",
     ]
     return "\n".join(lines)
