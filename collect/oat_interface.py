@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from collect.interfaces import Step, _ExpertPlan
 from oat_teleop.pipeline import TeleopPipeline
 from oat_teleop.sources.synthetic import SyntheticOperator
@@ -88,13 +90,14 @@ class OATInterface:
             self.operator.engage(*self.pipeline.robot_anchor)
         self._was_engaged = self.pipeline.engaged
         action = cmd.to_action(u.robot.action_layout)
-        return Step(
-            action=action,
-            frame=frame,
-            wrist=self.pipeline.last_wrist,
-            engaged=cmd.engaged,
-            info={"timings": dict(self.pipeline.timings)},
-        )
+        info: dict = {"timings": dict(self.pipeline.timings)}
+        wrist = self.pipeline.last_wrist
+        if self.operator is not None and wrist is not None and wrist.valid:
+            truth = self.operator.truth
+            assert truth is not None
+            # Measurement only: the truth never goes back into the pipeline.
+            info["wrist_error_m"] = float(np.linalg.norm(wrist.position - truth.position))
+        return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
 
     def settings(self) -> dict:
         out = {"interface": self.name, "pipeline": self.pipeline.settings()}

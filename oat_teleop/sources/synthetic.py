@@ -17,10 +17,11 @@ Error model (defaults, per landmark unless stated):
   and scale with the hand's size in the image (MediaPipe works on a resized hand crop).
   Defaults give a median 2D error of ~6 px on a 256-px hand, as measured for MediaPipe on real
   photos with ground truth.
-- 3D shape error: AR(1) noise of `shape_noise_m` on the wrist-relative 3D landmarks, and a
-  per-episode hand-scale error (`scale_error` std, relative): MediaPipe's metric 3D hand is an
-  average hand, so a real hand of another size is reported at the wrong scale — which is what
-  makes depth ambiguous.
+- 3D shape error: a per-episode shape bias (`shape_bias_m` std per landmark, fixed in the hand
+  frame: MediaPipe mis-shapes a given hand consistently), AR(1) noise of `shape_noise_m` on the
+  wrist-relative 3D landmarks, and a per-episode hand-scale error (`scale_error` std,
+  relative): MediaPipe's metric 3D hand is an average hand, so a real hand of another size is
+  reported at the wrong scale — which is what makes depth ambiguous.
 - Dropped frames: each frame lost with probability `drop_prob`, in bursts (a lost frame is
   followed by another with probability `drop_burst`).
 """
@@ -49,14 +50,15 @@ class ErrorModel:
     pixel_bias_px: float = 4.5
     pixel_jitter_px: float = 1.5
     bias_tau_s: float = 0.5
-    shape_noise_m: float = 0.003
+    shape_bias_m: float = 0.005
+    shape_noise_m: float = 0.0015
     scale_error: float = 0.05
     drop_prob: float = 0.02
     drop_burst: float = 0.5
 
     @classmethod
     def perfect(cls) -> ErrorModel:
-        return cls(0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0)
+        return cls(0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -80,6 +82,7 @@ class SyntheticOperator:
         errors: the detector error model.
         home_depth: distance of the hand from the camera at the clutch anchor [m].
         feedback_gain: [1/s] how fast the operator corrects a robot that ends up off target.
+        still_speed: [m/s] the intended motion counts as at rest below this speed.
         seed: the random stream of the error model.
     """
 
@@ -91,8 +94,9 @@ class SyntheticOperator:
         handedness: Handedness = "right",
         errors: ErrorModel | None = None,
         home_depth: float = 0.65,
-        feedback_gain: float = 1.5,
+        feedback_gain: float = 2.0,
         max_correction: float = 0.05,
+        still_speed: float = 0.03,
         fps: float = 30.0,
         seed: int = 0,
     ) -> None:
@@ -109,6 +113,7 @@ class SyntheticOperator:
         self.home_depth = home_depth
         self.feedback_gain = feedback_gain
         self.max_correction = max_correction
+        self.still_speed = still_speed
         self.dt = 1.0 / fps
         self.hand = HandModel(handedness)
         self.image_size = (intrinsics.width, intrinsics.height)
@@ -122,6 +127,8 @@ class SyntheticOperator:
         e = self.errors
         self._bias2d = self.rng.normal(0.0, e.pixel_bias_px, (21, 2))
         self._bias3d = self.rng.normal(0.0, e.shape_noise_m, (21, 3))
+        self._shape_bias = self.rng.normal(0.0, e.shape_bias_m, (21, 3))  # hand frame
+        self._shape_bias[0] = 0.0
         self._scale_err = 1.0 + float(self.rng.normal(0.0, e.scale_error))
         self._dropping = False
         self._anchor: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
@@ -166,14 +173,24 @@ class SyntheticOperator:
         closure: float,
         robot_pos: NDArray | None = None,
     ) -> None:
-        """What the operator wants the robot to do now, and (optionally) where it sees it."""
+        """What the operator wants the robot to do now, and (optionally) where it sees it.
+
+        A person corrects a robot that came to rest off target, not one still on its way: the
+        correction integrates the error only while the intended position is (nearly) still.
+        """
+        target = np.asarray(target_pos, float)
         if self._anchor is not None and robot_pos is not None:
-            err = np.asarray(target_pos, float) - np.asarray(robot_pos, float)
-            self._correction += self.feedback_gain * self.dt * err
-            n = np.linalg.norm(self._correction)
-            if n > self.max_correction:
-                self._correction *= self.max_correction / n
-        self._intent = (np.asarray(target_pos, float), np.asarray(target_rot, float), closure)
+            still = (
+                self._intent is not None
+                and np.linalg.norm(target - self._intent[0]) / self.dt < self.still_speed
+            )
+            if still:
+                err = target - np.asarray(robot_pos, float)
+                self._correction += self.feedback_gain * self.dt * err
+                n = np.linalg.norm(self._correction)
+                if n > self.max_correction:
+                    self._correction *= self.max_correction / n
+        self._intent = (target, np.asarray(target_rot, float), closure)
 
     def __iter__(self) -> SyntheticOperator:
         return self
@@ -220,7 +237,8 @@ class SyntheticOperator:
         extent = np.ptp(frame.landmarks_2d, axis=0).max()
         weight *= extent / 256.0  # the error model is stated for a 256-px hand
         l2 = frame.landmarks_2d + weight * (self._bias2d + jitter)
-        l3 = frame.landmarks_3d * self._scale_err + self._bias3d
+        rot = self.truth.rotation if self.truth is not None else np.eye(3)
+        l3 = frame.landmarks_3d * self._scale_err + self._bias3d + self._shape_bias @ rot.T
         l3 = l3 - l3[0]
         w, h = frame.image_size
         if np.any(l2 < 0) or np.any(l2[:, 0] >= w) or np.any(l2[:, 1] >= h):
