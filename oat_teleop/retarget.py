@@ -428,14 +428,18 @@ class HandRetargeter:
         idx = free.copy()
         delta = np.zeros(self.nq)  # moves of the pinned joints (0 for the active set)
         step = delta
+        pinned = False
         for _ in range(5):
             if all_free:
                 step_f, info = _dposv(a.copy(), -g)
                 all_free = False  # later passes have pinned joints
             else:
                 fi = np.flatnonzero(idx)
-                xi = np.flatnonzero(~idx)
-                rhs = -(g[fi] + a[fi[:, None], xi] @ delta[xi])
+                if pinned:  # joints moved onto a limit in an earlier pass: couple them in
+                    xi = np.flatnonzero(~idx)
+                    rhs = -(g[fi] + a[fi[:, None], xi] @ delta[xi])
+                else:  # only the active set is fixed, and it does not move
+                    rhs = -g[fi]
                 step_f, info = _dposv(a[fi[:, None], fi], rhs)
             if info != 0:
                 return q, False
@@ -446,6 +450,7 @@ class HandRetargeter:
             if not over.any():
                 return q_try, True
             delta[over] = np.clip(q_try[over], lo[over], hi[over]) - q[over]
+            pinned = True
             idx = idx & ~over
             if not idx.any():
                 return q + delta, True

@@ -43,19 +43,31 @@ def fk_as_landmarks(rt: HandRetargeter, q: np.ndarray) -> np.ndarray:
     return lm
 
 
-def round_trip_errors(model, cfg, seed: int, trials: int = 12, frames: int = 5) -> list[float]:
-    rt = HandRetargeter(model, unit_scale(cfg))
+def round_trip_errors(
+    model, cfg, seed: int, trials: int = 12, frames: int = 5, robot=None
+) -> list[float]:
+    """Random robot hand poses -> FK -> 'human' landmarks -> retarget -> FK; the largest
+    matched-site error per trial. With a robot spec, poses are sampled through its action
+    (q = hand_q_from_ctrl(ctrl): e.g. the 2F-85's two coupled pad joints) and the retargeted
+    q is executed the same way (q -> ctrl -> q), as the env would."""
+    ctrl_map = None if robot is None else robot.hand_ctrl_from_q
+    rt = HandRetargeter(model, unit_scale(cfg), ctrl_map)
     rng = np.random.default_rng(seed)
     errs = []
     failures = 0
     for _ in range(trials):
-        q = random_q(model, rng)
+        if robot is None:
+            q = random_q(model, rng)
+        else:
+            lo, hi = np.array(robot.action_layout.hand_low), np.array(robot.action_layout.hand_high)
+            q = robot.hand_q_from_ctrl(rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)))
         target = rt.site_positions(q)
         lm = fk_as_landmarks(rt, q)
         rt.reset(0.5 * (rt.lower + rt.upper))  # from a neutral hand, not the last random one
         for _ in range(frames):  # the pose held for a few frames (warm start, beta > 0)
-            rt.retarget(lm, np.eye(3))
-        got = rt.site_positions(rt.q)
+            out = rt.retarget(lm, np.eye(3))
+        q_exec = rt.q if robot is None else robot.hand_q_from_ctrl(out)
+        got = rt.site_positions(q_exec)
         errs.append(max(np.linalg.norm(got[s] - target[s]) for s in target))
         assert np.all(rt.q >= rt.lower - 1e-12) and np.all(rt.q <= rt.upper + 1e-12)
         failures += rt.stats.failures
@@ -75,7 +87,7 @@ def test_round_trip_on_the_real_robot_hands(name):
     if REAL[name] not in robots.ROBOTS:
         pytest.skip(f"{REAL[name]} is not registered in oat_envs yet")
     spec = robots.ROBOTS[REAL[name]]
-    errs = round_trip_errors(spec.hand_model(), load_config(name), seed=2)
+    errs = round_trip_errors(spec.hand_model(), load_config(name), seed=2, robot=spec)
     assert max(errs) <= 0.005, errs
 
 
