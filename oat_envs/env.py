@@ -119,7 +119,7 @@ class OatEnv(gym.Env):
         self._hand_geoms = subtree_geoms(m, hand_root)
         self._hand_geom_set = set(self._hand_geoms)
         self._table_geom = m.geom("table").id
-        ik_model = arm_only_model(build_scene(self.robot), r.arm_joint_names)
+        ik_model = arm_only_model(build_scene(self.robot, render_lod=False), r.arm_joint_names)
         ik_hand_root = ik_model.site_bodyid[ik_model.site(r.ee_site).id]
         ik_geoms = subtree_geoms(ik_model, ik_model.body_parentid[ik_hand_root])
         self._obj_body = {n: m.body(n).id for n in task.object_names}

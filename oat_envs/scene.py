@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from oat_envs.lod import add_render_lods
 from oat_envs.robots.spec import RobotSpec
 
 TABLE_SIZE = (0.45, 0.6, 0.02)  # half extents [m]
@@ -35,9 +36,20 @@ def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -
     return quat
 
 
-def build_scene(robot: RobotSpec, max_render_size: tuple[int, int] = (640, 640)) -> mujoco.MjSpec:
-    """The robot on a table, with a front and a wrist camera. Objects are added by the task."""
+RENDER_LOD_MAX_FACES = 600  # faces per visual mesh copy (see oat_envs/lod.py)
+
+
+def build_scene(
+    robot: RobotSpec, max_render_size: tuple[int, int] = (640, 640), render_lod: bool = True
+) -> mujoco.MjSpec:
+    """The robot on a table, with a front and a wrist camera. Objects are added by the task.
+
+    `render_lod` swaps heavy visual meshes for decimated copies (rendering only; collision
+    geoms unchanged), which makes software rendering several times faster.
+    """
     spec = robot.build_spec()
+    if render_lod:
+        add_render_lods(spec, RENDER_LOD_MAX_FACES)
     spec.modelname = f"oat_{robot.name}"
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
