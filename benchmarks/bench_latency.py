@@ -83,12 +83,13 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
     rows = []
     for loss in ("l2", "huber"):
         est = WristEstimator(CAMERA, loss=loss)
-        times, ref_times, diffs = [], [], []
+        times, ref_times, diffs, cpu = [], [], [], []
         for f in frames:
             p_prev = est._prev_position
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             w = est.estimate(f)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             if loss == "l2":  # the same objective for scipy, from the paper's 0.5 m start
                 x0 = p_prev if p_prev is not None else np.array([0.0, 0.0, 0.5])
                 t0 = time.perf_counter()
@@ -96,17 +97,18 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
                 ref_times.append(time.perf_counter() - t0)
                 diffs.append(float(np.linalg.norm(w.position - p_ref)))
         med, p95 = stats_ms(times)
+        cmed = stats_ms(cpu)[0]
         if loss == "l2":
             rmed, rp95 = stats_ms(ref_times)
             agree = f"max |dp| {max(diffs):.1e} m"
             rows.append(
-                f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {rmed:.3f} | "
-                f"{rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_WRIST_MS} |"
+                f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {cmed:.3f} | "
+                f"{rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_WRIST_MS} |"
             )
         else:
             rows.append(
-                f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | - | "
-                f"- | - | - | {PAPER_WRIST_MS} |"
+                f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | "
+                f"{cmed:.3f} | - | - | - | - | {PAPER_WRIST_MS} |"
             )
     return rows
 
@@ -155,12 +157,13 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
     rotations = [rot_est.estimate(f).rotation for f in frames]
     for ee, (robot, model, ctrl_map) in hand_models().items():
         rt = HandRetargeter(model, load_config(ee), ctrl_map)
-        times, ref_times, rel = [], [], []
+        times, ref_times, rel, cpu = [], [], [], []
         for f, r in zip(frames, rotations, strict=True):
             q_prev = rt.q.copy()
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             rt.retarget(f.landmarks_3d, r, "right")
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             lm_hand = f.landmarks_3d @ r
             t0 = time.perf_counter()
             _, cost_ref = scipy_retarget(rt, lm_hand, q_prev)
@@ -168,6 +171,7 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
             cost = rt.stats.last_cost
             rel.append((cost - cost_ref) / max(cost_ref, 1e-12))
         med, p95 = stats_ms(times)
+        cmed = stats_ms(cpu)[0]
         rmed, rp95 = stats_ms(ref_times)
         rel = np.asarray(rel)
         agree = (
@@ -176,6 +180,7 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
         )
         rows.append(
             f"| Retargeting (Eq. 1), {ee} ({robot}, {model.nq} joints) | {med:.3f} | {p95:.3f} "
+            f"| {cmed:.3f} "
             f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_RETARGET_MS} |"
         )
     return rows
@@ -195,12 +200,15 @@ def markdown_section(frames: int = 300) -> str:
         f"load average {load} at the end of the run (the machine is shared with other work: "
         "treat the numbers as indicative).",
         "",
-        "| Stage | Ours median (ms) | Ours p95 (ms) | scipy median (ms) | scipy p95 (ms) "
-        "| Speed-up | Optima agree | Paper (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| Stage | Ours median (ms) | Ours p95 (ms) | Ours CPU-time median (ms) "
+        "| scipy median (ms) | scipy p95 (ms) | Speed-up | Optima agree | Paper (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *rows,
         "",
-        "Notes. Wrist: ours = closed-form linear initialisation + Gauss-Newton (IRLS for the "
+        "Notes. Wall-clock columns include waiting for a CPU under load; the CPU-time column "
+        "(this process only) is closer to an unloaded machine. Speed-up = scipy median / ours "
+        "median (wall-clock, same run). Wrist: ours = closed-form linear initialisation + "
+        "Gauss-Newton (IRLS for the "
         "robust loss) + palm-plane rotation; scipy = `least_squares(method='lm')` from the "
         "previous position (or the paper's 0.5 m start) on the same L2 objective. Retargeting: "
         "ours = bounded Levenberg-Marquardt with active-set pinning, warm-started; scipy = "

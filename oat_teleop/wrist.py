@@ -8,7 +8,7 @@ the reprojection of `landmarks_3d + p` through the intrinsics matched to `landma
 with rho a robust loss on each landmark's pixel distance (Huber or Cauchy; the paper writes the
 plain, unsquared distance, which Huber approaches for large residuals), beta2 [px^2 / m^2] the
 velocity penalty. Three unknowns: a closed-form linear initialisation (exact for noise-free data)
-and a few iteratively reweighted Gauss-Newton steps solve it in tens of microseconds.
+and a few iteratively reweighted Gauss-Newton steps solve it (about 0.1-0.2 ms in plain Python).
 """
 
 from __future__ import annotations
@@ -257,79 +257,109 @@ class WristEstimator:
             )
         if not (np.all(np.isfinite(l2)) and np.all(np.isfinite(l3))):
             raise ValueError("landmarks contain NaN or inf; drop the frame")
-        return self._solve(l2.T.copy(), l3.T.copy(), p_prev)
+        return self._solve(l2.tolist(), l3.tolist(), p_prev)
 
-    def _solve(self, l2t: NDArray, l3t: NDArray, p_prev: NDArray | None) -> WristSolution:
-        """Eq. 2 on validated, transposed input: l2t (2, N) [px], l3t (3, N) [m]."""
+    def _solve(self, l2: list, l3: list, p_prev: NDArray | None) -> WristSolution:
+        """Eq. 2 on validated input as Python lists, l2 N x [u, v] [px], l3 N x [x, y, z] [m].
+
+        Plain-float loops: with 21 landmarks they run ~2.5x faster than the same arithmetic
+        as numpy calls, whose per-call overhead dominates at this size."""
         k = self.intrinsics
-        p = self._linear_init_t(l2t, l3t) if self.use_linear_init else None
-        if p is not None and np.all(np.isfinite(p)) and l3t[2].min() + p[2] <= self.min_depth:
+        fx, fy, cx, cy = k.fx, k.fy, k.cx, k.cy
+        n = len(l2)
+        p = None
+        if self.use_linear_init:
+            # rows [fx, 0, -du] p = du z - fx x ; [0, fy, -dv] p = dv z - fy y, normal equations
+            # [[a00, 0, a02], [0, a11, a12], [a02, a12, a22]] p = b solved in closed form
+            sdu = sdv = a22 = sbu = sbv = b2 = 0.0
+            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
+                du, dv = u - cx, v - cy
+                bu, bv = du * z - fx * x, dv * z - fy * y
+                sdu += du
+                sdv += dv
+                a22 += du * du + dv * dv
+                sbu += bu
+                sbv += bv
+                b2 -= du * bu + dv * bv
+            a00, a11 = fx * fx * n, fy * fy * n
+            a02, a12, b0, b1 = -fx * sdu, -fy * sdv, fx * sbu, fy * sbv
+            s22 = a22 - a02 * a02 / a00 - a12 * a12 / a11
+            if s22 > 1e-12 * max(a22, 1e-300):
+                pz = (b2 - a02 * b0 / a00 - a12 * b1 / a11) / s22
+                p = [(b0 - a02 * pz) / a00, (b1 - a12 * pz) / a11, pz]
+        zmin = min(q[2] for q in l3)
+        if p is not None and all(map(math.isfinite, p)) and zmin + p[2] <= self.min_depth:
             # the global least-squares fit puts the hand behind the camera: the 2D and 3D
             # landmarks are inconsistent; report it rather than polish a spurious local minimum
-            return WristSolution(p, float("inf"), 0, False)
-        if p is None or not np.all(np.isfinite(p)):
+            return WristSolution(np.array(p), float("inf"), 0, False)
+        if p is None or not all(map(math.isfinite, p)):
             # the paper's start: on the wrist's ray at initial_depth (or the previous position)
             if p_prev is not None:
-                p = np.array(p_prev, dtype=np.float64)
+                p = [float(v) for v in p_prev]
             else:
                 d = self.initial_depth
-                p = np.array([(l2t[0, 0] - k.cx) / k.fx * d, (l2t[1, 0] - k.cy) / k.fy * d, d])
+                p = [(l2[0][0] - cx) / fx * d, (l2[0][1] - cy) / fy * d, d]
         use_prev = p_prev is not None and self.beta2 > 0.0
         beta = self.beta2 if use_prev else 0.0
-        pp = np.asarray(p_prev, dtype=np.float64) if use_prev else p
-        f, c = self._f, self._c
+        ppx, ppy, ppz = (float(v) for v in p_prev) if use_prev else p
+        px, py, pz = p
+        ks = self.loss_scale_px
+        huber, cauchy = self.loss == "huber", self.loss == "cauchy"
+        tol2 = self.tolerance * self.tolerance
         converged = False
         it = 0
-        e = None
         for it in range(1, self.max_iterations + 1):  # noqa: B007 - reported below
-            x = l3t + p[:, None]  # (3, N) camera-frame landmarks
-            if x[2].min() <= 1e-9:
-                e = None
+            if zmin + pz <= 1e-9:
                 break
-            iz = 1.0 / x[2]
-            a = f * iz  # (2, N) d(u, v)/d(px, py)
-            xy = x[:2] * iz  # (2, N) normalised image coordinates
-            e = a * x[:2] + c - l2t  # (2, N) residual [px]
-            bz = -a * xy  # (2, N) d(u, v)/d(pz)
-            w = self._weights(e)
-            wa = w * a
-            hd = (wa * a).sum(axis=1)
-            ho = (wa * bz).sum(axis=1)
-            ga = (wa * e).sum(axis=1)
-            wb = w * bz
-            h22 = float((wb * bz).sum()) + beta
-            g2 = float((wb * e).sum()) + beta * (p[2] - pp[2])
-            h00, h11 = float(hd[0]) + beta, float(hd[1]) + beta
-            h02, h12 = float(ho[0]), float(ho[1])
-            g0 = float(ga[0]) + beta * (p[0] - pp[0])
-            g1 = float(ga[1]) + beta * (p[1] - pp[1])
-            # closed-form solve of [[h00,0,h02],[0,h11,h12],[h02,h12,h22]] dp = -g
+            h00 = h11 = h02 = h12 = h22 = g0 = g1 = g2 = 0.0
+            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
+                iz = 1.0 / (z + pz)
+                xs, ys = (x + px) * iz, (y + py) * iz  # normalised image coordinates
+                eu, ev = fx * xs + cx - u, fy * ys + cy - v  # residual [px]
+                if huber:  # IRLS weight of the robust loss on the landmark's pixel distance
+                    r = math.sqrt(eu * eu + ev * ev)
+                    w = 1.0 if r <= ks else ks / r
+                elif cauchy:
+                    w = 1.0 / (1.0 + (eu * eu + ev * ev) / (ks * ks))
+                else:
+                    w = 1.0
+                a, c = fx * iz, fy * iz  # d(u, v)/d(px, py)
+                bu, bv = -a * xs, -c * ys  # d(u, v)/d(pz)
+                wa, wc = w * a, w * c
+                h00 += wa * a
+                h11 += wc * c
+                h02 += wa * bu
+                h12 += wc * bv
+                h22 += w * (bu * bu + bv * bv)
+                g0 += wa * eu
+                g1 += wc * ev
+                g2 += w * (bu * eu + bv * ev)
+            h00 += beta
+            h11 += beta
+            h22 += beta
+            g0 += beta * (px - ppx)
+            g1 += beta * (py - ppy)
+            g2 += beta * (pz - ppz)
+            # closed-form solve of [[h00, 0, h02], [0, h11, h12], [h02, h12, h22]] dp = -g
             s22 = h22 - h02 * h02 / h00 - h12 * h12 / h11
             if not s22 > 0.0:
                 break
             dz = -(g2 - h02 * g0 / h00 - h12 * g1 / h11) / s22
-            dp = np.array([-(g0 + h02 * dz) / h00, -(g1 + h12 * dz) / h11, dz])
-            p = p + dp
-            if dp @ dp < self.tolerance * self.tolerance:
+            dx, dy = -(g0 + h02 * dz) / h00, -(g1 + h12 * dz) / h11
+            px, py, pz = px + dx, py + dy, pz + dz
+            if dx * dx + dy * dy + dz * dz < tol2:
                 converged = True
                 break
-        x = l3t + p[:, None]
-        if x[2].min() > 1e-9:
-            e = f * x[:2] / x[2] + c - l2t
-            rms = float(np.sqrt((e * e).sum() / e.shape[1]))
+        if zmin + pz > 1e-9:
+            ss = 0.0
+            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
+                iz = 1.0 / (z + pz)
+                eu, ev = fx * (x + px) * iz + cx - u, fy * (y + py) * iz + cy - v
+                ss += eu * eu + ev * ev
+            rms = math.sqrt(ss / n)
         else:
             rms = float("inf")
-        return WristSolution(p, rms, it, converged)
-
-    def _weights(self, e: NDArray) -> NDArray:
-        """(N,) IRLS weights of the robust loss for (2, N) pixel residuals."""
-        if self.loss == "l2":
-            return np.ones(e.shape[1])
-        r = np.sqrt((e * e).sum(axis=0))
-        s = self.loss_scale_px
-        if self.loss == "huber":
-            return np.minimum(1.0, s / np.maximum(r, 1e-12))
-        return 1.0 / (1.0 + (r / s) ** 2)
+        return WristSolution(np.array([px, py, pz]), rms, it, converged)
 
     # ------------------------------------------------------------------ the stage
     def estimate(self, frame: HandFrame) -> WristPose:
@@ -351,7 +381,9 @@ class WristEstimator:
         except ValueError as exc:
             return self._invalid(str(exc))
         # HandFrame already guarantees shapes and finiteness
-        sol = self._solve(frame.landmarks_2d.T, frame.landmarks_3d.T, self._prev_position)
+        sol = self._solve(
+            frame.landmarks_2d.tolist(), frame.landmarks_3d.tolist(), self._prev_position
+        )
         self.last_solution = sol
         p = sol.position
         if not np.all(np.isfinite(p)):
