@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--calibrate",
         action="store_true",
-        help="self-calibrate the focal length from the first second of hand frames (OAT III-D)",
+        help="self-calibrate the focal length from the first second of hand frames (OAT III-D), "
+        "starting from --intrinsics or the default guess; used only if it is observable",
     )
     p.add_argument(
         "--camera-placement",

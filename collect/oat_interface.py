@@ -9,6 +9,7 @@ The synthetic operator is wired here, where both the env (its expert) and the so
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,8 @@ class OATInterface:
         pipeline: TeleopPipeline,
         intrinsics: CameraIntrinsics,
         auto_engage: bool = True,
+        calibrate_frames: int = 0,
+        pipeline_factory: Any = None,
     ) -> None:
         self.source = source
         self.pipeline = pipeline
@@ -51,6 +54,13 @@ class OATInterface:
         self.plan = _ExpertPlan() if self.operator is not None else None
         self.env: Any = None
         self.want_engaged = False
+        # Self-calibration (paper III-D): the first `calibrate_frames` hand frames of the session
+        # are collected with the clutch open, then the focal length is estimated jointly with
+        # the wrist positions and, if it is observable, the pipeline is rebuilt with it.
+        self.calibrate_frames = int(calibrate_frames)
+        self.pipeline_factory = pipeline_factory
+        self.calibration: Any = None
+        self._calib_window: list = []
 
     def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
         self.env = env
@@ -76,7 +86,13 @@ class OATInterface:
             frame = next(self.source)
         except StopIteration as e:
             raise StreamEnded("the hand source ended") from e
-        if self.auto_engage and not self.want_engaged and frame is not None:
+        calibrating = self.calibration is None and self.calibrate_frames > 0
+        if calibrating and frame is not None:
+            self._calib_window.append(frame)
+            if len(self._calib_window) >= self.calibrate_frames:
+                self._finish_calibration()
+                calibrating = False
+        if self.auto_engage and not self.want_engaged and frame is not None and not calibrating:
             self.want_engaged = True
         if self.want_engaged != self.pipeline.engaged:
             if self.want_engaged:
@@ -99,9 +115,32 @@ class OATInterface:
             info["wrist_error_m"] = float(np.linalg.norm(wrist.position - truth.position))
         return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
 
+    def _finish_calibration(self) -> None:
+        from oat_teleop.calibrate import FocalCalibrator
+
+        result = FocalCalibrator(self.intrinsics).calibrate(self._calib_window)
+        self.calibration = result
+        print(f"collect: self-calibration: {result.summary()}", file=sys.stderr)
+        if result.observable and self.pipeline_factory is not None:
+            self.intrinsics = result.intrinsics
+            self.pipeline = self.pipeline_factory(result.intrinsics)
+        else:
+            print(
+                "collect: the focal length is poorly observable from these frames (tilt the "
+                "hand, move it closer); keeping the current intrinsics",
+                file=sys.stderr,
+            )
+
     def settings(self) -> dict:
         out = {"interface": self.name, "pipeline": self.pipeline.settings()}
         if self.operator is not None:
             out["synthetic_operator"] = self.operator.settings()
         out["intrinsics"] = self.intrinsics.to_dict()
+        if self.calibration is not None:
+            out["calibration"] = {
+                "summary": self.calibration.summary(),
+                "focal_px": self.calibration.focal_px,
+                "focal_std_px": self.calibration.focal_std_px,
+                "observable": bool(self.calibration.observable),
+            }
         return out

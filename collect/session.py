@@ -19,6 +19,7 @@ log = logging.getLogger("collect")
 # The synthetic operator's virtual camera: a 640x480 webcam with a 65 degree horizontal field of
 # view (focal 500 px), as a calibrated camera would report it.
 VIRTUAL_CAMERA = CameraIntrinsics(500.0, 500.0, 320.0, 240.0, 640, 480)
+CALIBRATION_FRAMES = 30  # --calibrate: hand frames (1 s at 30 Hz) before the clutch engages
 
 
 def load_intrinsics(path: Path) -> CameraIntrinsics:
@@ -68,16 +69,28 @@ def make_oat_interface(
     placement: str = "below",
     scale: float = 2.5,
     errors: Any = None,
+    calibrate: bool = False,
 ):
     """The OAT interface on `source` ("synthetic", or a spec for `open_source`)."""
     from collect.oat_interface import OATInterface
     from oat_teleop.sources import open_source
 
+    def calib(cam: CameraIntrinsics) -> dict:
+        if not calibrate:
+            return {}
+        return {
+            "calibrate_frames": CALIBRATION_FRAMES,
+            "pipeline_factory": lambda k: make_pipeline(env, k, placement, scale),
+        }
+
     if source.startswith("synthetic"):
-        cam = intrinsics or VIRTUAL_CAMERA
+        # A calibrated virtual camera, unless self-calibration is asked for: then the pipeline
+        # starts from the paper's uncalibrated guess, as it would with an unknown webcam.
+        guess = CameraIntrinsics.default_guess(VIRTUAL_CAMERA.width, VIRTUAL_CAMERA.height)
+        cam = intrinsics or (guess if calibrate else VIRTUAL_CAMERA)
         operator = make_synthetic_operator(VIRTUAL_CAMERA, placement, scale, errors=errors)
         pipeline = make_pipeline(env, cam, placement, scale)
-        return OATInterface(operator, pipeline, cam, auto_engage=True)
+        return OATInterface(operator, pipeline, cam, auto_engage=True, **calib(cam))
     src = open_source(source, intrinsics=intrinsics)
     cam = intrinsics or src.intrinsics
     if intrinsics is None:
@@ -88,7 +101,7 @@ def make_oat_interface(
         )
     pipeline = make_pipeline(env, cam, placement, scale)
     person = source.startswith("webcam")
-    return OATInterface(src, pipeline, cam, auto_engage=not person)
+    return OATInterface(src, pipeline, cam, auto_engage=not person, **calib(cam))
 
 
 def _resolve_auto_source() -> str:
@@ -125,11 +138,13 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
     source = _resolve_auto_source() if args.source == "auto" else args.source
     intrinsics = load_intrinsics(args.intrinsics) if args.intrinsics else None
     iface = make_oat_interface(
-        env, source, intrinsics, placement=args.camera_placement, scale=args.scale
+        env,
+        source,
+        intrinsics,
+        placement=args.camera_placement,
+        scale=args.scale,
+        calibrate=args.calibrate,
     )
-    if args.calibrate:
-        log.warning("--calibrate: self-calibration runs offline on a window of frames; see "
-                    "`python -m oat_teleop.calibrate --help`")  # fmt: skip
     person = source.startswith("webcam")
     realtime = person if args.realtime is None else args.realtime
     return iface, realtime
