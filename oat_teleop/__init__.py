@@ -1,1 +1,19 @@
-"""placeholder"""
+"""OAT: optimisation-based hand retargeting and wrist pose estimation from one RGB camera.
+
+    HandSource ─HandFrame─▶ WristEstimator (Eq. 2, palm plane) ─▶ GraspStabilizer (Eq. 3-4)
+                       └──▶ HandRetargeter (Eq. 1) ──────────────▶ CameraToRobotMapping ─▶ TeleopCommand
+
+`oat_teleop.pipeline.build_pipeline(...)` composes the stages; `oat_teleop.sources.open_source`
+gives the HandFrame streams (MediaPipe on a webcam/video/images, replay, the synthetic
+operator). This package never imports `oat_envs` or `collect`.
+"""
+
+from oat_teleop.types import (
+    ActionLayout,
+    CameraIntrinsics,
+    HandFrame,
+    TeleopCommand,
+    WristPose,
+)
+
+__all__ = ["ActionLayout", "CameraIntrinsics", "HandFrame", "TeleopCommand", "WristPose"]
