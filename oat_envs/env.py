@@ -120,8 +120,9 @@ class OatEnv(gym.Env):
         self._hand_geom_set = set(self._hand_geoms)
         self._table_geom = m.geom("table").id
         ik_model = arm_only_model(build_scene(self.robot, render_lod=False), r.arm_joint_names)
-        ik_hand_root = ik_model.site_bodyid[ik_model.site(r.ee_site).id]
-        ik_geoms = subtree_geoms(ik_model, ik_model.body_parentid[ik_hand_root])
+        # Table avoidance for the hand base and the last three arm links (the wrist).
+        wrist_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[-3]).id]
+        ik_geoms = subtree_geoms(ik_model, wrist_root)
         self._obj_body = {n: m.body(n).id for n in task.object_names}
         self._obj_qadr = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
         self._obj_dadr = {n: m.jnt_dofadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}

@@ -62,6 +62,7 @@ class Phase:
     dwell: float = 0.0
     tol: float = ARRIVE_TOL
     on_enter: Callable[[], None] | None = None
+    timeout: float = np.inf  # s; move on once the phase has lasted this long (blocked motion)
 
 
 class ScriptedExpert:
@@ -95,6 +96,7 @@ class ScriptedExpert:
         self.phases = []
         self.index = 0
         self.timer = 0.0
+        self.elapsed = 0.0
         self.cmd_pos: NDArray | None = None
         self.cmd_rot: NDArray | None = None
         self.cmd_hand = self.open.copy()
@@ -155,11 +157,13 @@ class ScriptedExpert:
             and np.allclose(self.cmd_hand, ph.hand)
             and np.linalg.norm(self.env.tcp_position() - tcp) <= ph.tol
         )
+        self.elapsed += self.dt
         if arrived or self.timer > 0.0:
             self.timer += self.dt
-        if self.timer >= ph.dwell + self.dt - 1e-9 and arrived:
+        if (self.timer >= ph.dwell + self.dt - 1e-9 and arrived) or self.elapsed > ph.timeout:
             self.index += 1
             self.timer = 0.0
+            self.elapsed = 0.0
 
     def pick_phases(
         self, obj: str, grasp_z: float, yaw_period: float, lift: float, yaw_offset: float = 0.0
@@ -178,7 +182,7 @@ class ScriptedExpert:
         g = self.robot.grasp
         return [
             Phase("above", above, yaw, self.open),
-            Phase("descend", at, yaw, self.open, tol=0.008),
+            Phase("descend", at, yaw, self.open, tol=0.008, timeout=3.0),
             Phase("close", at, yaw, self.close, dwell=g.close_time, tol=0.05),
             Phase("lift", up, yaw, self.close, tol=0.03),
         ], yaw
@@ -238,13 +242,21 @@ class TakeKnifeExpert(ScriptedExpert):
     def plan(self) -> list[Phase]:
         from oat_envs.tasks.take_knife import HANDLE_HALF
 
-        # The closing line runs across the handle: the knife's yaw + 90 deg (mod pi).
+        # The closing line runs across the handle: the knife's yaw + 90 deg, mod pi for the
+        # hand's symmetry, but the two choices differ for the arm (and for an asymmetric hand,
+        # the Shadow hand, whose wrist sits to one side of the pinch): take the one the IK
+        # reaches best, preferring the smaller wrist turn.
+        pos, quat = self.env.object_pose("knife")
+        at = np.array([pos[0], pos[1], max(HANDLE_HALF[2], self.robot.grasp.min_tcp_height)])
+        base = self.grasp_yaw(quat_yaw(quat) + np.pi / 2, np.pi)
+        costs = []
+        for k, cand in enumerate((base, base + np.pi)):
+            rot = topdown_rotation(cand) @ self.r_grasp_ee
+            cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
+            costs.append(cost + 0.002 * k)
+        offset = np.pi / 2 + (np.pi if costs[1] < costs[0] else 0.0)
         pick, yaw = self.pick_phases(
-            "knife",
-            grasp_z=HANDLE_HALF[2],
-            yaw_period=np.pi,
-            lift=0.16,
-            yaw_offset=np.pi / 2,
+            "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.16, yaw_offset=offset
         )
         pick[-1].dwell = 2.0  # hold it up until the episode ends
         return pick

@@ -149,6 +149,22 @@ class ArmIK:
         posture[self.arm_qpos_adr] = self.home_arm_q
         self.posture_task.set_target(posture)
 
+    def reachability(
+        self, position: NDArray, rotation: NDArray, dt: float, steps: int = 60
+    ) -> float:
+        """Residual pose error [m + 0.1 m/rad] after `steps` IK steps from home; state restored.
+
+        Lets a planner choose between equivalent targets (e.g. grasp yaws) by which the arm
+        can actually reach within its limits and clear of the table.
+        """
+        saved = self._q.copy()
+        self.reset(self.home_arm_q)
+        res = None
+        for _ in range(steps):
+            res = self.solve(position, rotation, dt)
+        self._q = saved
+        return res.position_error + 0.1 * res.rotation_error
+
     @property
     def arm_q(self) -> NDArray:
         """The last commanded arm configuration (n_arm,) [rad]."""

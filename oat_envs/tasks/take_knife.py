@@ -17,7 +17,7 @@ from oat_envs.tasks.base import PlacementSampler, Task, yaw_quat
 if TYPE_CHECKING:
     from oat_envs.env import OatEnv
 
-HANDLE_HALF = (0.055, 0.0125, 0.015)  # m; along the knife (x), across (y), up (z)
+HANDLE_HALF = (0.055, 0.0125, 0.02)  # m; along the knife (x), across (y), up (z): a chunky handle
 BLADE_HALF = (0.075, 0.016, 0.002)  # m; a flat blade, bottom flush with the handle's
 LIFT_HEIGHT = 0.10  # m above the resting height
 HOLD_STEPS = 10  # control steps (1/3 s at 30 Hz)
