@@ -71,16 +71,15 @@ class DeltaController:
         self.closed = False
         self.pos = np.zeros(3)
         self.rot = np.eye(3)
-
-    @property
-    def hand_open(self) -> NDArray:
-        return np.asarray(self.layout.hand_low, float)
-
-    @property
-    def hand_closed(self) -> NDArray:
-        return np.asarray(self.layout.hand_high, float)
+        self.hand_open = np.asarray(layout.hand_low, float)
+        self.hand_closed = np.asarray(layout.hand_high, float)
 
     def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
+        # The gripper key toggles between the robot's open hand and its grasp (for a dexterous
+        # hand a binary grasp posture, as a keyboard or SpaceMouse button can only toggle).
+        grasp = env.unwrapped.robot.grasp
+        self.hand_open = np.asarray(grasp.open_ctrl, float)
+        self.hand_closed = np.asarray(grasp.close_ctrl, float)
         self.pos, self.rot = (np.array(x, float) for x in env.unwrapped.ee_pose())
         self.closed = False
         self.device.reset(env, obs)
@@ -119,12 +118,17 @@ class _ExpertPlan:
 
         self.expert = make_expert(env)
         self.layout = env.unwrapped.robot.action_layout
+        grasp = env.unwrapped.robot.grasp
+        self._open = np.asarray(grasp.open_ctrl, float)
+        self._span = np.asarray(grasp.close_ctrl, float) - self._open
 
     def intent(self, obs: dict) -> tuple[NDArray, NDArray, bool]:
+        """(wrist position, wrist rotation, grasp wanted); `closure` in [0, 1] is the plan's hand
+        command projected on the robot's open -> grasp direction."""
         assert self.expert is not None and self.layout is not None
         pos, rot, hand = self.layout.unpack(self.expert(obs))
-        lo, hi = np.asarray(self.layout.hand_low), np.asarray(self.layout.hand_high)
-        self.closure = float(np.clip(np.mean((hand - lo) / np.maximum(hi - lo, 1e-9)), 0, 1))
+        c = float((hand - self._open) @ self._span / max(self._span @ self._span, 1e-12))
+        self.closure = float(np.clip(c, 0.0, 1.0))
         return pos, rot, self.closure > 0.5
 
 
