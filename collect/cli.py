@@ -27,6 +27,11 @@ import numpy as np
 
 log = logging.getLogger("collect")
 
+
+class StreamEnded(RuntimeError):
+    """The hand source has no more frames (a camera was lost, a video or replay ended)."""
+
+
 TASKS = {
     "pick-place": "oat_envs/PickPlace-v0",
     "take-knife": "oat_envs/TakeKnife-v0",
@@ -307,6 +312,9 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             )
     except KeyboardInterrupt as e:
         print(f"\ncollect: interrupted ({e or 'Ctrl-C'}); finishing the dataset", file=sys.stderr)
+    except StreamEnded as e:
+        # A camera lost mid-stream, or the end of a video/replay: a normal way to stop.
+        print(f"\ncollect: {e}; finishing the dataset", file=sys.stderr)
     finally:
         signal.signal(signal.SIGTERM, previous_sigterm)
         if recorder is not None:

@@ -14,14 +14,11 @@ from typing import Any
 
 import numpy as np
 
+from collect.cli import StreamEnded
 from collect.interfaces import Step, _ExpertPlan
 from oat_teleop.pipeline import TeleopPipeline
 from oat_teleop.sources.synthetic import SyntheticOperator
 from oat_teleop.types import CameraIntrinsics
-
-
-class StreamEnded(RuntimeError):
-    """The hand source has no more frames (a camera was lost, a video or replay ended)."""
 
 
 class OATInterface:
@@ -85,7 +82,7 @@ class OATInterface:
         try:
             frame = next(self.source)
         except StopIteration as e:
-            raise StreamEnded("the hand source ended") from e
+            raise StreamEnded("the hand source ended (camera lost, or end of file)") from e
         calibrating = self.calibration is None and self.calibrate_frames > 0
         if calibrating and frame is not None:
             self._calib_window.append(frame)
@@ -114,6 +111,12 @@ class OATInterface:
             # Measurement only: the truth never goes back into the pipeline.
             info["wrist_error_m"] = float(np.linalg.norm(wrist.position - truth.position))
         return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
+
+    def close(self) -> None:
+        """Release the source (camera, MediaPipe graphs)."""
+        close = getattr(self.source, "close", None)
+        if close is not None:
+            close()
 
     def _finish_calibration(self) -> None:
         from oat_teleop.calibrate import FocalCalibrator
