@@ -79,7 +79,8 @@ class ScriptedExpert:
         self.release = np.asarray(
             g.release_ctrl if g.release_ctrl is not None else g.open_ctrl, dtype=float
         )
-        self.r_grasp_ee = mink.SO3.exp(np.asarray(g.grasp_rotvec, dtype=float)).as_matrix()
+        rotvec = dict(g.task_grasp_rotvec).get(self.env.task.name, g.grasp_rotvec)
+        self.r_grasp_ee = mink.SO3.exp(np.asarray(rotvec, dtype=float)).as_matrix()
         self.tcp_offset = np.asarray(g.tcp_offset, dtype=float)
         span = np.asarray(self.layout.hand_high) - np.asarray(self.layout.hand_low)
         self.hand_step = HAND_RATE * span * self.dt
@@ -254,7 +255,8 @@ class TakeKnifeExpert(ScriptedExpert):
             rot = topdown_rotation(cand) @ self.r_grasp_ee
             cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
             costs.append(cost + 0.002 * k)
-        offset = np.pi / 2 + (np.pi if costs[1] < costs[0] else 0.0)
+        chosen = base + (np.pi if costs[1] < costs[0] else 0.0)
+        offset = chosen - quat_yaw(quat)
         pick, yaw = self.pick_phases(
             "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.16, yaw_offset=offset
         )

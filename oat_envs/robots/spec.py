@@ -59,6 +59,7 @@ class GraspProfile:
         grasp_rotvec: (3,) rotation vector of the ee frame in the *grasp frame* (z down,
             y along the closing line, x = y cross z) [rad]; zero when the hand closes along its
             own y axis approaching straight down (the 2F-85, the Jaco).
+        task_grasp_rotvec: per-task overrides of `grasp_rotvec`, as (task name, rotvec) pairs.
         close_time: seconds to hold after commanding `close_ctrl` before lifting [s].
         release_ctrl: (n,) hand ctrl to let go of a placed object (defaults to open_ctrl);
             a small opening that does not sweep the fingers across the scene.
@@ -71,6 +72,7 @@ class GraspProfile:
     close_ctrl: tuple[float, ...]
     tcp_offset: tuple[float, float, float]
     grasp_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    task_grasp_rotvec: tuple[tuple[str, tuple[float, float, float]], ...] = ()
     close_time: float = 0.5
     release_ctrl: tuple[float, ...] | None = None
     min_tcp_height: float = 0.024

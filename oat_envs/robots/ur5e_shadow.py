@@ -52,9 +52,11 @@ MID_POS = (0.0, 0.0, 0.0125)  # middle phalanx centre, middle-body frame [m]
 # Expert grasp: a pinch between the thumb and the index + middle fingers, palm turned down.
 # Found with the hand model (FK least squares): PREGRASP leaves 9 cm between the thumb tip and
 # the index/middle tips around PINCH_CENTRE (ee frame [m]); PINCH closes them onto it. The
-# pinch axis is (0.687, -0.727, 0) in the ee frame; PINCH_ROTVEC orients the hand so that it
-# is horizontal and the world's down direction is (0.716, 0.676, 0.174) in the ee frame, which
-# makes the pinch centre the hand's lowest point (fingers clear of the table).
+# pinch axis is ~(0.70, -0.71, 0) in the ee frame. PINCH_ROTVEC orients the hand (ee frame in
+# the grasp frame) so that the axis is horizontal and the world's down direction is
+# (0.60, 0.62, 0.50) in the ee frame: the pinch centre is within 2 mm of the hand's lowest
+# point and the wrist 11 cm above it. For the knife, KNIFE_ROTVEC (down = (0.72, 0.68, 0.17),
+# palm turned further down) grasps the low handle better (measured: benchmarks/bench_envs.py).
 PREGRASP = dict(
     FFJ3=-0.35, FFJ2=1.13, FFJ1=0.77, MFJ3=0.35, MFJ2=1.24, MFJ1=0.76, RFJ2=1.24, RFJ1=0.76,
     LFJ2=1.24, LFJ1=0.76, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31,
@@ -65,8 +67,9 @@ PINCH = dict(
 )  # fmt: skip
 # Letting go: the fingers keep the pinch, the thumb swings back to its pre-grasp pose.
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
-PINCH_CENTRE = (0.058, 0.047, 0.095)
-PINCH_ROTVEC = (1.5986, 0.6358, 1.9058)
+PINCH_CENTRE = (0.058, 0.05, 0.095)
+PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
+KNIFE_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
 def _load_hand() -> mujoco.MjSpec:
@@ -200,6 +203,7 @@ def make() -> RobotSpec:
             close_ctrl=tuple(close_ctrl[j] for j in HAND_JOINTS),
             tcp_offset=PINCH_CENTRE,
             grasp_rotvec=PINCH_ROTVEC,
+            task_grasp_rotvec=(("TakeKnife", KNIFE_ROTVEC),),
             close_time=0.8,
             release_ctrl=tuple(dict(ctrl, **RELEASE)[j] for j in HAND_JOINTS),
             min_tcp_height=0.024,
