@@ -103,6 +103,13 @@ def build_parser() -> argparse.ArgumentParser:
         "starting from --intrinsics or the default guess; used only if it is observable",
     )
     p.add_argument(
+        "--record-stream",
+        type=Path,
+        default=None,
+        help="also write the hand stream (landmarks per frame) to this file in the replay "
+        "format; `--source replay:FILE` re-runs it through the pipeline",
+    )
+    p.add_argument(
         "--camera-placement",
         choices=("below", "front"),
         default="below",

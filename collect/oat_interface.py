@@ -42,6 +42,7 @@ class OATInterface:
         auto_engage: bool = True,
         calibrate_frames: int = 0,
         pipeline_factory: Any = None,
+        record_stream: Any = None,
     ) -> None:
         self.source = source
         self.pipeline = pipeline
@@ -58,6 +59,18 @@ class OATInterface:
         self.pipeline_factory = pipeline_factory
         self.calibration: Any = None
         self._calib_window: list = []
+        # --record-stream: every HandFrame (or None) as it arrives, in the replay format, so a
+        # session can be re-run through the pipeline offline (`--source replay:PATH`).
+        self.stream_recorder = None
+        if record_stream is not None:
+            from oat_teleop.sources import Recorder
+
+            self.stream_recorder = Recorder(
+                record_stream,
+                source="synthetic" if self.operator is not None else "oat",
+                intrinsics=intrinsics,
+                image_size=(intrinsics.width, intrinsics.height),
+            )
 
     def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
         self.env = env
@@ -83,6 +96,9 @@ class OATInterface:
             frame = next(self.source)
         except StopIteration as e:
             raise StreamEnded("the hand source ended (camera lost, or end of file)") from e
+        if self.stream_recorder is not None:
+            t = getattr(self.source, "t", None) or getattr(self.source, "last_t", None)
+            self.stream_recorder.write(frame, t=frame.t if frame is not None else t)
         calibrating = self.calibration is None and self.calibrate_frames > 0
         if calibrating and frame is not None:
             self._calib_window.append(frame)
@@ -113,7 +129,9 @@ class OATInterface:
         return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
 
     def close(self) -> None:
-        """Release the source (camera, MediaPipe graphs)."""
+        """Release the source (camera, MediaPipe graphs) and flush the stream recording."""
+        if self.stream_recorder is not None:
+            self.stream_recorder.close()
         close = getattr(self.source, "close", None)
         if close is not None:
             close()

@@ -70,6 +70,7 @@ def make_oat_interface(
     scale: float = 2.5,
     errors: Any = None,
     calibrate: bool = False,
+    record_stream: Path | None = None,
 ):
     """The OAT interface on `source` ("synthetic", or a spec for `open_source`)."""
     from collect.oat_interface import OATInterface
@@ -77,10 +78,11 @@ def make_oat_interface(
 
     def calib(cam: CameraIntrinsics) -> dict:
         if not calibrate:
-            return {}
+            return {"record_stream": record_stream}
         return {
             "calibrate_frames": CALIBRATION_FRAMES,
             "pipeline_factory": lambda k: make_pipeline(env, k, placement, scale),
+            "record_stream": record_stream,
         }
 
     if source.startswith("synthetic"):
@@ -93,7 +95,7 @@ def make_oat_interface(
         return OATInterface(operator, pipeline, cam, auto_engage=True, **calib(cam))
     src = open_source(source, intrinsics=intrinsics)
     cam = intrinsics or src.intrinsics
-    if intrinsics is None:
+    if intrinsics is None and not source.startswith("replay"):  # a replay records its own
         log.warning(
             "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "
             "image centre (pass --intrinsics FILE or --calibrate for metric depth)",
@@ -144,6 +146,7 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
         placement=args.camera_placement,
         scale=args.scale,
         calibrate=args.calibrate,
+        record_stream=args.record_stream,
     )
     person = source.startswith("webcam")
     realtime = person if args.realtime is None else args.realtime

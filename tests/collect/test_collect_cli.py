@@ -204,3 +204,23 @@ def test_lerobot_train_and_eval_run_offline_on_a_collected_dataset(stack_dataset
     info = json.loads((eval_dir / "eval_info.json").read_text())
     overall = info["overall"]
     assert overall["n_episodes"] == 1 and 0.0 <= overall["pc_success"] <= 100.0
+
+
+def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
+    """--record-stream writes the operator's HandFrames; --source replay: re-runs them through
+    the pipeline: the same seed gives the same actions, and the stream's end stops cleanly."""
+    stream = tmp_path / "hand.jsonl"
+    live, again = tmp_path / "live", tmp_path / "replayed"
+    r = _collect("--task", "stack", "--source", "synthetic", "--episodes", "1",
+                 "--root", str(live), "--record-stream", str(stream))  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = _collect("--task", "stack", "--source", f"replay:{stream}", "--episodes", "2",
+                 "--root", str(again))  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "hand source ended" in r.stderr  # episode 2 runs out of frames
+    a = LeRobotDataset("local/oat_stack_ur5e_2f85", root=live, video_backend="pyav")
+    b = LeRobotDataset("local/oat_stack_ur5e_2f85", root=again, video_backend="pyav")
+    assert a.num_episodes == b.num_episodes == 1
+    act_a = np.asarray(a.hf_dataset.with_format("numpy")["action"])
+    act_b = np.asarray(b.hf_dataset.with_format("numpy")["action"])
+    np.testing.assert_array_equal(act_a, act_b)
