@@ -28,6 +28,7 @@ MAX_SPEED = 0.25  # m/s, commanded wrist translation
 MAX_ANGULAR_SPEED = 1.2  # rad/s, commanded wrist rotation
 HAND_RATE = 1.5  # hand ranges per second (full open->close in ~0.67 s)
 ARRIVE_TOL = 0.01  # m, actual tcp within this of the target to finish a phase
+MAX_RETRIES = 2  # TakeKnife: new attempts after a missed grasp
 STACK_RELEASE_DZ = 0.0  # m, cube A released at its resting height on B
 
 
@@ -255,13 +256,27 @@ class TakeKnifeExpert(ScriptedExpert):
             rot = topdown_rotation(cand) @ self.r_grasp_ee
             cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
             costs.append(cost + 0.002 * k)
-        chosen = base + (np.pi if costs[1] < costs[0] else 0.0)
+        flip = (costs[1] < costs[0]) != bool(self.memo.get("retries", 0) % 2)
+        chosen = base + (np.pi if flip else 0.0)
         offset = chosen - quat_yaw(quat)
         pick, yaw = self.pick_phases(
-            "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.16, yaw_offset=offset
+            "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.24, yaw_offset=offset
         )
         pick[-1].dwell = 2.0  # hold it up until the episode ends
         return pick
+
+    def __call__(self, obs: Any = None) -> NDArray:
+        action = super().__call__(obs)
+        # Missed the handle (nothing came up once the lift arrived): open, go back up and try
+        # again with the other grasp yaw, as a person would.
+        retries = self.memo.get("retries", 0)
+        missed = self.phase_name == "lift" and self.timer > 0.3 and retries < MAX_RETRIES
+        if missed and self.env.task.lift(self.env) < 0.03:
+            self.memo = {"retries": retries + 1}
+            self.phases = self.plan()
+            self.index = 0
+            self.timer = self.elapsed = 0.0
+        return action
 
 
 EXPERTS: dict[str, type[ScriptedExpert]] = {
