@@ -41,9 +41,8 @@ def test_expert_solves_task_jaco(task: str, env_cache) -> None:
     assert np.mean(results) >= 2 / 3, results
 
 
-@pytest.mark.parametrize("task", ["PickPlace", "Stack"])
+@pytest.mark.parametrize("task", TASK_NAMES)
 def test_expert_solves_task_shadow(task: str, env_cache) -> None:
-    # TakeKnife with the Shadow hand succeeds ~60 % (see benchmarks/bench_envs.py): not here.
     env = env_cache(task, "ur5e_shadow")
     results = [run_expert(env, seed)[0] for seed in range(100, 103)]
     assert np.mean(results) >= 2 / 3, results
