@@ -122,7 +122,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--success-hold", type=float, default=1 / 3, help="success must hold this long [s]"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the first episode (default 0; with --resume, after the last one recorded)",
+    )
     p.add_argument(
         "--view",
         choices=("auto", "window", "none"),
@@ -222,6 +227,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         }
         recorder = EpisodeRecorder(root, repo_id, spec, resume=args.resume, settings=settings)
         episodes_log = Path(root) / "oat_episodes.jsonl"
+        first_seed = args.seed if args.seed is not None else _next_seed(episodes_log)
         hold_steps = max(1, round(args.success_hold * args.fps))
         max_attempts = args.max_attempts or 3 * args.episodes
         bar = _progress(args, total=args.episodes)
@@ -229,7 +235,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         attempt = 0
         loop_dt: deque[float] = deque(maxlen=120)
         while kept < args.episodes and attempt < max_attempts:
-            seed = args.seed + attempt
+            seed = first_seed + attempt
             attempt += 1
             obs, _ = env.reset(seed=seed)
             interface.reset(env, obs, seed=seed)
@@ -334,6 +340,14 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
     if args.push_to_hub and recorder is not None and recorder.episodes_saved:
         _push(recorder)
     return results
+
+
+def _next_seed(episodes_log: Path) -> int:
+    """0 for a new dataset; after a resume, one past the last seed recorded (no repeats)."""
+    if not episodes_log.is_file():
+        return 0
+    seeds = [json.loads(line)["seed"] for line in episodes_log.read_text().splitlines() if line]
+    return max(seeds, default=-1) + 1
 
 
 def _versions() -> dict:

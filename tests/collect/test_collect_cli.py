@@ -142,11 +142,14 @@ def test_signal_during_episode_3_keeps_the_first_2_and_resume_appends(tmp_path: 
     assert ds.num_episodes == 2
     if sig == signal.SIGTERM:
         return
+    seeds_before = [e["seed"] for e in _episodes_log(root)]
     r = _collect("--task", "stack", "--source", "synthetic", "--root", str(root), "--episodes", "1",
-                 "--resume", "--seed", "10")  # fmt: skip
+                 "--resume")  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=root, video_backend="pyav")
     assert ds.num_episodes == 3
+    new_seeds = [e["seed"] for e in _episodes_log(root)][len(seeds_before) :]
+    assert min(new_seeds) > max(seeds_before), "a resumed session must not repeat seeds"
 
 
 def test_existing_root_without_resume_and_unwritable_root_are_refused(tmp_path: Path):
