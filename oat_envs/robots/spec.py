@@ -186,11 +186,22 @@ class RobotSpec:
                 f"hand q has {qq.shape[0]} entries, {self.name} has {self.n_hand_q}: "
                 f"{list(self.hand_joint_names)}"
             )
-        a = np.asarray(self.hand_q_matrix)
-        ctrl = np.linalg.lstsq(a, qq - np.asarray(self.hand_q_offset), rcond=None)[0]
-        lo = np.asarray(self.action_layout.hand_low)
-        hi = np.asarray(self.action_layout.hand_high)
-        return np.clip(ctrl, lo, hi)
+        pinv, offset, lo, hi = self._ctrl_map()
+        return np.clip(pinv @ (qq - offset), lo, hi)
+
+    def _ctrl_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """(pinv of hand_q_matrix, q offset, ctrl low, ctrl high), computed once: the map is
+        called every retargeting frame."""
+        cached = self.__dict__.get("_ctrl_map_cache")
+        if cached is None:
+            cached = (
+                np.linalg.pinv(np.asarray(self.hand_q_matrix, dtype=float)),
+                np.asarray(self.hand_q_offset, dtype=float),
+                np.asarray(self.action_layout.hand_low, dtype=float),
+                np.asarray(self.action_layout.hand_high, dtype=float),
+            )
+            object.__setattr__(self, "_ctrl_map_cache", cached)
+        return cached
 
 
 class RobotRegistry(Mapping[str, RobotSpec]):
