@@ -14,7 +14,9 @@ ROOT=${ROOT:-outputs/il/stack}
 OUT=${OUT:-outputs/il/act}
 export MUJOCO_GL=egl HF_HUB_OFFLINE=1 HF_DATASETS_OFFLINE=1
 start=$(date +%s)
+collected="reused from $ROOT"
 if [ ! -f "$ROOT/meta/info.json" ]; then
+    collected="collected"
     uv run collect --task stack --source synthetic --episodes "$EPISODES" --root "$ROOT" \
         --view none --quiet
 fi
@@ -41,7 +43,7 @@ cat > benchmarks/results/il_result.md <<MD
 ### Imitation learning on this CPU (ACT, LeRobot)
 
 \`bash benchmarks/run_il.sh $EPISODES $STEPS $EVAL_EPISODES $EVAL_STEPS\` on $(date +%Y-%m-%d), $(nproc) cores, no GPU:
-$episodes synthetic-operator demonstrations of stack (collect ${t_collect} s), ACT trained
+$episodes synthetic-operator demonstrations of stack ($collected, ${t_collect} s), ACT trained
 $STEPS steps at batch 8 from scratch (no pretrained backbone, ${t_train} s, final loss
 ${loss:-n/a}), evaluated with \`lerobot-eval\` in \`gym_oat/Stack-v0\` over $EVAL_EPISODES
 episodes of at most $EVAL_STEPS steps (${t_eval} s): **success ${pc} %**.
