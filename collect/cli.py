@@ -42,11 +42,25 @@ OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
 
 
 class Interrupted(KeyboardInterrupt):
-    """SIGTERM, raised like Ctrl-C so that the same clean-up runs."""
+    """Ctrl-C or SIGTERM, raised by the loop itself so that the same clean-up runs."""
 
 
-def _on_sigterm(signum: int, _frame: Any) -> None:
-    raise Interrupted(f"signal {signum}")
+class _StopRequest:
+    """Signal handler that only records the request: raising inside the handler could land in
+    the middle of a native call (MuJoCo's EGL, the video encoder) and turn into another error.
+    The loop checks `signum` after every step; a second signal stops at once."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def __call__(self, signum: int, _frame: Any) -> None:
+        if self.signum is not None:
+            raise Interrupted(f"{signal.Signals(signum).name} again")
+        self.signum = signum
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise Interrupted(signal.Signals(self.signum).name)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -211,7 +225,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
     env = make_env(args.task, args.robot, cameras, _parse_size(args.camera_size))
     results: list[EpisodeResult] = []
     recorder = view = interface = None
-    previous_sigterm = signal.signal(signal.SIGTERM, _on_sigterm)
+    stop = _StopRequest()
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         view = _open_view(args)
         interface, realtime = build_interface(args, env, view)
@@ -259,6 +274,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                 )
                 steps += 1
                 obs = next_obs
+                stop.check()
                 keys = view.take_key_presses() if view is not None else []
                 if view is not None:
                     _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt)
@@ -329,7 +345,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         # A camera lost mid-stream, or the end of a video/replay: a normal way to stop.
         print(f"\ncollect: {e}; finishing the dataset", file=sys.stderr)
     finally:
-        signal.signal(signal.SIGTERM, previous_sigterm)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if recorder is not None:
             recorder.close()
         if view is not None:
