@@ -26,16 +26,10 @@ def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
     env = make_env(task, robot, ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
     errors: list[float] = []
-    original_act = iface.act
-
-    def act(obs):  # collect the per-frame wrist error while the trial runs
-        step = original_act(obs)
-        if "wrist_error_m" in step.info:
-            errors.append(step.info["wrist_error_m"])
-        return step
-
-    iface.act = act  # type: ignore[method-assign]
-    results = [run_trial(env, iface, seed=s) for s in range(seeds)]
+    results = []
+    for s in range(seeds):
+        results.append(run_trial(env, iface, seed=s))
+        errors.extend(iface.wrist_errors)  # per-frame |estimate - truth| of that trial
     env.close()
     ok = [t for s, t in results if s]
     e = np.asarray(errors)

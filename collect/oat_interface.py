@@ -77,6 +77,7 @@ class OATInterface:
         self.pipeline.reset()
         self.want_engaged = False
         self._was_engaged = False
+        self.wrist_errors: list[float] = []  # synthetic operator: |estimate - truth| per frame
         if self.operator is not None:
             self.operator.reset(seed)
             assert self.plan is not None
@@ -126,6 +127,7 @@ class OATInterface:
             assert truth is not None
             # Measurement only: the truth never goes back into the pipeline.
             info["wrist_error_m"] = float(np.linalg.norm(wrist.position - truth.position))
+            self.wrist_errors.append(info["wrist_error_m"])
         return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
 
     def close(self) -> None:

@@ -95,19 +95,14 @@ def test_synthetic_operator_completes_each_task_through_the_pipeline(task):
     env = make_env(task, "ur5e_2f85", ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
     errors: list[float] = []
-    act = iface.act
-
-    def recording_act(obs):
-        step = act(obs)
-        errors.append(step.info.get("wrist_error_m", np.nan))
-        return step
-
-    iface.act = recording_act
-    results = [run_trial(env, iface, seed=s) for s in range(2)]
+    results = []
+    for s in range(2):
+        results.append(run_trial(env, iface, seed=s))
+        errors.extend(iface.wrist_errors)
     env.close()
     assert all(ok for ok, _ in results), f"{task}: {results}"
     e = np.asarray(errors)
-    e = e[np.isfinite(e)]
+    assert e.size > 300
     # Stated bound on the absolute wrist error at default errors (5 % hand-scale error at
     # ~0.6 m dominates): median below 4 cm.
     assert np.median(e) < 0.04, f"median wrist error {np.median(e):.3f} m"
