@@ -214,8 +214,8 @@ def markdown_section(frames: int = 300) -> str:
         "ours = bounded Levenberg-Marquardt with active-set pinning, warm-started; scipy = "
         "`least_squares(method='trf', bounds)` from the same warm start with the same "
         "residuals, FK and Jacobians. Our retargeting time includes the robot's own q -> ctrl map "
-        "(`hand_ctrl_from_q`, a least-squares solve per call). Cost agreement is ours minus "
-        "scipy's, relative "
+        "(`hand_ctrl_from_q`, a cached pseudo-inverse product per call). Cost agreement is "
+        "ours minus scipy's, relative "
         "(negative = ours lower). The paper's figures are for its whole wrist and hand stages "
         "on laptops/desktops (Table I).",
     ]

@@ -255,8 +255,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             obs, _ = env.reset(seed=seed)
             interface.reset(env, obs, seed=seed)
             streak, steps, reason, success_any = 0, 0, "time limit", False
-            t_start = time.perf_counter()
-            t_prev = t_start
+            t_prev = time.perf_counter()
             while True:
                 step = interface.act(obs)
                 next_obs, reward, terminated, truncated, info = env.step(step.action)

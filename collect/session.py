@@ -76,14 +76,10 @@ def make_oat_interface(
     from collect.oat_interface import OATInterface
     from oat_teleop.sources import open_source
 
-    def calib(cam: CameraIntrinsics) -> dict:
-        if not calibrate:
-            return {"record_stream": record_stream}
-        return {
-            "calibrate_frames": CALIBRATION_FRAMES,
-            "pipeline_factory": lambda k: make_pipeline(env, k, placement, scale),
-            "record_stream": record_stream,
-        }
+    extra: dict[str, Any] = {"record_stream": record_stream}
+    if calibrate:
+        extra["calibrate_frames"] = CALIBRATION_FRAMES
+        extra["pipeline_factory"] = lambda k: make_pipeline(env, k, placement, scale)
 
     if source.startswith("synthetic"):
         # A calibrated virtual camera, unless self-calibration is asked for: then the pipeline
@@ -92,7 +88,7 @@ def make_oat_interface(
         cam = intrinsics or (guess if calibrate else VIRTUAL_CAMERA)
         operator = make_synthetic_operator(VIRTUAL_CAMERA, placement, scale, errors=errors)
         pipeline = make_pipeline(env, cam, placement, scale)
-        return OATInterface(operator, pipeline, cam, auto_engage=True, **calib(cam))
+        return OATInterface(operator, pipeline, cam, auto_engage=True, **extra)
     src = open_source(source, intrinsics=intrinsics)
     cam = intrinsics or src.intrinsics
     if intrinsics is None and not source.startswith("replay"):  # a replay records its own
@@ -103,23 +99,7 @@ def make_oat_interface(
         )
     pipeline = make_pipeline(env, cam, placement, scale)
     person = source.startswith("webcam")
-    return OATInterface(src, pipeline, cam, auto_engage=not person, **calib(cam))
-
-
-def _resolve_auto_source() -> str:
-    """The webcam if one opens, else the synthetic operator; says which it chose."""
-    import cv2
-
-    cap = cv2.VideoCapture(0)
-    ok = cap.isOpened() and cap.read()[0]
-    cap.release()
-    choice = "webcam:0" if ok else "synthetic"
-    print(
-        f"collect: --source auto -> {choice}"
-        + ("" if ok else " (no webcam opened; the synthetic operator demonstrates)"),
-        file=sys.stderr,
-    )
-    return choice
+    return OATInterface(src, pipeline, cam, auto_engage=not person, **extra)
 
 
 def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
@@ -137,17 +117,35 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
 
         iface = DeltaController("spacemouse", SpaceMouseDevice(), layout)
         return iface, True if args.realtime is None else args.realtime
-    source = _resolve_auto_source() if args.source == "auto" else args.source
     intrinsics = load_intrinsics(args.intrinsics) if args.intrinsics else None
-    iface = make_oat_interface(
-        env,
-        source,
-        intrinsics,
-        placement=args.camera_placement,
-        scale=args.scale,
-        calibrate=args.calibrate,
-        record_stream=args.record_stream,
-    )
+
+    def make(source: str):
+        return make_oat_interface(
+            env,
+            source,
+            intrinsics,
+            placement=args.camera_placement,
+            scale=args.scale,
+            calibrate=args.calibrate,
+            record_stream=args.record_stream,
+        )
+
+    source = args.source
+    if source == "auto":
+        # The webcam if it opens (open_source raises RuntimeError when it does not), else the
+        # synthetic operator; say which was chosen and why.
+        try:
+            iface, source = make("webcam:0"), "webcam:0"
+            print("collect: --source auto -> webcam:0", file=sys.stderr)
+        except RuntimeError as e:
+            iface, source = make("synthetic"), "synthetic"
+            print(
+                "collect: --source auto -> synthetic (no webcam opened; the synthetic operator "
+                f"demonstrates): {e}",
+                file=sys.stderr,
+            )
+    else:
+        iface = make(source)
     person = source.startswith("webcam")
     realtime = person if args.realtime is None else args.realtime
     return iface, realtime
