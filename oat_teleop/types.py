@@ -6,6 +6,7 @@ Robot base frame: z up. Landmarks follow MediaPipe's 21-point order.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -30,7 +31,9 @@ def _as_finite(name: str, value: NDArray, shape: tuple[int, ...]) -> NDArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # a finite sum implies finite entries (NaN and inf propagate); only an overflowing sum of
+    # huge finite values needs the elementwise test. ~3x cheaper per frame than isfinite+all.
+    if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():
         raise ValueError(f"{name} contains NaN or inf; drop the frame instead of passing it on")
     arr = arr.copy()
     arr.flags.writeable = False
@@ -89,6 +92,19 @@ class WristPose:
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _as_finite("position", self.position, (3,)))
         object.__setattr__(self, "rotation", _as_finite("rotation", self.rotation, (3, 3)))
+
+    @classmethod
+    def _from_checked(cls, position: NDArray, rotation: NDArray, valid: bool) -> WristPose:
+        """For a producer that has just built (3,) and (3, 3) float64 arrays of finite values
+        and hands over ownership: the same frozen, read-only result without re-checking (the
+        per-frame wrist stage, where the checks cost ~10 % of the solve)."""
+        position.flags.writeable = False
+        rotation.flags.writeable = False
+        pose = object.__new__(cls)
+        object.__setattr__(pose, "position", position)
+        object.__setattr__(pose, "rotation", rotation)
+        object.__setattr__(pose, "valid", valid)
+        return pose
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,9 @@ and a few iteratively reweighted Gauss-Newton steps solve it (about 0.1-0.2 ms i
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -40,14 +41,15 @@ def palm_rotation(landmarks_3d: NDArray, handedness: Handedness) -> NDArray:
         raise ValueError(f"landmarks_3d must have shape (21, 3), got {lm.shape}")
     if handedness not in ("left", "right"):
         raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
-    if not np.all(np.isfinite(lm[_PALM_IDX])):
+    if not np.isfinite(lm[list(PALM)]).all():
         raise ValueError("palm landmarks contain NaN or inf; drop the frame")
-    return _palm_rotation(lm, handedness == "left")
+    return _palm_rotation(lm.tolist(), handedness == "left")
 
 
-def _palm_rotation(lm: NDArray, left: bool) -> NDArray:
-    """palm_rotation on validated input, in plain floats (numpy per-call overhead dominates)."""
-    pts = lm[_PALM_IDX].tolist()  # 5 x [x, y, z]
+def _palm_rotation(lm: list, left: bool) -> NDArray:
+    """palm_rotation on validated landmarks as a list of 21 [x, y, z], in plain floats (numpy
+    per-call overhead dominates at this size)."""
+    pts = [lm[i] for i in PALM]  # 5 x [x, y, z]
     mx = sum(q[0] for q in pts) / 5.0
     my = sum(q[1] for q in pts) / 5.0
     mz = sum(q[2] for q in pts) / 5.0
@@ -85,9 +87,6 @@ def _palm_rotation(lm: NDArray, left: bool) -> NDArray:
     return np.array([[x[0], y[0], n[0]], [x[1], y[1], n[1]], [x[2], y[2], n[2]]])
 
 
-_PALM_IDX = list(PALM)
-
-
 def _cross3(a: tuple | list, b: tuple | list) -> tuple[float, float, float]:
     """Cross product of two 3-sequences of floats (np.cross costs ~50 us per call)."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
@@ -117,11 +116,12 @@ def _plane_normal(c: tuple) -> tuple[list[float], tuple[float, float, float]]:
         r0 = (a00 - l_lo, a01, a02)
         r1 = (a01, a11 - l_lo, a12)
         r2 = (a02, a12, a22 - l_lo)
-        best = max(
-            (_cross3(r0, r1), _cross3(r0, r2), _cross3(r1, r2)),
-            key=lambda v: v[0] * v[0] + v[1] * v[1] + v[2] * v[2],
-        )
-        nb = (best[0] * best[0] + best[1] * best[1] + best[2] * best[2]) ** 0.5
+        best, nb2 = None, -1.0
+        for v in (_cross3(r0, r1), _cross3(r0, r2), _cross3(r1, r2)):
+            v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+            if v2 > nb2:
+                best, nb2 = v, v2
+        nb = math.sqrt(nb2)
         gap = l_mid - l_lo
         if nb > 1e-12 * max(1.0, l_hi * l_hi) and gap > 1e-9 * max(l_hi, 1e-30):
             return [l_lo, l_mid, l_hi], (best[0] / nb, best[1] / nb, best[2] / nb)
@@ -132,12 +132,37 @@ def _plane_normal(c: tuple) -> tuple[list[float], tuple[float, float, float]]:
 
 @dataclass(frozen=True)
 class WristSolution:
-    """Result of one Eq. 2 solve: position [m] (3,), rms reprojection error [px], iterations."""
+    """Result of one Eq. 2 solve: position [m] (3,), iterations, convergence; `rms_px`, the
+    rms reprojection error [px] at the position, is computed when first read (the per-frame
+    path does not need it)."""
 
     position: NDArray
-    rms_px: float
     iterations: int
     converged: bool
+    _rows: list = field(default_factory=list, repr=False, compare=False)
+    _focal: tuple[float, float] = field(default=(1.0, 1.0), repr=False, compare=False)
+    _rms: float | None = field(default=None, repr=False, compare=False)
+
+    @functools.cached_property
+    def rms_px(self) -> float:
+        if self._rms is not None:
+            return self._rms
+        return _rms_px(self._rows, self._focal, self.position.tolist())
+
+
+def _rms_px(rows: list, focal: tuple[float, float], p: list) -> float:
+    """rms pixel distance of pi(v_i + p) to u_i; rows (du, dv, x, y, z) with du = u - cx."""
+    fx, fy = focal
+    px, py, pz = p
+    ss = 0.0
+    for du, dv, x, y, z in rows:
+        zz = z + pz
+        if zz <= 1e-9:
+            return float("inf")
+        iz = 1.0 / zz
+        eu, ev = fx * (x + px) * iz - du, fy * (y + py) * iz - dv
+        ss += eu * eu + ev * ev
+    return math.sqrt(ss / len(rows))
 
 
 class WristEstimator:
@@ -262,84 +287,100 @@ class WristEstimator:
     def _solve(self, l2: list, l3: list, p_prev: NDArray | None) -> WristSolution:
         """Eq. 2 on validated input as Python lists, l2 N x [u, v] [px], l3 N x [x, y, z] [m].
 
-        Plain-float loops: with 21 landmarks they run ~2.5x faster than the same arithmetic
-        as numpy calls, whose per-call overhead dominates at this size."""
+        Plain-float loops: with 21 landmarks they run several times faster than the same
+        arithmetic as numpy calls, whose per-call overhead dominates at this size. Each
+        Gauss-Newton pass accumulates nine sums; the 3x3 normal equations
+            [[fx^2 S0, 0, -fx^2 Sx], [0, fy^2 S0, -fy^2 Sy], [., ., fx^2 Sxx + fy^2 Syy]]
+        (+ beta2 I) follow from them in closed form (S: IRLS-weighted sums over landmarks of
+        1/z^2, x/z^3, ... in normalised image coordinates)."""
         k = self.intrinsics
         fx, fy, cx, cy = k.fx, k.fy, k.cx, k.cy
         n = len(l2)
+        rows = []  # (du, dv, x, y, z) per landmark, du = u - cx
+        # linear initialisation: rows [fx, 0, -du] p = du z - fx x ; [0, fy, -dv] p = dv z - fy y,
+        # normal equations [[a00, 0, a02], [0, a11, a12], [a02, a12, a22]] p = b in closed form
+        sdu = sdv = a22 = sbu = sbv = b2 = 0.0
+        zmin = math.inf
+        for (u, v), (x, y, z) in zip(l2, l3, strict=True):
+            du, dv = u - cx, v - cy
+            rows.append((du, dv, x, y, z))
+            if z < zmin:
+                zmin = z
+            bu, bv = du * z - fx * x, dv * z - fy * y
+            sdu += du
+            sdv += dv
+            a22 += du * du + dv * dv
+            sbu += bu
+            sbv += bv
+            b2 -= du * bu + dv * bv
+        focal = (fx, fy)
         p = None
         if self.use_linear_init:
-            # rows [fx, 0, -du] p = du z - fx x ; [0, fy, -dv] p = dv z - fy y, normal equations
-            # [[a00, 0, a02], [0, a11, a12], [a02, a12, a22]] p = b solved in closed form
-            sdu = sdv = a22 = sbu = sbv = b2 = 0.0
-            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
-                du, dv = u - cx, v - cy
-                bu, bv = du * z - fx * x, dv * z - fy * y
-                sdu += du
-                sdv += dv
-                a22 += du * du + dv * dv
-                sbu += bu
-                sbv += bv
-                b2 -= du * bu + dv * bv
             a00, a11 = fx * fx * n, fy * fy * n
             a02, a12, b0, b1 = -fx * sdu, -fy * sdv, fx * sbu, fy * sbv
             s22 = a22 - a02 * a02 / a00 - a12 * a12 / a11
             if s22 > 1e-12 * max(a22, 1e-300):
                 pz = (b2 - a02 * b0 / a00 - a12 * b1 / a11) / s22
                 p = [(b0 - a02 * pz) / a00, (b1 - a12 * pz) / a11, pz]
-        zmin = min(q[2] for q in l3)
-        if p is not None and all(map(math.isfinite, p)) and zmin + p[2] <= self.min_depth:
-            # the global least-squares fit puts the hand behind the camera: the 2D and 3D
-            # landmarks are inconsistent; report it rather than polish a spurious local minimum
-            return WristSolution(np.array(p), float("inf"), 0, False)
-        if p is None or not all(map(math.isfinite, p)):
+                if not all(map(math.isfinite, p)):
+                    p = None
+                elif zmin + pz <= self.min_depth:
+                    # the global least-squares fit puts the hand behind the camera: the 2D and
+                    # 3D landmarks are inconsistent; report it rather than polish a spurious
+                    # local minimum
+                    return WristSolution(np.array(p), 0, False, rows, focal, float("inf"))
+        if p is None:
             # the paper's start: on the wrist's ray at initial_depth (or the previous position)
             if p_prev is not None:
                 p = [float(v) for v in p_prev]
             else:
                 d = self.initial_depth
-                p = [(l2[0][0] - cx) / fx * d, (l2[0][1] - cy) / fy * d, d]
+                p = [rows[0][0] / fx * d, rows[0][1] / fy * d, d]
         use_prev = p_prev is not None and self.beta2 > 0.0
         beta = self.beta2 if use_prev else 0.0
         ppx, ppy, ppz = (float(v) for v in p_prev) if use_prev else p
         px, py, pz = p
         ks = self.loss_scale_px
+        ks2 = ks * ks
         huber, cauchy = self.loss == "huber", self.loss == "cauchy"
+        fx2, fy2 = fx * fx, fy * fy
         tol2 = self.tolerance * self.tolerance
         converged = False
         it = 0
         for it in range(1, self.max_iterations + 1):  # noqa: B007 - reported below
             if zmin + pz <= 1e-9:
                 break
-            h00 = h11 = h02 = h12 = h22 = g0 = g1 = g2 = 0.0
-            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
+            s0 = sx = sy = sxx = syy = t0 = t1 = tx = ty = 0.0
+            for du, dv, x, y, z in rows:
                 iz = 1.0 / (z + pz)
                 xs, ys = (x + px) * iz, (y + py) * iz  # normalised image coordinates
-                eu, ev = fx * xs + cx - u, fy * ys + cy - v  # residual [px]
-                if huber:  # IRLS weight of the robust loss on the landmark's pixel distance
-                    r = math.sqrt(eu * eu + ev * ev)
-                    w = 1.0 if r <= ks else ks / r
+                eu, ev = fx * xs - du, fy * ys - dv  # residual [px]
+                # wi = IRLS weight of the robust loss on the landmark's pixel distance, / z
+                if huber:
+                    r2 = eu * eu + ev * ev
+                    wi = iz if r2 <= ks2 else iz * ks / math.sqrt(r2)
                 elif cauchy:
-                    w = 1.0 / (1.0 + (eu * eu + ev * ev) / (ks * ks))
+                    wi = iz / (1.0 + (eu * eu + ev * ev) / ks2)
                 else:
-                    w = 1.0
-                a, c = fx * iz, fy * iz  # d(u, v)/d(px, py)
-                bu, bv = -a * xs, -c * ys  # d(u, v)/d(pz)
-                wa, wc = w * a, w * c
-                h00 += wa * a
-                h11 += wc * c
-                h02 += wa * bu
-                h12 += wc * bv
-                h22 += w * (bu * bu + bv * bv)
-                g0 += wa * eu
-                g1 += wc * ev
-                g2 += w * (bu * eu + bv * ev)
-            h00 += beta
-            h11 += beta
-            h22 += beta
-            g0 += beta * (px - ppx)
-            g1 += beta * (py - ppy)
-            g2 += beta * (pz - ppz)
+                    wi = iz
+                wi2 = wi * iz
+                wx, wy = wi2 * xs, wi2 * ys
+                s0 += wi2
+                sx += wx
+                sy += wy
+                sxx += wx * xs
+                syy += wy * ys
+                weu, wev = wi * eu, wi * ev
+                t0 += weu
+                t1 += wev
+                tx += weu * xs
+                ty += wev * ys
+            h00, h11 = fx2 * s0 + beta, fy2 * s0 + beta
+            h02, h12 = -fx2 * sx, -fy2 * sy
+            h22 = fx2 * sxx + fy2 * syy + beta
+            g0 = fx * t0 + beta * (px - ppx)
+            g1 = fy * t1 + beta * (py - ppy)
+            g2 = -(fx * tx + fy * ty) + beta * (pz - ppz)
             # closed-form solve of [[h00, 0, h02], [0, h11, h12], [h02, h12, h22]] dp = -g
             s22 = h22 - h02 * h02 / h00 - h12 * h12 / h11
             if not s22 > 0.0:
@@ -350,16 +391,8 @@ class WristEstimator:
             if dx * dx + dy * dy + dz * dz < tol2:
                 converged = True
                 break
-        if zmin + pz > 1e-9:
-            ss = 0.0
-            for (u, v), (x, y, z) in zip(l2, l3, strict=True):
-                iz = 1.0 / (z + pz)
-                eu, ev = fx * (x + px) * iz + cx - u, fy * (y + py) * iz + cy - v
-                ss += eu * eu + ev * ev
-            rms = math.sqrt(ss / n)
-        else:
-            rms = float("inf")
-        return WristSolution(np.array([px, py, pz]), rms, it, converged)
+        rms = None if zmin + pz > 1e-9 else float("inf")
+        return WristSolution(np.array([px, py, pz]), it, converged, rows, focal, rms)
 
     # ------------------------------------------------------------------ the stage
     def estimate(self, frame: HandFrame) -> WristPose:
@@ -376,28 +409,27 @@ class WristEstimator:
             )
         self.num_frames += 1
         self.last_error = None
+        l3 = frame.landmarks_3d.tolist()  # HandFrame guarantees shapes and finiteness
         try:
-            rot = _palm_rotation(frame.landmarks_3d, frame.handedness == "left")
+            rot = _palm_rotation(l3, frame.handedness == "left")
         except ValueError as exc:
             return self._invalid(str(exc))
-        # HandFrame already guarantees shapes and finiteness
-        sol = self._solve(
-            frame.landmarks_2d.tolist(), frame.landmarks_3d.tolist(), self._prev_position
-        )
+        sol = self._solve(frame.landmarks_2d.tolist(), l3, self._prev_position)
         self.last_solution = sol
         p = sol.position
-        if not np.all(np.isfinite(p)):
+        px, py, pz = p.tolist()
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
             return self._invalid("the wrist solve diverged (non-finite result)")
-        if frame.landmarks_3d[:, 2].min() + p[2] <= self.min_depth:
+        if min(q[2] for q in l3) + pz <= self.min_depth:
             return self._invalid(
-                f"solution behind or too close to the camera (wrist depth {p[2]:.3f} m); the 2D "
+                f"solution behind or too close to the camera (wrist depth {pz:.3f} m); the 2D "
                 "and 3D landmarks are inconsistent"
             )
-        if not np.isfinite(sol.rms_px):
-            return self._invalid("the wrist solve diverged (non-finite reprojection error)")
+        # in front of the camera with finite inputs: the reprojection error is finite too;
+        # p and rot are fresh finite arrays (checked above / by construction of the rotation)
         self._prev_position = p
         self._prev_rotation = rot
-        return WristPose(p, rot, valid=True)
+        return WristPose._from_checked(p, rot, True)
 
     def _invalid(self, reason: str) -> WristPose:
         self.num_invalid += 1
