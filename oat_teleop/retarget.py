@@ -33,10 +33,17 @@ from oat_teleop.types import Handedness
 MatchKind = Literal["vector", "distance"]
 
 
-def _dposv(a: NDArray, b: NDArray) -> tuple[NDArray, int]:
-    """Solve the SPD system a x = b with LAPACK's Cholesky (less call overhead than numpy)."""
-    _, x, info = _lapack_dposv(a, b, lower=0, overwrite_a=1, overwrite_b=0)
+def _dposv(a: NDArray, b: NDArray, overwrite: bool = True) -> tuple[NDArray, int]:
+    """Solve the SPD system a x = b with LAPACK's Cholesky (less call overhead than numpy);
+    `a` is overwritten unless `overwrite` is False."""
+    _, x, info = _lapack_dposv(a, b, lower=0, overwrite_a=int(overwrite), overwrite_b=0)
     return x, int(info)
+
+
+def _any(mask: NDArray) -> bool:
+    """mask.any() for a small boolean vector, ~5x cheaper (the method's dispatch costs ~2 us,
+    more than the solver's arithmetic at this size)."""
+    return True in mask.tolist()
 
 
 _MIRROR_Y = np.array([1.0, -1.0, 1.0])
@@ -252,9 +259,36 @@ class HandRetargeter:
             raise ValueError(f"no match of config {config.name!r} fits the model's sites")
         self.matches: tuple[VectorMatch, ...] = tuple(used)
         sites = sorted({s for v in used for s in v.robot if s != BASE})
-        self._site_ids = [site_names.index(s) for s in sites]
+        self._site_ids = np.array([site_names.index(s) for s in sites], dtype=np.intp)
         self._site_index = {s: k for k, s in enumerate(sites)}
-        self._jac = np.zeros((len(sites), 3, model.nv))  # (S, 3, nv)
+        ns, n_v = len(sites), model.nv
+        # Views into MjData, cached: each attribute access through the bindings costs ~1 us,
+        # which dominates a solve of a few joints.
+        d = self.data
+        self._qpos = d.qpos
+        self._site_xpos = d.site_xpos
+        self._xaxis_flat = d.xaxis.reshape(-1)  # (3 nv,) view: hinge/slide joints = dofs
+        self._xanchor_t = d.xanchor.T  # (3, nv) view
+        # Analytic Jacobians from the kinematic tree: joint j moves site s iff j sits on the
+        # site's body or an ancestor; then d p_s / d q_j = a_j x (p_s - c_j) for a hinge (axis
+        # a_j, anchor c_j in world) and a_j for a slide -- the translational part of
+        # mj_jacSite, without its per-site calls and mj_comPos.
+        mask = np.zeros((model.nv, 1, ns))
+        for k, sid in enumerate(self._site_ids):
+            b = int(model.site_bodyid[sid])
+            while b > 0:
+                mask[model.jnt_bodyid == b, 0, k] = 1.0
+                b = int(model.body_parentid[b])
+        self._moves = np.repeat(mask, 3, axis=1).reshape(3 * n_v, ns)  # row 3j + axis
+        # skew(a) = [[0, -a2, a1], [a2, 0, -a0], [-a1, a0, 0]] gathered from the flat axes;
+        # the rows of all joints stacked: (3 nv, 3)
+        j3 = 3 * np.arange(n_v)[:, None, None]
+        self._skew_idx = (j3 + np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])).reshape(-1, 3)
+        self._skew_sign = np.tile([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]], (n_v, 1))
+        # where a_j x c_j lands in (skew rows) @ [site positions | anchors]: row 3j+i, column S+j
+        self._anchor_idx = np.arange(3 * n_v) * (ns + n_v) + ns + np.repeat(np.arange(n_v), 3)
+        self._slide = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE)
+        self._slide_rows = (3 * self._slide[:, None] + np.arange(3)).reshape(-1)
         # index arrays for vector / distance terms: site slot of A (or -1 for base) and B
         vec = [v for v in used if v.kind == "vector"]
         dist = [v for v in used if v.kind == "distance"]
@@ -272,7 +306,6 @@ class HandRetargeter:
         self._dist_alpha = np.array([a0 if v.alpha is None else v.alpha for v in dist])
         self._rrh = np.asarray(config.robot_R_human)
         # Constant selection matrices: robot vectors are linear in the stacked site positions.
-        ns = len(sites)
         nvec, ndist = len(vec), len(dist)
 
         def select(a: NDArray, b: NDArray, w: NDArray) -> NDArray:
@@ -283,13 +316,46 @@ class HandRetargeter:
                     out[3 * r : 3 * r + 3, 3 * ia : 3 * ia + 3] -= wr * np.eye(3)
             return out
 
+        def axis_major(sel: NDArray) -> NDArray:
+            """The same map for positions stacked axis-major (x of all sites, then y, z)."""
+            perm = (3 * np.arange(ns)[None, :] + np.arange(3)[:, None]).reshape(-1)
+            return sel[:, perm]
+
         self._sel_v = select(self._vec_a, self._vec_b, self._vec_w)  # (3V, 3S), sqrt-weighted
         self._sel_d = select(self._dist_a, self._dist_b, np.ones(ndist))  # (3D, 3S)
+        self._sel_v_ax = axis_major(self._sel_v)
+        self._sel_d_ax = axis_major(self._sel_d)
+
+        # ... and the linear map from (21, 3) robot-axis landmarks to the targets
+        def diff(h: NDArray, scale: NDArray) -> NDArray:
+            out = np.zeros((len(h), 21))
+            for r, (ha, hb) in enumerate(h):
+                out[r, hb] += scale[r]
+                out[r, ha] -= scale[r]
+            return out
+
+        self._tv_map = diff(self._vec_h, self._vec_alpha[:, 0] * np.sqrt(self._vec_w))  # (V, 21)
+        self._td_map = diff(self._dist_h, np.ones(ndist))  # (D, 21)
         self._sqrt_wv = np.repeat(np.sqrt(self._vec_w), 3)  # (3V,)
         self._sqrt_wd = np.sqrt(self._dist_w)  # (D,)
         self._nvec3, self._ndist = 3 * nvec, ndist
-        self._jac_flat = self._jac.reshape(3 * ns, model.nv)  # view
-        self._diag = np.arange(model.nv)
+        self._ones3 = np.ones(3)
+        # the selection rows of the whole Jacobian: vector rows fixed, distance rows
+        # written per evaluation at these flat positions (axis-major columns i * S + site)
+        self._jac_rows = np.zeros((3 * nvec + ndist, 3 * ns))
+        self._jac_rows[: 3 * nvec] = self._sel_v_ax
+        rows_d = 3 * nvec + np.repeat(np.arange(ndist), 3)
+        ax = np.tile(np.arange(3), ndist)
+        self._dist_b_flat = rows_d * 3 * ns + ax * ns + np.repeat(self._dist_b, 3)
+        self._dist_a_has = np.repeat(self._dist_a >= 0, 3)
+        self._dist_a_flat = (rows_d * 3 * ns + ax * ns + np.repeat(self._dist_a, 3))[
+            self._dist_a_has
+        ]
+        self._no_dist = np.zeros((0, 3))
+        self._no_vec = np.zeros(0)
+        self._kin_q: NDArray | None = None  # the q of the cached kinematics
+        self._clipped = False  # the last step left a joint on a limit
+        self._kin: tuple[NDArray, NDArray] = (np.zeros((ns, 3)), np.zeros((3 * ns, n_v)))
         q0 = np.clip(model.qpos0.copy(), self.lower, self.upper)
         self._q_init = q0
         self.reset()
@@ -304,24 +370,39 @@ class HandRetargeter:
             if q is None
             else np.clip(np.asarray(q, float), self.lower, self.upper)
         )
+        self.q.flags.writeable = False  # read-only: the cached kinematics are keyed by it
         self.stats = RetargetStats()
 
     # ------------------------------------------------------------------ kinematics
     def site_positions(self, q: NDArray) -> dict[str, NDArray]:
         """{site: (3,) position [m] in the hand frame} for the matched sites at q."""
-        pos = self._fk(np.asarray(q, dtype=np.float64), jac=False)
+        pos = self._fk(np.asarray(q, dtype=np.float64))
         return {s: pos[k].copy() for s, k in self._site_index.items()}
 
-    def _fk(self, q: NDArray, jac: bool = True) -> NDArray:
-        """(S, 3) matched site positions; fills self._jac (S, 3, nv) when jac."""
-        m, d = self.model, self.data
-        d.qpos[:] = q
-        mujoco.mj_kinematics(m, d)
-        if jac:
-            mujoco.mj_comPos(m, d)
-            for k, sid in enumerate(self._site_ids):
-                mujoco.mj_jacSite(m, d, self._jac[k], None, sid)
-        return d.site_xpos[self._site_ids]
+    def _fk(self, q: NDArray) -> NDArray:
+        """(S, 3) matched site positions [m] at q (forward kinematics only)."""
+        self._qpos[:] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        return self._site_xpos[self._site_ids]
+
+    def site_jacobians(self, q: NDArray) -> NDArray:
+        """(S, 3, nv) translational Jacobians d p_s / d q of the matched sites at q (the same
+        as `mujoco.mj_jacSite`'s jacp, from the joint axes and anchors of the tree)."""
+        self._fk(np.asarray(q, dtype=np.float64))
+        jt = self._joint_site_jacobian(self._site_xpos[self._site_ids])  # (3 nv, S)
+        return np.ascontiguousarray(jt.reshape(self.nq, 3, -1).transpose(2, 1, 0))
+
+    def _joint_site_jacobian(self, pos: NDArray) -> NDArray:
+        """(3 nv, S): entry [3j + i, s] = d p_s[i] / d q_j, after forward kinematics; pos
+        (S, 3). One matmul gives a_j x p_s for every site and a_j x c_k for every anchor."""
+        skew = self._xaxis_flat[self._skew_idx] * self._skew_sign  # (3 nv, 3): [a_j]_x rows
+        ns = pos.shape[0]
+        both = skew @ np.concatenate((pos.T, self._xanchor_t), axis=1)  # (3 nv, S + nv)
+        jt = both[:, :ns] - both.reshape(-1)[self._anchor_idx][:, None]  # a_j x (p_s - c_j)
+        if self._slide.size:
+            jt[self._slide_rows] = self._xaxis_flat[self._slide_rows][:, None]
+        jt *= self._moves
+        return jt
 
     def targets(self, landmarks_hand: NDArray) -> tuple[NDArray, NDArray]:
         """Robot-frame targets: (V, 3) alpha * vectors and (D,) target lengths [m] from (21, 3)
@@ -332,23 +413,59 @@ class HandRetargeter:
         td = self._dist_alpha * np.sqrt((dv * dv).sum(axis=1)) + self._dist_off
         return tv, np.maximum(td, 0.0)
 
+    def _targets_w(self, lv: NDArray) -> tuple[NDArray, NDArray]:
+        """`targets` for (21, 3) landmarks already in robot axes, as the solver uses them:
+        the sqrt-weighted flattened vector targets (3V,) and the target lengths (D,)."""
+        tv_w = (self._tv_map @ lv).reshape(-1) if self._nvec3 else self._no_vec
+        if not self._ndist:
+            return tv_w, self._dist_off
+        dv = self._td_map @ lv
+        td = self._dist_alpha * np.sqrt((dv * dv).sum(axis=1)) + self._dist_off
+        return tv_w, np.maximum(td, 0.0)
+
+    def _kinematics(self, q: NDArray) -> tuple[NDArray, NDArray]:
+        """(S, 3) site positions and the (3S axis-major, nv) site Jacobian at q. The last
+        result is kept: a solve starts where the previous one ended (the warm start), so its
+        first evaluation is free."""
+        if q is self._kin_q:
+            return self._kin
+        pos = self._fk(q)
+        jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
+        self._kin_q, self._kin = q, (pos, jt)
+        return pos, jt
+
+    def _errors(self, pos: NDArray, tv_w: NDArray, td: NDArray) -> tuple[NDArray, NDArray]:
+        """Weighted residual e (R,) at site positions pos (S, 3), and the distance terms'
+        sqrt-weighted unit difference vectors (D, 3) (for their Jacobian)."""
+        pflat = pos.reshape(-1)
+        if not self._ndist:
+            return self._sel_v @ pflat - tv_w, self._no_dist
+        dvec = (self._sel_d @ pflat).reshape(-1, 3)
+        dn = np.sqrt((dvec * dvec) @ self._ones3)
+        u = dvec * (self._sqrt_wd / np.maximum(dn, 1e-9))[:, None]
+        e_d = (dn - td) * self._sqrt_wd
+        if not self._nvec3:
+            return e_d, u
+        return np.concatenate((self._sel_v @ pflat - tv_w, e_d)), u
+
+    def _jacobian(self, jt: NDArray, u: NDArray) -> NDArray:
+        """(R, nv) Jacobian of `_errors` from the site Jacobian jt (3S axis-major, nv): one
+        matmul with the selection rows, whose distance rows are u_d^T (site B - site A)."""
+        if self._ndist:
+            w = self._jac_rows  # reused buffer: only the distance entries change
+            uf = u.reshape(-1)
+            w.flat[self._dist_b_flat] = uf
+            if self._dist_a_flat.size:
+                w.flat[self._dist_a_flat] = -uf[self._dist_a_has]
+            return w @ jt
+        return self._sel_v_ax @ jt
+
     def _residual(self, q: NDArray, tv_w: NDArray, td: NDArray) -> tuple[NDArray, NDArray]:
         """Weighted residual e (R,) and its Jacobian (R, nv) at q; tv_w are the sqrt-weighted
         flattened vector targets (3V,), td the target lengths (D,)."""
-        pos = self._fk(q, True).reshape(-1)  # (3S,)
-        nv3 = self._nvec3
-        e = np.empty(nv3 + self._ndist)
-        jac = np.empty((nv3 + self._ndist, self.nq))
-        e[:nv3] = self._sel_v @ pos - tv_w
-        jac[:nv3] = self._sel_v @ self._jac_flat
-        if self._ndist:
-            dvec = (self._sel_d @ pos).reshape(-1, 3)  # (D, 3)
-            dn = np.sqrt((dvec * dvec).sum(axis=1))
-            u = dvec / np.maximum(dn, 1e-9)[:, None]
-            bd = (self._sel_d @ self._jac_flat).reshape(-1, 3, self.nq)  # (D, 3, nv)
-            e[nv3:] = (dn - td) * self._sqrt_wd
-            jac[nv3:] = (u[:, :, None] * bd).sum(axis=1) * self._sqrt_wd[:, None]
-        return e, jac
+        pos, jt = self._kinematics(np.array(q, dtype=np.float64))
+        e, dvec = self._errors(pos, tv_w, td)
+        return e, self._jacobian(jt, dvec)
 
     # ------------------------------------------------------------------ Eq. 1
     def solve(
@@ -360,101 +477,120 @@ class HandRetargeter:
         lh = np.asarray(landmarks_hand, dtype=np.float64)
         if lh.shape != (21, 3):
             raise ValueError(f"landmarks must have shape (21, 3), got {lh.shape}")
-        if not np.all(np.isfinite(lh)):
+        if not np.isfinite(lh).all():
             raise ValueError("landmarks contain NaN or inf; drop the frame")
-        qp = self.q if q_prev is None else np.asarray(q_prev, dtype=np.float64)
-        tv, td = self.targets(lh)
-        tv_w = tv.reshape(-1) * self._sqrt_wv
+        qp = self.q if q_prev is None else np.array(q_prev, dtype=np.float64)
+        return self._solve(lh @ self._rrh.T, qp)
+
+    def _solve(self, lv: NDArray, qp: NDArray) -> tuple[NDArray, bool, int, float]:
+        """`solve` for validated (21, 3) landmarks in robot axes.
+
+        Written for small problems (2-20 joints), where each numpy call's overhead (~1 us)
+        costs more than its arithmetic: the kinematics at the warm start come from the last
+        solve, a rejected trial step costs forward kinematics only (no Jacobian), and the
+        active-set bookkeeping runs only while a joint sits on a limit."""
+        tv_w, td = self._targets_w(lv)
         cfg = self.config
-        beta = cfg.beta
+        beta, tol, ctol = cfg.beta, cfg.tolerance, cfg.cost_tolerance
         lo, hi = self.lower, self.upper
-        q = qp.copy()
-        e, jac = self._residual(q, tv_w, td)
+        diag = slice(None, None, self.nq + 1)
+        q = qp
+        pos, jt = self._kinematics(q)
+        e, dvec = self._errors(pos, tv_w, td)
+        jac = self._jacobian(jt, dvec)
         cost = float(e @ e)  # + beta * |q - qp|^2, zero at the start
+        on_limit = _any((q <= lo) | (q >= hi))
         lam = cfg.damping
         converged = False
         it = 0
         for it in range(1, cfg.max_iterations + 1):  # noqa: B007 - reported below
-            dq_prev = q - qp
-            g = jac.T @ e + beta * dq_prev  # (nv,) half-gradient
+            g = jac.T @ e + beta * (q - qp)  # (nv,) half-gradient
             h = jac.T @ jac  # (nv, nv) Gauss-Newton Hessian
-            h.flat[:: self.nq + 1] += beta
-            free = ~(((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0)))
-            all_free = bool(free.all())
-            if not all_free and not free.any():
-                converged = True
-                break
-            hd = h.diagonal().copy()
-            accepted = False
+            h.flat[diag] += beta
+            free = None
+            if on_limit:  # the active set: joints on a limit that the gradient pushes out
+                blocked = np.where(g > 0, q <= lo, q >= hi)
+                if _any(blocked):
+                    free = ~blocked
+                    if not _any(free):
+                        converged = True
+                        break
+            hd = h.diagonal()  # LM scales the damping by the curvature
             while lam < 1e10:
-                q_new, ok = self._bounded_step(h, hd, g, q, free, all_free, lam)
-                if not ok:
+                step = self._bounded_step(h, lam * hd + 1e-12, g, q, free)
+                if step is None:
                     lam = max(lam * 10.0, 1e-9)
                     continue
-                e_new, jac_new = self._residual(q_new, tv_w, td)
+                q_new = q + step
+                pos = self._fk(q_new)
+                e_new, dvec = self._errors(pos, tv_w, td)
                 d_new = q_new - qp
-                cost_new = float(e_new @ e_new) + beta * float(d_new @ d_new)
+                cost_new = float(e_new @ e_new + beta * (d_new @ d_new))
                 if cost_new <= cost:
-                    accepted = True
                     break
                 lam = max(lam * 10.0, 1e-9)
-            if not accepted:
+            else:
                 converged = True  # no descent direction left: a (bounded) stationary point
                 break
-            moved = float(np.abs(q_new - q).max())
+            jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
+            self._kin_q, self._kin = q_new, (pos, jt)
+            jac = self._jacobian(jt, dvec)
+            moved = max(map(abs, step.tolist()))
             decrease = cost - cost_new
-            q, e, jac, cost = q_new, e_new, jac_new, cost_new
+            q, e, cost = q_new, e_new, cost_new
+            on_limit = self._clipped
             lam *= 0.1
-            if moved < cfg.tolerance or decrease <= cfg.cost_tolerance * cost + 1e-16:
+            if moved < tol or decrease <= ctol * cost + 1e-16:
                 converged = True
                 break
         return q, converged, it, cost
 
     def _bounded_step(
-        self,
-        h: NDArray,
-        hd: NDArray,
-        g: NDArray,
-        q: NDArray,
-        free: NDArray,
-        all_free: bool,
-        lam: float,
-    ) -> tuple[NDArray, bool]:
-        """Damped Newton step on the free joints; joints the step would push past a limit are
-        pinned at it and the rest re-solved (up to 4 times). Returns (q_new, ok)."""
+        self, h: NDArray, damp: NDArray, g: NDArray, q: NDArray, free: NDArray | None
+    ) -> NDArray | None:
+        """The damped Newton step dq of (h + diag(damp)) dq = -g on the free joints (all when
+        `free` is None) that keeps q + dq within the limits: joints the step would push past a
+        limit are pinned at it and the rest re-solved (up to 4 times). None when the system is
+        not positive definite. Sets `_clipped` when a joint ends on a limit.
+
+        Pinned joints are eliminated by masking (their rows and columns replaced by the
+        identity, their moves moved to the right-hand side) rather than by gathering a reduced
+        system: the same solution with fewer, cheaper numpy calls."""
         lo, hi = self.lower, self.upper
         a = h.copy()
-        a.flat[:: self.nq + 1] += lam * hd + 1e-12
-        idx = free.copy()
-        delta = np.zeros(self.nq)  # moves of the pinned joints (0 for the active set)
-        step = delta
-        pinned = False
-        for _ in range(5):
-            if all_free:
-                step_f, info = _dposv(a.copy(), -g)
-                all_free = False  # later passes have pinned joints
-            else:
-                fi = np.flatnonzero(idx)
-                if pinned:  # joints moved onto a limit in an earlier pass: couple them in
-                    xi = np.flatnonzero(~idx)
-                    rhs = -(g[fi] + a[fi[:, None], xi] @ delta[xi])
-                else:  # only the active set is fixed, and it does not move
-                    rhs = -g[fi]
-                step_f, info = _dposv(a[fi[:, None], fi], rhs)
+        a.flat[:: self.nq + 1] += damp
+        if free is None:  # the common case: one solve, and done when it stays in bounds
+            step, info = _dposv(a, -g, overwrite=False)
             if info != 0:
-                return q, False
-            step = delta.copy()
-            step[idx] = step_f
+                return None
             q_try = q + step
-            over = idx & ((q_try < lo) | (q_try > hi))
-            if not over.any():
-                return q_try, True
-            delta[over] = np.clip(q_try[over], lo[over], hi[over]) - q[over]
-            pinned = True
-            idx = idx & ~over
-            if not idx.any():
-                return q + delta, True
-        return np.clip(q + step, lo, hi), True
+            pinned = (q_try < lo) | (q_try > hi)
+            if not _any(pinned):
+                self._clipped = False
+                return step
+            delta = np.where(pinned, np.minimum(np.maximum(q_try, lo), hi) - q, 0.0)
+        else:
+            pinned = ~free  # the active set is fixed and does not move
+            delta = np.zeros(self.nq)
+        self._clipped = True
+        step = delta
+        for _ in range(4):
+            if False not in pinned.tolist():
+                return delta
+            keep = (~pinned).astype(np.float64)
+            a_free = a * (keep[:, None] * keep)
+            a_free.flat[:: self.nq + 1] += 1.0 - keep  # pinned rows/columns: the identity
+            rhs = np.where(pinned, delta, -(g + a @ delta))
+            step, info = _dposv(a_free, rhs)
+            if info != 0:
+                return None
+            q_try = q + step
+            over = (q_try < lo) | (q_try > hi)
+            if not _any(over):
+                return step
+            delta = np.where(over, np.minimum(np.maximum(q_try, lo), hi) - q, delta)
+            pinned = pinned | over
+        return np.minimum(np.maximum(q + step, lo), hi) - q
 
     def retarget(
         self, landmarks_3d: NDArray, hand_rotation: NDArray, handedness: Handedness = "right"
@@ -465,23 +601,26 @@ class HandRetargeter:
         A left hand is mirrored (palm-frame y -> -y) into the right hand the config maps."""
         r = np.asarray(hand_rotation, dtype=np.float64)
         lm = np.asarray(landmarks_3d, dtype=np.float64)
-        if r.shape != (3, 3) or not np.all(np.isfinite(r)):
+        if r.shape != (3, 3) or not np.isfinite(r).all():
             raise ValueError(f"hand_rotation must be a finite (3, 3) rotation, got {r.shape}")
         if lm.shape != (21, 3):
             raise ValueError(f"landmarks_3d must have shape (21, 3), got {lm.shape}")
-        if handedness not in ("left", "right"):
+        if not np.isfinite(lm).all():
+            raise ValueError("landmarks_3d contain NaN or inf; drop the frame")
+        if handedness == "right":
+            to_robot = r @ self._rrh.T  # landmarks -> palm frame (R^T l) -> robot axes
+        elif handedness == "left":
+            to_robot = (r * _MIRROR_Y) @ self._rrh.T
+        else:
             raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
-        lh = lm @ r  # rows R^T l_i: the palm frame
-        if handedness == "left":
-            lh = lh * _MIRROR_Y
-        q, converged, it, cost = self.solve(lh)
+        q, converged, it, cost = self._solve(lm @ to_robot, self.q)
         st = self.stats
         st.calls += 1
         st.iterations += it
         st.last_iterations = it
         st.last_cost = cost
         st.last_converged = converged
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             st.failures += 1
             st.last_converged = False
             st.last_reason = "non-finite solution; kept the previous q"
@@ -492,6 +631,7 @@ class HandRetargeter:
                 st.failures += 1
                 st.last_reason = f"not converged in {it} iterations (cost {cost:.3g})"
                 st.history = (st.history + [st.last_reason])[-10:]
+            q.flags.writeable = False  # the cached kinematics are keyed by this array
             self.q = q
         return self.ctrl(q)
 

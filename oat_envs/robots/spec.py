@@ -187,7 +187,7 @@ class RobotSpec:
                 f"{list(self.hand_joint_names)}"
             )
         pinv, offset, lo, hi = self._ctrl_map()
-        return np.clip(pinv @ (qq - offset), lo, hi)
+        return np.minimum(np.maximum(pinv @ (qq - offset), lo), hi)  # np.clip costs ~10 us
 
     def _ctrl_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """(pinv of hand_q_matrix, q offset, ctrl low, ctrl high), computed once: the map is

@@ -21,6 +21,19 @@ REAL = {
 }
 
 
+HAND_CASES = [f"toy {n}" for n in CONFIG_NAMES] + [REAL[n] for n in CONFIG_NAMES]
+
+
+def _hand_case(label: str):
+    """(config name, MjModel) for a HAND_CASES label: a toy hand or a registered robot's."""
+    if label.startswith("toy "):
+        name = label.removeprefix("toy ")
+        return name, TOY_HANDS[name]()
+    robots = pytest.importorskip("oat_envs.robots")
+    name = next(n for n, r in REAL.items() if r == label)
+    return name, robots.ROBOTS[label].hand_model()
+
+
 def unit_scale(cfg: RetargetConfig) -> RetargetConfig:
     """The shipped config with every scale 1 and no offsets: robot FK can then be fed back
     as human landmarks exactly (same terms, weights, beta and solver settings)."""
@@ -106,9 +119,11 @@ def test_single_call_from_the_last_solution_tracks_a_slow_motion():
     assert worst < 0.005
 
 
-def test_jacobian_matches_finite_differences():
-    model = TOY_HANDS["three_finger"]()
-    rt = HandRetargeter(model, load_config("three_finger"))
+@pytest.mark.parametrize("label", ["toy three_finger", "toy parallel_gripper", "ur5e_2f85"])
+def test_jacobian_matches_finite_differences(label):
+    """The residual's Jacobian (vector and distance rows) against central differences."""
+    config, model = _hand_case(label)
+    rt = HandRetargeter(model, load_config(config))
     lm = HandModel().local_keypoints(grasp_pose(0.4))
     tv, td = rt.targets(lm)
     tvw = tv.reshape(-1) * rt._sqrt_wv
@@ -120,6 +135,27 @@ def test_jacobian_matches_finite_differences():
         dq[i] = 1e-6
         num[:, i] = (rt._residual(q + dq, tvw, td)[0] - rt._residual(q - dq, tvw, td)[0]) / 2e-6
     np.testing.assert_allclose(jac, num, atol=1e-6)
+
+
+@pytest.mark.parametrize("label", HAND_CASES)
+def test_analytic_site_jacobians_equal_mujocos_mj_jac_site(label):
+    """Our tree-walk Jacobians (axes x lever arms) against MuJoCo's mj_jacSite, the ground
+    truth, at random joint configurations of every hand (hinges and slides)."""
+    config, model = _hand_case(label)
+    rt = HandRetargeter(model, load_config(config))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = random_q(model, rng)
+        ours = rt.site_jacobians(q)  # (S, 3, nv)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        for k, sid in enumerate(rt._site_ids):
+            want = np.zeros((3, model.nv))
+            mujoco.mj_jacSite(model, data, want, None, int(sid))
+            np.testing.assert_allclose(ours[k], want, atol=1e-12, err_msg=label)
+        assert np.abs(ours).max() > 1e-3  # the sites do move with the joints
 
 
 def test_joint_limits_hold_for_unreachable_targets_and_failures_are_counted():
