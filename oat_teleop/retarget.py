@@ -516,11 +516,18 @@ class HandRetargeter:
                         converged = True
                         break
             hd = h.diagonal()  # LM scales the damping by the curvature
+            small = False
             while lam < 1e10:
                 step = self._bounded_step(h, lam * hd + 1e-12, g, q, free)
                 if step is None:
                     lam = max(lam * 10.0, 1e-9)
                     continue
+                moved = max(map(abs, step.tolist()))
+                if moved < tol and lam <= 1e-2:
+                    # the (nearly undamped) Gauss-Newton step from q is below the tolerance:
+                    # q is the solution, no need to evaluate q + step
+                    small = True
+                    break
                 q_new = q + step
                 pos = self._fk(q_new)
                 e_new, dvec = self._errors(pos, tv_w, td)
@@ -532,10 +539,12 @@ class HandRetargeter:
             else:
                 converged = True  # no descent direction left: a (bounded) stationary point
                 break
+            if small:
+                converged = True
+                break
             jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
             self._kin_q, self._kin = q_new, (pos, jt)
             jac = self._jacobian(jt, dvec)
-            moved = max(map(abs, step.tolist()))
             decrease = cost - cost_new
             q, e, cost = q_new, e_new, cost_new
             on_limit = self._clipped
