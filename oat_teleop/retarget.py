@@ -17,6 +17,7 @@ active-set projection), warm-started from the previous solution. Non-convergence
 from __future__ import annotations
 
 import importlib.resources
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,6 +45,12 @@ def _any(mask: NDArray) -> bool:
     """mask.any() for a small boolean vector, ~5x cheaper (the method's dispatch costs ~2 us,
     more than the solver's arithmetic at this size)."""
     return True in mask.tolist()
+
+
+def _finite(x: NDArray) -> bool:
+    """All entries finite: a finite sum proves it (NaN and inf propagate), the elementwise
+    test settles an overflowing sum of huge values."""
+    return math.isfinite(x.sum()) or bool(np.isfinite(x).all())
 
 
 _MIRROR_Y = np.array([1.0, -1.0, 1.0])
@@ -285,8 +292,8 @@ class HandRetargeter:
         j3 = 3 * np.arange(n_v)[:, None, None]
         self._skew_idx = (j3 + np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])).reshape(-1, 3)
         self._skew_sign = np.tile([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]], (n_v, 1))
-        # where a_j x c_j lands in (skew rows) @ [site positions | anchors]: row 3j+i, column S+j
-        self._anchor_idx = np.arange(3 * n_v) * (ns + n_v) + ns + np.repeat(np.arange(n_v), 3)
+        # where a_j x c_j lands in (skew rows) @ (anchors): row 3j + i, column j
+        self._anchor_idx = np.arange(3 * n_v) * n_v + np.repeat(np.arange(n_v), 3)
         self._slide = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE)
         self._slide_rows = (3 * self._slide[:, None] + np.arange(3)).reshape(-1)
         # index arrays for vector / distance terms: site slot of A (or -1 for base) and B
@@ -394,11 +401,10 @@ class HandRetargeter:
 
     def _joint_site_jacobian(self, pos: NDArray) -> NDArray:
         """(3 nv, S): entry [3j + i, s] = d p_s[i] / d q_j, after forward kinematics; pos
-        (S, 3). One matmul gives a_j x p_s for every site and a_j x c_k for every anchor."""
+        (S, 3). Two small matmuls: a_j x p_s for every site, a_j x c_j for every anchor."""
         skew = self._xaxis_flat[self._skew_idx] * self._skew_sign  # (3 nv, 3): [a_j]_x rows
-        ns = pos.shape[0]
-        both = skew @ np.concatenate((pos.T, self._xanchor_t), axis=1)  # (3 nv, S + nv)
-        jt = both[:, :ns] - both.reshape(-1)[self._anchor_idx][:, None]  # a_j x (p_s - c_j)
+        own = (skew @ self._xanchor_t).reshape(-1)[self._anchor_idx]  # a_j x c_j, (3 nv,)
+        jt = skew @ pos.T - own[:, None]  # a_j x (p_s - c_j)
         if self._slide.size:
             jt[self._slide_rows] = self._xaxis_flat[self._slide_rows][:, None]
         jt *= self._moves
@@ -500,11 +506,14 @@ class HandRetargeter:
         jac = self._jacobian(jt, dvec)
         cost = float(e @ e)  # + beta * |q - qp|^2, zero at the start
         on_limit = _any((q <= lo) | (q >= hi))
+        d = None  # q - qp, None while zero
         lam = cfg.damping
         converged = False
         it = 0
         for it in range(1, cfg.max_iterations + 1):  # noqa: B007 - reported below
-            g = jac.T @ e + beta * (q - qp)  # (nv,) half-gradient
+            g = jac.T @ e  # (nv,) half-gradient
+            if d is not None:
+                g += beta * d
             h = jac.T @ jac  # (nv, nv) Gauss-Newton Hessian
             h.flat[diag] += beta
             free = None
@@ -532,7 +541,7 @@ class HandRetargeter:
                 pos = self._fk(q_new)
                 e_new, dvec = self._errors(pos, tv_w, td)
                 d_new = q_new - qp
-                cost_new = float(e_new @ e_new + beta * (d_new @ d_new))
+                cost_new = float(e_new @ e_new) + beta * float(d_new @ d_new)
                 if cost_new <= cost:
                     break
                 lam = max(lam * 10.0, 1e-9)
@@ -546,7 +555,7 @@ class HandRetargeter:
             self._kin_q, self._kin = q_new, (pos, jt)
             jac = self._jacobian(jt, dvec)
             decrease = cost - cost_new
-            q, e, cost = q_new, e_new, cost_new
+            q, e, cost, d = q_new, e_new, cost_new, d_new
             on_limit = self._clipped
             lam *= 0.1
             if moved < tol or decrease <= ctol * cost + 1e-16:
@@ -578,9 +587,11 @@ class HandRetargeter:
                 self._clipped = False
                 return step
             delta = np.where(pinned, np.minimum(np.maximum(q_try, lo), hi) - q, 0.0)
+            moves = True
         else:
             pinned = ~free  # the active set is fixed and does not move
             delta = np.zeros(self.nq)
+            moves = False
         self._clipped = True
         step = delta
         for _ in range(4):
@@ -589,7 +600,9 @@ class HandRetargeter:
             keep = (~pinned).astype(np.float64)
             a_free = a * (keep[:, None] * keep)
             a_free.flat[:: self.nq + 1] += 1.0 - keep  # pinned rows/columns: the identity
-            rhs = np.where(pinned, delta, -(g + a @ delta))
+            # free rows see the pinned joints' moves through the coupling a_fp delta_p
+            rhs = np.where(pinned, delta, -(g + a @ delta)) if moves else -g * keep
+            moves = True
             step, info = _dposv(a_free, rhs)
             if info != 0:
                 return None
@@ -610,11 +623,11 @@ class HandRetargeter:
         A left hand is mirrored (palm-frame y -> -y) into the right hand the config maps."""
         r = np.asarray(hand_rotation, dtype=np.float64)
         lm = np.asarray(landmarks_3d, dtype=np.float64)
-        if r.shape != (3, 3) or not np.isfinite(r).all():
+        if r.shape != (3, 3) or not _finite(r):
             raise ValueError(f"hand_rotation must be a finite (3, 3) rotation, got {r.shape}")
         if lm.shape != (21, 3):
             raise ValueError(f"landmarks_3d must have shape (21, 3), got {lm.shape}")
-        if not np.isfinite(lm).all():
+        if not _finite(lm):
             raise ValueError("landmarks_3d contain NaN or inf; drop the frame")
         if handedness == "right":
             to_robot = r @ self._rrh.T  # landmarks -> palm frame (R^T l) -> robot axes
@@ -629,7 +642,7 @@ class HandRetargeter:
         st.last_iterations = it
         st.last_cost = cost
         st.last_converged = converged
-        if not np.isfinite(q).all():
+        if not _finite(q):
             st.failures += 1
             st.last_converged = False
             st.last_reason = "non-finite solution; kept the previous q"
