@@ -469,7 +469,8 @@ class HandRetargeter:
     def _residual(self, q: NDArray, tv_w: NDArray, td: NDArray) -> tuple[NDArray, NDArray]:
         """Weighted residual e (R,) and its Jacobian (R, nv) at q; tv_w are the sqrt-weighted
         flattened vector targets (3V,), td the target lengths (D,)."""
-        pos, jt = self._kinematics(np.array(q, dtype=np.float64))
+        pos = self._fk(np.asarray(q, dtype=np.float64))  # not cached: for references, tests
+        jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
         e, dvec = self._errors(pos, tv_w, td)
         return e, self._jacobian(jt, dvec)
 
