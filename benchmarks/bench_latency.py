@@ -39,6 +39,12 @@ ROBOT_FOR = {
 }
 PAPER_RETARGET_MS = "1.5-2.4"  # Table I, hand retargeting (desktops 1.5, laptops 2.3/2.4)
 PAPER_WRIST_MS = "6.1-13"  # Table I, wrist retargeting (desktops 6.1, laptops 13)
+#: the project's per-frame targets on a 2-core CPU (median), issue 3
+TARGET_MS = {"wrist": 0.2, "parallel_gripper": 0.5, "five_finger": 1.0}
+
+
+def _target(key: str) -> str:
+    return f"<= {TARGET_MS[key]:g}" if key in TARGET_MS else "-"
 
 
 def sequence(n: int, seed: int = 0) -> list[HandFrame]:
@@ -103,12 +109,13 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
             agree = f"max |dp| {max(diffs):.1e} m"
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {cmed:.3f} | "
-                f"{rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_WRIST_MS} |"
+                f"{rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target('wrist')} | "
+                f"{PAPER_WRIST_MS} |"
             )
         else:
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | "
-                f"{cmed:.3f} | - | - | - | - | {PAPER_WRIST_MS} |"
+                f"{cmed:.3f} | - | - | - | - | {_target('wrist')} | {PAPER_WRIST_MS} |"
             )
     return rows
 
@@ -181,7 +188,8 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
         rows.append(
             f"| Retargeting (Eq. 1), {ee} ({robot}, {model.nq} joints) | {med:.3f} | {p95:.3f} "
             f"| {cmed:.3f} "
-            f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {PAPER_RETARGET_MS} |"
+            f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target(ee)} "
+            f"| {PAPER_RETARGET_MS} |"
         )
     return rows
 
@@ -201,23 +209,27 @@ def markdown_section(frames: int = 300) -> str:
         "treat the numbers as indicative).",
         "",
         "| Stage | Ours median (ms) | Ours p95 (ms) | Ours CPU-time median (ms) "
-        "| scipy median (ms) | scipy p95 (ms) | Speed-up | Optima agree | Paper (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| scipy median (ms) | scipy p95 (ms) | Speed-up | Optima agree | Target (ms) "
+        "| Paper (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *rows,
         "",
         "Notes. Wall-clock columns include waiting for a CPU under load; the CPU-time column "
         "(this process only) is closer to an unloaded machine. Speed-up = scipy median / ours "
         "median (wall-clock, same run). Wrist: ours = closed-form linear initialisation + "
-        "Gauss-Newton (IRLS for the "
-        "robust loss) + palm-plane rotation; scipy = `least_squares(method='lm')` from the "
+        "Gauss-Newton (IRLS for the robust loss; plain-float loops, nine sums per pass) + "
+        "palm-plane rotation; scipy = `least_squares(method='lm')` from the "
         "previous position (or the paper's 0.5 m start) on the same L2 objective. Retargeting: "
-        "ours = bounded Levenberg-Marquardt with active-set pinning, warm-started; scipy = "
-        "`least_squares(method='trf', bounds)` from the same warm start with the same "
-        "residuals, FK and Jacobians. Our retargeting time includes the robot's own q -> ctrl map "
-        "(`hand_ctrl_from_q`, a cached pseudo-inverse product per call). Cost agreement is "
-        "ours minus scipy's, relative "
-        "(negative = ours lower). The paper's figures are for its whole wrist and hand stages "
-        "on laptops/desktops (Table I).",
+        "ours = bounded Levenberg-Marquardt with active-set pinning (masked re-solves), "
+        "warm-started, the kinematics at the warm start reused from the previous frame, site "
+        "Jacobians from the joint axes and anchors after `mj_kinematics` (equal to "
+        "`mj_jacSite`, tested), stopping when the next Gauss-Newton step is below the "
+        "tolerance; scipy = `least_squares(method='trf', bounds)` from the same warm start with "
+        "the same residuals, FK and Jacobians. Our retargeting time includes the robot's own "
+        "q -> ctrl map (`hand_ctrl_from_q`, a cached pseudo-inverse product per call). Cost "
+        "agreement is ours minus scipy's, relative (negative = ours lower). Target: this "
+        "project's goal for the median on a 2-core CPU. The paper's figures are for its whole "
+        "wrist and hand stages on laptops/desktops (Table I).",
     ]
     return "\n".join(lines) + "\n"
 
