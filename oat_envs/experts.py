@@ -28,7 +28,8 @@ MAX_SPEED = 0.25  # m/s, commanded wrist translation
 MAX_ANGULAR_SPEED = 1.2  # rad/s, commanded wrist rotation
 HAND_RATE = 1.5  # hand ranges per second (full open->close in ~0.67 s)
 ARRIVE_TOL = 0.01  # m, actual tcp within this of the target to finish a phase
-MAX_RETRIES = 2  # TakeKnife: new attempts after a missed grasp
+MAX_RETRIES = 2  # new attempts after a missed or lost grasp
+HELD_DIST = 0.08  # m, carrying: the object's centre farther than this from the tcp = not held
 STACK_RELEASE_DZ = 0.0  # m, cube A released at its resting height on B
 
 
@@ -119,7 +120,30 @@ class ScriptedExpert:
             self.phases = self.plan()
         if self.index < len(self.phases):
             self._advance(self.phases[self.index])
+            self._check_held()
         return self.layout.pack(self.cmd_pos, self.cmd_rot, self.cmd_hand).astype(np.float32)
+
+    @property
+    def retries(self) -> int:
+        return int(self.memo.get("retries", 0))
+
+    def retry(self) -> None:
+        """Plan again from the current state (the hand opens on the way back to the object),
+        counting the attempt: what a person does after a missed or dropped grasp."""
+        self.memo = {"retries": self.retries + 1}
+        self.phases = self.plan()
+        self.index = 0
+        self.timer = self.elapsed = 0.0
+
+    def _check_held(self) -> None:
+        """While carrying, the object must move with the hand; if it never came up or fell
+        out, try again (at most MAX_RETRIES times) instead of carrying nothing to the goal --
+        the place targets are relative to where the object sits in the hand."""
+        if self.phase_name not in ("carry", "lower") or self.retries >= MAX_RETRIES:
+            return
+        p, _ = self.env.object_pose(self.memo["object"])
+        if np.linalg.norm(p - self.env.tcp_position()) > HELD_DIST:
+            self.retry()
 
     # ------------------------------------------------------------------ task plans
 
@@ -272,10 +296,7 @@ class TakeKnifeExpert(ScriptedExpert):
         retries = self.memo.get("retries", 0)
         missed = self.phase_name == "lift" and self.timer > 0.3 and retries < MAX_RETRIES
         if missed and self.env.task.lift(self.env) < 0.03:
-            self.memo = {"retries": retries + 1}
-            self.phases = self.plan()
-            self.index = 0
-            self.timer = self.elapsed = 0.0
+            self.retry()
         return action
 
 

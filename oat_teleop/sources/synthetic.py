@@ -82,6 +82,10 @@ class SyntheticOperator:
         errors: the detector error model.
         home_depth: distance of the hand from the camera at the clutch anchor [m].
         feedback_gain: [1/s] how fast the operator corrects a robot that ends up off target.
+        max_correction: [m, robot frame] the most the operator shifts their hand away from the
+            intended motion to correct the robot (bounded, so that a robot held back by a
+            contact or the IK's reach does not wind the hand off indefinitely). 0.05, 0.10 and
+            0.15 m gave the same success over 40 seeds of pick-place + stack (77, 76, 76 of 80).
         still_speed: [m/s] the intended motion counts as at rest below this speed.
         seed: the random stream of the error model.
     """

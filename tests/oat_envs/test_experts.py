@@ -88,3 +88,24 @@ def test_expert_reset_replans(env_cache) -> None:
     assert expert.phases and [p.name for p in expert.phases] == plan1
     pos, _ = env.unwrapped.ee_pose()
     assert np.linalg.norm(a[:3] - pos) <= MAX_SPEED * env.unwrapped.control_dt + 1e-3
+
+
+def test_expert_tries_again_after_the_object_is_lost(env_cache) -> None:
+    """An object knocked out of the hand mid-carry: the expert (and so every simulated
+    operator that follows its plan) goes back for it instead of carrying nothing to the bin."""
+    env = env_cache("PickPlace", "ur5e_2f85")
+    obs, _ = env.reset(seed=3)
+    u = env.unwrapped
+    expert = oat_envs.make_expert(env)
+    start, quat = u.object_pose("object")
+    dropped = False
+    for _ in range(env.spec.max_episode_steps):
+        obs, _, _, _, info = env.step(expert(obs))
+        if not dropped and expert.phase_name == "carry":
+            u.set_object_pose("object", start, quat)  # back on the table, out of the hand
+            dropped = True
+        if info["is_success"]:
+            break
+    assert dropped and expert.retries == 1
+    assert info["is_success"]
+    assert u.task.in_bin(u)
