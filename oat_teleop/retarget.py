@@ -331,7 +331,6 @@ class HandRetargeter:
         self._sel_v = select(self._vec_a, self._vec_b, self._vec_w)  # (3V, 3S), sqrt-weighted
         self._sel_d = select(self._dist_a, self._dist_b, np.ones(ndist))  # (3D, 3S)
         self._sel_v_ax = axis_major(self._sel_v)
-        self._sel_d_ax = axis_major(self._sel_d)
 
         # ... and the linear map from (21, 3) robot-axis landmarks to the targets
         def diff(h: NDArray, scale: NDArray) -> NDArray:
