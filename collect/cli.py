@@ -307,6 +307,9 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             ok = reason == "success" or (reason == "saved by operator" and success_any)
             keep = (ok or args.keep_failed) and reason != "discarded by operator"
             duration = steps / args.fps
+            if bar is not None:  # the episode's final state, not the last periodic one
+                status = _status(kept, args.episodes, duration, ok, loop_dt)
+                bar.set_postfix_str(status, refresh=not keep)
             if keep:
                 recorder.save_episode()
                 kept += 1
