@@ -214,3 +214,23 @@ def test_ctrl_map_and_bad_input():
         load_config("tentacle")
     with pytest.raises(ValueError, match="rotation"):
         RetargetConfig("x", (VectorMatch((0, 4), ("base", "a")),), robot_R_human=np.eye(3) * 2)
+
+
+def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
+    """The kinematics kept from the previous frame (keyed by the read-only q) must not change
+    the answer: a retargeter fed a sequence equals one that recomputes everything each frame
+    (reset to a copy of the same q, so its cache misses)."""
+    model = TOY_HANDS["five_finger"]()
+    warm = HandRetargeter(model, load_config("five_finger"))
+    cold = HandRetargeter(model, load_config("five_finger"))
+    hand = HandModel()
+    for k, closure in enumerate(np.linspace(0.0, 1.0, 12)):
+        lm = hand.local_keypoints(grasp_pose(float(closure)))
+        cold.reset(warm.q.copy())  # same warm start, fresh array: no cached kinematics
+        a = warm.retarget(lm, np.eye(3))
+        b = cold.retarget(lm, np.eye(3))
+        np.testing.assert_allclose(a, b, atol=1e-12, err_msg=f"frame {k}")
+        assert warm.stats.last_iterations == cold.stats.last_iterations
+    assert warm.stats.iterations > 12  # it really iterated
+    with pytest.raises(ValueError, match="read-only"):
+        warm.q[0] = 0.0  # the cache key cannot be changed in place
