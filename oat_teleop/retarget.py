@@ -6,12 +6,17 @@
 v_i are human key vectors (landmark b minus landmark a) expressed in the estimated hand frame and
 rotated into the robot hand frame by the config's fixed `robot_R_human`; f_i(q) the matching robot
 vectors (site B minus site A, or the site itself from the hand base) from MuJoCo forward
-kinematics, with analytic Jacobians from `mj_jacSite`. A "distance" match compares only lengths
-(`alpha * |v_i| + offset` against `|f_i(q)|`), e.g. the thumb-index distance for a gripper.
+kinematics (`mj_kinematics`), with analytic Jacobians from the joint axes and anchors it computes
+(a_j x (p - c_j) per hinge: the translational part of `mj_jacSite`, tested equal to it). A
+"distance" match compares only lengths (`alpha * |v_i| + offset` against `|f_i(q)|`), e.g. the
+thumb-index distance for a gripper.
 
 The solver is a bounded Levenberg-Marquardt (Gauss-Newton with damping on the free set of an
-active-set projection), warm-started from the previous solution. Non-convergence is counted in
-`stats` and flagged in `last_converged`; the best iterate found is returned, never a stale one.
+active-set projection), warm-started from the previous solution (whose kinematics it reuses).
+Non-convergence is counted in `stats` and flagged in `last_converged`; the best iterate found is
+returned, never a stale one. Per frame it costs 0.26 ms (2F-85) to 0.78 ms (Shadow, 18 joints)
+on a 2-core CPU (benchmarks/README.md): at these sizes the count of numpy calls, ~1-2 us each,
+sets the time, which is why the hot path avoids small reductions and gathers.
 """
 
 from __future__ import annotations
