@@ -14,7 +14,7 @@ thumb-index distance for a gripper.
 The solver is a bounded Levenberg-Marquardt (Gauss-Newton with damping on the free set of an
 active-set projection), warm-started from the previous solution (whose kinematics it reuses).
 Non-convergence is counted in `stats` and flagged in `last_converged`; the best iterate found is
-returned, never a stale one. Per frame it costs 0.26 ms (2F-85) to 0.78 ms (Shadow, 18 joints)
+returned, never a stale one. Per frame it costs ~0.3 ms (2F-85) to ~0.85 ms (Shadow, 18 joints)
 on a 2-core CPU (benchmarks/README.md): at these sizes the count of numpy calls, ~1-2 us each,
 sets the time, which is why the hot path avoids small reductions and gathers.
 """
