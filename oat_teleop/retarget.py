@@ -22,7 +22,6 @@ sets the time, which is why the hot path avoids small reductions and gathers.
 from __future__ import annotations
 
 import importlib.resources
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +33,7 @@ import yaml
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dposv as _lapack_dposv
 
-from oat_teleop.types import Handedness
+from oat_teleop.types import Handedness, all_finite
 
 MatchKind = Literal["vector", "distance"]
 
@@ -50,12 +49,6 @@ def _any(mask: NDArray) -> bool:
     """mask.any() for a small boolean vector, ~5x cheaper (the method's dispatch costs ~2 us,
     more than the solver's arithmetic at this size)."""
     return True in mask.tolist()
-
-
-def _finite(x: NDArray) -> bool:
-    """All entries finite: a finite sum proves it (NaN and inf propagate), the elementwise
-    test settles an overflowing sum of huge values."""
-    return math.isfinite(x.sum()) or bool(np.isfinite(x).all())
 
 
 _MIRROR_Y = np.array([1.0, -1.0, 1.0])
@@ -488,7 +481,7 @@ class HandRetargeter:
         lh = np.asarray(landmarks_hand, dtype=np.float64)
         if lh.shape != (21, 3):
             raise ValueError(f"landmarks must have shape (21, 3), got {lh.shape}")
-        if not np.isfinite(lh).all():
+        if not all_finite(lh):
             raise ValueError("landmarks contain NaN or inf; drop the frame")
         qp = self.q if q_prev is None else np.array(q_prev, dtype=np.float64)
         return self._solve(lh @ self._rrh.T, qp)
@@ -628,11 +621,11 @@ class HandRetargeter:
         A left hand is mirrored (palm-frame y -> -y) into the right hand the config maps."""
         r = np.asarray(hand_rotation, dtype=np.float64)
         lm = np.asarray(landmarks_3d, dtype=np.float64)
-        if r.shape != (3, 3) or not _finite(r):
+        if r.shape != (3, 3) or not all_finite(r):
             raise ValueError(f"hand_rotation must be a finite (3, 3) rotation, got {r.shape}")
         if lm.shape != (21, 3):
             raise ValueError(f"landmarks_3d must have shape (21, 3), got {lm.shape}")
-        if not _finite(lm):
+        if not all_finite(lm):
             raise ValueError("landmarks_3d contain NaN or inf; drop the frame")
         if handedness == "right":
             to_robot = r @ self._rrh.T  # landmarks -> palm frame (R^T l) -> robot axes
@@ -647,7 +640,7 @@ class HandRetargeter:
         st.last_iterations = it
         st.last_cost = cost
         st.last_converged = converged
-        if not _finite(q):
+        if not all_finite(q):
             st.failures += 1
             st.last_converged = False
             st.last_reason = "non-finite solution; kept the previous q"

@@ -27,13 +27,18 @@ FINGERS = {"thumb": THUMB, "index": INDEX, "middle": MIDDLE, "ring": RING, "pink
 PALM = (0, 5, 9, 13, 17)  # wrist + the four MCP joints: the landmarks of the palm plane
 
 
+def all_finite(x: NDArray) -> bool:
+    """Every entry of the float array finite. A finite sum proves it (NaN and inf propagate);
+    only an overflowing sum of huge finite values needs the elementwise test. ~3x cheaper per
+    frame than isfinite + all on the small arrays of the pipeline."""
+    return math.isfinite(x.sum()) or bool(np.isfinite(x).all())
+
+
 def _as_finite(name: str, value: NDArray, shape: tuple[int, ...]) -> NDArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    # a finite sum implies finite entries (NaN and inf propagate); only an overflowing sum of
-    # huge finite values needs the elementwise test. ~3x cheaper per frame than isfinite+all.
-    if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():
+    if not all_finite(arr):
         raise ValueError(f"{name} contains NaN or inf; drop the frame instead of passing it on")
     arr = arr.copy()
     arr.flags.writeable = False
