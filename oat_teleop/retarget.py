@@ -410,11 +410,8 @@ class HandRetargeter:
     def targets(self, landmarks_hand: NDArray) -> tuple[NDArray, NDArray]:
         """Robot-frame targets: (V, 3) alpha * vectors and (D,) target lengths [m] from (21, 3)
         landmarks in the human palm frame."""
-        lv = landmarks_hand @ self._rrh.T  # (21, 3) in robot axes
-        tv = self._vec_alpha * (lv[self._vec_h[:, 1]] - lv[self._vec_h[:, 0]])
-        dv = lv[self._dist_h[:, 1]] - lv[self._dist_h[:, 0]]
-        td = self._dist_alpha * np.sqrt((dv * dv).sum(axis=1)) + self._dist_off
-        return tv, np.maximum(td, 0.0)
+        tv_w, td = self._targets_w(np.asarray(landmarks_hand, dtype=np.float64) @ self._rrh.T)
+        return (tv_w / self._sqrt_wv).reshape(-1, 3), td
 
     def _targets_w(self, lv: NDArray) -> tuple[NDArray, NDArray]:
         """`targets` for (21, 3) landmarks already in robot axes, as the solver uses them:
@@ -426,16 +423,21 @@ class HandRetargeter:
         td = self._dist_alpha * np.sqrt((dv * dv).sum(axis=1)) + self._dist_off
         return tv_w, np.maximum(td, 0.0)
 
-    def _kinematics(self, q: NDArray) -> tuple[NDArray, NDArray]:
-        """(S, 3) site positions and the (3S axis-major, nv) site Jacobian at q. The last
-        result is kept: a solve starts where the previous one ended (the warm start), so its
-        first evaluation is free."""
+    def _kinematics(self, q: NDArray, pos: NDArray | None = None) -> tuple[NDArray, NDArray]:
+        """(S, 3) site positions and the (3S axis-major, nv) site Jacobian at q (`pos`: the
+        positions when forward kinematics at q just ran). The last result is kept: a solve
+        starts where the previous one ended (the warm start), so its first evaluation is
+        free."""
         if q is self._kin_q:
             return self._kin
-        pos = self._fk(q)
-        jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
-        self._kin_q, self._kin = q, (pos, jt)
-        return pos, jt
+        if pos is None:
+            pos = self._fk(q)
+        self._kin_q, self._kin = q, (pos, self._axis_major_jacobian(pos))
+        return self._kin
+
+    def _axis_major_jacobian(self, pos: NDArray) -> NDArray:
+        """The site Jacobian as (3S, nv), rows i * S + s, as the selection rows expect."""
+        return self._joint_site_jacobian(pos).reshape(self.nq, -1).T
 
     def _errors(self, pos: NDArray, tv_w: NDArray, td: NDArray) -> tuple[NDArray, NDArray]:
         """Weighted residual e (R,) at site positions pos (S, 3), and the distance terms'
@@ -467,7 +469,7 @@ class HandRetargeter:
         """Weighted residual e (R,) and its Jacobian (R, nv) at q; tv_w are the sqrt-weighted
         flattened vector targets (3V,), td the target lengths (D,)."""
         pos = self._fk(np.asarray(q, dtype=np.float64))  # not cached: for references, tests
-        jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
+        jt = self._axis_major_jacobian(pos)
         e, dvec = self._errors(pos, tv_w, td)
         return e, self._jacobian(jt, dvec)
 
@@ -549,8 +551,7 @@ class HandRetargeter:
             if small:
                 converged = True
                 break
-            jt = self._joint_site_jacobian(pos).reshape(self.nq, -1).T
-            self._kin_q, self._kin = q_new, (pos, jt)
+            _, jt = self._kinematics(q_new, pos)
             jac = self._jacobian(jt, dvec)
             decrease = cost - cost_new
             q, e, cost, d = q_new, e_new, cost_new, d_new
