@@ -142,6 +142,7 @@ class WristSolution:
     _rows: list = field(default_factory=list, repr=False, compare=False)
     _focal: tuple[float, float] = field(default=(1.0, 1.0), repr=False, compare=False)
     _rms: float | None = field(default=None, repr=False, compare=False)
+    _zmin: float = field(default=0.0, repr=False, compare=False)  # nearest landmark's v_z [m]
 
     @functools.cached_property
     def rms_px(self) -> float:
@@ -328,7 +329,7 @@ class WristEstimator:
                     # the global least-squares fit puts the hand behind the camera: the 2D and
                     # 3D landmarks are inconsistent; report it rather than polish a spurious
                     # local minimum
-                    return WristSolution(np.array(p), 0, False, rows, focal, float("inf"))
+                    return WristSolution(np.array(p), 0, False, rows, focal, float("inf"), zmin)
         if p is None:
             # the paper's start: on the wrist's ray at initial_depth (or the previous position)
             if p_prev is not None:
@@ -392,7 +393,7 @@ class WristEstimator:
                 converged = True
                 break
         rms = None if zmin + pz > 1e-9 else float("inf")
-        return WristSolution(np.array([px, py, pz]), it, converged, rows, focal, rms)
+        return WristSolution(np.array([px, py, pz]), it, converged, rows, focal, rms, zmin)
 
     # ------------------------------------------------------------------ the stage
     def estimate(self, frame: HandFrame) -> WristPose:
@@ -420,7 +421,7 @@ class WristEstimator:
         px, py, pz = p.tolist()
         if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
             return self._invalid("the wrist solve diverged (non-finite result)")
-        if min(q[2] for q in l3) + pz <= self.min_depth:
+        if sol._zmin + pz <= self.min_depth:
             return self._invalid(
                 f"solution behind or too close to the camera (wrist depth {pz:.3f} m); the 2D "
                 "and 3D landmarks are inconsistent"
