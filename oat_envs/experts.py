@@ -280,7 +280,7 @@ class TakeKnifeExpert(ScriptedExpert):
             rot = topdown_rotation(cand) @ self.r_grasp_ee
             cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
             costs.append(cost + 0.002 * k)
-        flip = (costs[1] < costs[0]) != bool(self.memo.get("retries", 0) % 2)
+        flip = (costs[1] < costs[0]) != bool(self.retries % 2)
         chosen = base + (np.pi if flip else 0.0)
         offset = chosen - quat_yaw(quat)
         pick, yaw = self.pick_phases(
@@ -293,8 +293,7 @@ class TakeKnifeExpert(ScriptedExpert):
         action = super().__call__(obs)
         # Missed the handle (nothing came up once the lift arrived): open, go back up and try
         # again with the other grasp yaw, as a person would.
-        retries = self.memo.get("retries", 0)
-        missed = self.phase_name == "lift" and self.timer > 0.3 and retries < MAX_RETRIES
+        missed = self.phase_name == "lift" and self.timer > 0.3 and self.retries < MAX_RETRIES
         if missed and self.env.task.lift(self.env) < 0.03:
             self.retry()
         return action
