@@ -126,12 +126,11 @@ def hand_models() -> dict[str, tuple[str, object, Callable | None]]:
     try:
         from oat_envs.robots import ROBOTS  # benchmarks may use the envs; oat_teleop may not
 
-        for ee, name in ROBOT_FOR.items():
-            spec = ROBOTS[name]
-            out[ee] = (name, spec.hand_model(), spec.hand_ctrl_from_q)
+        for name, spec in ROBOTS.items():  # every robot, each with its own config
+            out[name] = (spec.end_effector, spec.hand_model(), spec.hand_ctrl_from_q)
     except Exception as exc:  # noqa: BLE001 - fall back to the stand-ins, and say so
         print(f"oat_envs robots unavailable ({exc!r}); using oat_teleop.toy_hands")
-        out = {ee: (f"toy {ee}", make(), None) for ee, make in TOY_HANDS.items()}
+        out = {ROBOT_FOR[ee]: (ee, make(), None) for ee, make in TOY_HANDS.items()}
     return out
 
 
@@ -162,8 +161,8 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
     rows = []
     rot_est = WristEstimator(CAMERA)
     rotations = [rot_est.estimate(f).rotation for f in frames]
-    for ee, (robot, model, ctrl_map) in hand_models().items():
-        rt = HandRetargeter(model, load_config(ee), ctrl_map)
+    for robot, (ee, model, ctrl_map) in hand_models().items():
+        rt = load_config(robot).build(model, ctrl_map)
         times, ref_times, rel, cpu = [], [], [], []
         for f, r in zip(frames, rotations, strict=True):
             q_prev = rt.q.copy()

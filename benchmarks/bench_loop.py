@@ -41,7 +41,7 @@ def video_loop(frames: int = 300) -> str:
     pipe = build_pipeline(
         CameraIntrinsics.default_guess(w, h),
         robot.hand_model(),
-        robot.end_effector,
+        robot.name,
         ctrl_from_q=robot.hand_ctrl_from_q,
     )
     pipe.engage()

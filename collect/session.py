@@ -40,7 +40,7 @@ def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale:
     return build_pipeline(
         intrinsics,
         robot.hand_model(),
-        robot.end_effector,
+        robot.name,
         ctrl_from_q=robot.hand_ctrl_from_q,
         placement=placement,
         position_scale=scale,

@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -29,7 +30,7 @@ from oat_teleop.filters import (
     RotationOneEuroFilter,
 )
 from oat_teleop.mapping import CameraToRobotMapping, MappingConfig, Placement
-from oat_teleop.retarget import HandRetargeter, load_config
+from oat_teleop.retarget import HandRetargeter, RetargetConfig, load_config
 from oat_teleop.stabilize import GraspStabilizer, StabilizerConfig
 from oat_teleop.types import CameraIntrinsics, HandFrame, TeleopCommand, WristPose
 from oat_teleop.wrist import WristEstimator
@@ -276,7 +277,7 @@ class TeleopPipeline:
 def build_pipeline(
     intrinsics: CameraIntrinsics,
     hand_model: mujoco.MjModel,
-    end_effector: str,
+    retarget: str | Path | RetargetConfig,
     ctrl_from_q: Callable[[NDArray], NDArray] | None = None,
     placement: Placement = "front",
     position_scale: float = 1.0,
@@ -287,12 +288,14 @@ def build_pipeline(
     rotation_filter_config: OneEuroConfig | None = ROTATION_ONE_EURO,
     **estimator_kwargs: float,
 ) -> TeleopPipeline:
-    """The default pipeline for a robot hand: `end_effector` names the shipped retarget config
-    ("parallel_gripper", "three_finger", "five_finger"); `hand_model` and `ctrl_from_q` come
-    from the robot (e.g. `oat_envs.ROBOTS[name].hand_model()` / `.hand_ctrl_from_q`)."""
+    """The default pipeline for a robot hand: `retarget` is the robot's retarget config, by
+    robot name (a shipped `oat_teleop/retarget/configs/<name>.yaml`), YAML path or value;
+    `hand_model` and `ctrl_from_q` come from the robot (e.g. `oat_envs.ROBOTS[name]
+    .hand_model()` / `.hand_ctrl_from_q`)."""
+    rt_config = retarget if isinstance(retarget, RetargetConfig) else load_config(retarget)
     return TeleopPipeline(
         WristEstimator(intrinsics, **estimator_kwargs),
-        HandRetargeter(hand_model, load_config(end_effector), ctrl_from_q),
+        rt_config.build(hand_model, ctrl_from_q),
         CameraToRobotMapping(
             MappingConfig.for_placement(
                 placement, position_scale=position_scale, rotation_scale=rotation_scale

@@ -20,7 +20,7 @@ def frame_at(pos, closure=0.0, t=0.0) -> HandFrame:
 
 
 def make(**kw):
-    return build_pipeline(CAMERA, toy_gripper(), "parallel_gripper", placement="front", **kw)
+    return build_pipeline(CAMERA, toy_gripper(), "ur5e_2f85", placement="front", **kw)
 
 
 def test_engaged_pipeline_follows_the_hand_relative_and_scaled():

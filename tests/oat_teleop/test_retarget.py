@@ -6,32 +6,36 @@ import pytest
 
 from oat_teleop.hand_model import HandModel, grasp_pose
 from oat_teleop.retarget import (
-    CONFIG_NAMES,
     HandRetargeter,
     RetargetConfig,
     VectorMatch,
     load_config,
+    shipped_configs,
 )
 from oat_teleop.toy_hands import TOY_HANDS, random_q
 
-REAL = {
+#: the robot whose config each toy hand borrows (same site names)
+CONFIG_FOR_TOY = {
     "parallel_gripper": "ur5e_2f85",
     "three_finger": "jaco_three_finger",
     "five_finger": "ur5e_shadow",
 }
+try:
+    from oat_envs.robots import ROBOTS
 
+    ROBOT_NAMES = tuple(ROBOTS)
+except ImportError:  # oat_teleop without the envs package: the toy hands only
+    ROBOTS, ROBOT_NAMES = None, ()
 
-HAND_CASES = [f"toy {n}" for n in CONFIG_NAMES] + [REAL[n] for n in CONFIG_NAMES]
+HAND_CASES = [f"toy {n}" for n in TOY_HANDS] + list(ROBOT_NAMES)
 
 
 def _hand_case(label: str):
     """(config name, MjModel) for a HAND_CASES label: a toy hand or a registered robot's."""
     if label.startswith("toy "):
-        name = label.removeprefix("toy ")
-        return name, TOY_HANDS[name]()
-    robots = pytest.importorskip("oat_envs.robots")
-    name = next(n for n, r in REAL.items() if r == label)
-    return name, robots.ROBOTS[label].hand_model()
+        kind = label.removeprefix("toy ")
+        return CONFIG_FOR_TOY[kind], TOY_HANDS[kind]()
+    return label, ROBOTS[label].hand_model()
 
 
 def unit_scale(cfg: RetargetConfig) -> RetargetConfig:
@@ -88,25 +92,41 @@ def round_trip_errors(
     return errs
 
 
-@pytest.mark.parametrize("name", CONFIG_NAMES)
-def test_round_trip_on_toy_hands(name):
-    errs = round_trip_errors(TOY_HANDS[name](), load_config(name), seed=1)
+@pytest.mark.parametrize("kind", TOY_HANDS)
+def test_round_trip_on_toy_hands(kind):
+    errs = round_trip_errors(TOY_HANDS[kind](), load_config(CONFIG_FOR_TOY[kind]), seed=1)
     assert max(errs) <= 0.005
 
 
-@pytest.mark.parametrize("name", CONFIG_NAMES)
-def test_round_trip_on_the_real_robot_hands(name):
-    robots = pytest.importorskip("oat_envs.robots")
-    if REAL[name] not in robots.ROBOTS:
-        pytest.skip(f"{REAL[name]} is not registered in oat_envs yet")
-    spec = robots.ROBOTS[REAL[name]]
-    errs = round_trip_errors(spec.hand_model(), load_config(name), seed=2, robot=spec)
-    assert max(errs) <= 0.005, errs
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_every_robot_ships_a_config_and_round_trips_within_1p5_mm(name):
+    """Every registered robot: its own config (`configs/<name>.yaml`) builds against its hand
+    model, and robot q -> FK keypoints -> retarget -> q' puts every matched site back within
+    1.5 mm (the ground truth is the robot's own FK at q)."""
+    spec = ROBOTS[name]
+    cfg = load_config(name)
+    assert cfg.name == name and name in shipped_configs()
+    rt = cfg.build(spec.hand_model(), spec.hand_ctrl_from_q)
+    used = {s for v in rt.matches for s in v.robot if s != "base"}
+    assert used <= set(spec.keypoint_sites), "configs match keypoint sites only"
+    # every required matched site exists: no non-optional match was dropped
+    assert len(rt.matches) == sum(not v.optional for v in cfg.vectors) + sum(
+        v.optional and all(s == "base" or s in spec.keypoint_sites for s in v.robot)
+        for v in cfg.vectors
+    )
+    errs = round_trip_errors(spec.hand_model(), cfg, seed=2, robot=spec)
+    assert max(errs) <= 0.0015, errs
+
+
+def test_shipped_configs_are_one_per_robot():
+    if ROBOTS is not None:
+        assert set(shipped_configs()) == set(ROBOT_NAMES)
+    assert set(CONFIG_FOR_TOY.values()) <= set(shipped_configs())
 
 
 def test_single_call_from_the_last_solution_tracks_a_slow_motion():
     model = TOY_HANDS["five_finger"]()
-    rt = HandRetargeter(model, unit_scale(load_config("five_finger")))
+    rt = HandRetargeter(model, unit_scale(load_config("ur5e_shadow")))
     rng = np.random.default_rng(3)
     q_a, q_b = random_q(model, rng, 0.2), random_q(model, rng, 0.2)
     rt.reset(q_a)
@@ -119,7 +139,7 @@ def test_single_call_from_the_last_solution_tracks_a_slow_motion():
     assert worst < 0.005
 
 
-@pytest.mark.parametrize("label", ["toy three_finger", "toy parallel_gripper", "ur5e_2f85"])
+@pytest.mark.parametrize("label", ["toy three_finger", "toy parallel_gripper", *ROBOT_NAMES[:1]])
 def test_jacobian_matches_finite_differences(label):
     """The residual's Jacobian (vector and distance rows) against central differences."""
     config, model = _hand_case(label)
@@ -160,7 +180,7 @@ def test_analytic_site_jacobians_equal_mujocos_mj_jac_site(label):
 
 def test_joint_limits_hold_for_unreachable_targets_and_failures_are_counted():
     model = TOY_HANDS["five_finger"]()
-    cfg = load_config("five_finger")
+    cfg = load_config("ur5e_shadow")
     rt = HandRetargeter(model, cfg)
     lm = HandModel().local_keypoints(grasp_pose(1.0)) * 3.0  # a giant hand: out of reach
     rt.retarget(lm, np.eye(3))
@@ -177,7 +197,7 @@ def test_joint_limits_hold_for_unreachable_targets_and_failures_are_counted():
 
 def test_left_hand_is_mirrored_into_the_right_hand_mapping():
     model = TOY_HANDS["five_finger"]()
-    cfg = load_config("five_finger")
+    cfg = load_config("ur5e_shadow")
     rng = np.random.default_rng(5)
     from oat_method_helpers import random_rotation
 
@@ -192,7 +212,7 @@ def test_left_hand_is_mirrored_into_the_right_hand_mapping():
 
 def test_ctrl_map_and_bad_input():
     model = TOY_HANDS["parallel_gripper"]()
-    rt = HandRetargeter(model, load_config("parallel_gripper"), ctrl_from_q=lambda q: 1000 * q)
+    rt = HandRetargeter(model, load_config("ur5e_2f85"), ctrl_from_q=lambda q: 1000 * q)
     lm = HandModel().local_keypoints(grasp_pose(0.0))
     ctrl = rt.retarget(lm, np.eye(3))
     np.testing.assert_allclose(ctrl, 1000 * rt.q)
@@ -209,7 +229,7 @@ def test_ctrl_map_and_bad_input():
         "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
     )
     with pytest.raises(ValueError, match="hinge/slide"):
-        HandRetargeter(free, load_config("parallel_gripper"))
+        HandRetargeter(free, load_config("ur5e_2f85"))
     with pytest.raises(ValueError, match="shipped"):
         load_config("tentacle")
     with pytest.raises(ValueError, match="rotation"):
@@ -221,8 +241,8 @@ def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
     the answer: a retargeter fed a sequence equals one that recomputes everything each frame
     (reset to a copy of the same q, so its cache misses)."""
     model = TOY_HANDS["five_finger"]()
-    warm = HandRetargeter(model, load_config("five_finger"))
-    cold = HandRetargeter(model, load_config("five_finger"))
+    warm = HandRetargeter(model, load_config("ur5e_shadow"))
+    cold = HandRetargeter(model, load_config("ur5e_shadow"))
     hand = HandModel()
     for k, closure in enumerate(np.linspace(0.0, 1.0, 12)):
         lm = hand.local_keypoints(grasp_pose(float(closure)))
@@ -234,3 +254,46 @@ def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
     assert warm.stats.iterations > 12  # it really iterated
     with pytest.raises(ValueError, match="read-only"):
         warm.q[0] = 0.0  # the cache key cannot be changed in place
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("name: x\nvectors: []\n", "no vectors"),
+        ("vectors: [{human: [0, 4], robot: [base, a]}]\n", "required keys.*name"),
+        ("name: x\nalpah: 1\nvectors: [{human: [0, 4], robot: [base, a]}]\n", "alpah"),
+        ("name: x\nvectors: [{human: [0, 40], robot: [base, a]}]\n", r"\[0, 20\]"),
+        ("name: x\nvectors: [{human: [0, 4], robot: [base, a], wieght: 2}]\n", "wieght"),
+        ("name: x\nvectors: [{human: [0, 4]}]\n", "'robot'"),
+        ("name: x\nbeta: lots\nvectors: [{human: [0, 4], robot: [base, a]}]\n", "non-number"),
+        ("name: x\nvectors: [{human: [0, 4], robot: [base, a], kind: angle}]\n", "kind"),
+        (
+            "name: x\nrobot_R_human: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\nvectors: "
+            "[{human: [0, 4], robot: [base, a]}]\n",
+            "det",
+        ),
+        ("name: x\nvectors: {human: [0, 4]}\n", "list"),
+        ("name: [unclosed\n", "not valid YAML"),
+        ("- just\n- a list\n", "mapping"),
+    ],
+)
+def test_a_bad_config_file_is_refused_with_the_file_and_the_problem(tmp_path, text, message):
+    path = tmp_path / "hand.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as err:
+        load_config(path)
+    assert str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_config_round_trips_through_its_dict_and_builds_the_retargeter(tmp_path):
+    import yaml
+
+    for name in shipped_configs():
+        cfg = load_config(name)
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump(cfg.to_dict()))
+        assert load_config(path) == cfg
+    rt = load_config("ur5e_2f85").build(TOY_HANDS["parallel_gripper"]())
+    assert isinstance(rt, HandRetargeter) and rt.nq == 1
+    with pytest.raises(ValueError, match="does not exist"):
+        load_config(tmp_path / "missing.yaml")

@@ -205,9 +205,7 @@ def test_replay_through_the_pipeline_twice_gives_identical_commands(video_run) -
     k = CameraIntrinsics.default_guess(1280, 720)
     runs = []
     for _ in range(2):
-        pipe = pipeline.build_pipeline(
-            k, robot.hand_model(), robot.end_effector, robot.hand_ctrl_from_q
-        )
+        pipe = pipeline.build_pipeline(k, robot.hand_model(), robot.name, robot.hand_ctrl_from_q)
         pipe.engage()
         ee = (np.array([0.45, 0.0, 0.25]), np.diag([1.0, -1.0, -1.0]))
         cmds = []

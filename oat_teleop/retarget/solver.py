@@ -5,11 +5,10 @@
 
 v_i are human key vectors (landmark b minus landmark a) expressed in the estimated hand frame and
 rotated into the robot hand frame by the config's fixed `robot_R_human`; f_i(q) the matching robot
-vectors (site B minus site A, or the site itself from the hand base) from MuJoCo forward
-kinematics (`mj_kinematics`), with analytic Jacobians from the joint axes and anchors it computes
-(a_j x (p - c_j) per hinge: the translational part of `mj_jacSite`, tested equal to it). A
-"distance" match compares only lengths (`alpha * |v_i| + offset` against `|f_i(q)|`), e.g. the
-thumb-index distance for a gripper.
+vectors (site B minus site A, or the site itself from the hand base) from forward kinematics and
+analytic Jacobians (`kinematics.HandKinematics`); the terms come from the robot's config
+(`config.RetargetConfig`, one YAML per robot hand). A "distance" match compares only lengths
+(`alpha * |v_i| + offset` against `|f_i(q)|`), e.g. the thumb-index distance for a gripper.
 
 The solver is a bounded Levenberg-Marquardt (Gauss-Newton with damping on the free set of an
 active-set projection), warm-started from the previous solution (whose kinematics it reuses).
@@ -21,21 +20,19 @@ sets the time, which is why the hot path avoids small reductions and gathers.
 
 from __future__ import annotations
 
-import importlib.resources
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Literal
 
 import mujoco
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dposv as _lapack_dposv
 
+from oat_teleop.retarget.config import BASE, RetargetConfig, VectorMatch
+from oat_teleop.retarget.kinematics import HandKinematics
 from oat_teleop.types import Handedness, all_finite
 
-MatchKind = Literal["vector", "distance"]
+_MIRROR_Y = np.array([1.0, -1.0, 1.0])
 
 
 def _dposv(a: NDArray, b: NDArray, overwrite: bool = True) -> tuple[NDArray, int]:
@@ -49,157 +46,6 @@ def _any(mask: NDArray) -> bool:
     """mask.any() for a small boolean vector, ~5x cheaper (the method's dispatch costs ~2 us,
     more than the solver's arithmetic at this size)."""
     return True in mask.tolist()
-
-
-_MIRROR_Y = np.array([1.0, -1.0, 1.0])
-BASE = "base"  # the robot hand base (world origin) as the start of a robot vector
-
-#: robot frame (+x out of the palm, +z to the fingertips) from the human palm frame
-#: (+x to the middle MCP, +z out of the palm): robot x = human z, robot z = human x, y = -y.
-DEFAULT_ROBOT_R_HUMAN = ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0), (1.0, 0.0, 0.0))
-
-
-@dataclass(frozen=True)
-class VectorMatch:
-    """One term of Eq. 1: human landmarks (a -> b) against robot sites (A -> B).
-
-    `robot[0]` may be "base" (the hand base at the origin). `alpha` overrides the config's
-    scale for this match (e.g. a robot whose pinch spans twice a human's). `offset` [m] is added
-    to the scaled human length of a "distance" match. `optional` matches are dropped when a site
-    is missing.
-    """
-
-    human: tuple[int, int]
-    robot: tuple[str, str]
-    kind: MatchKind = "vector"
-    weight: float = 1.0
-    offset: float = 0.0
-    optional: bool = False
-    alpha: float | None = None
-
-    def __post_init__(self) -> None:
-        if len(self.human) != 2 or not all(0 <= int(i) < 21 for i in self.human):
-            raise ValueError(f"human must be two MediaPipe indices in [0, 20], got {self.human}")
-        if len(self.robot) != 2:
-            raise ValueError(f"robot must be two site names (or 'base', site), got {self.robot}")
-        if self.kind not in ("vector", "distance"):
-            raise ValueError(f"kind must be 'vector' or 'distance', got {self.kind!r}")
-        if not self.weight > 0:
-            raise ValueError(f"weight must be positive, got {self.weight}")
-        object.__setattr__(self, "human", (int(self.human[0]), int(self.human[1])))
-        object.__setattr__(self, "robot", (str(self.robot[0]), str(self.robot[1])))
-
-
-@dataclass(frozen=True)
-class RetargetConfig:
-    """Per end effector mapping data (one YAML file each, see `retarget_configs/`).
-
-    alpha: human->robot size scale; beta [m^2/rad^2 or m^2/m^2]: smoothness weight;
-    robot_R_human (3, 3): robot hand frame from the human palm frame (of a right hand; left
-    hands are mirrored to right ones first). The solve stops when no joint moves more than
-    `tolerance` or the cost falls by less than `cost_tolerance` (relative) in an iteration.
-    """
-
-    name: str
-    vectors: tuple[VectorMatch, ...]
-    alpha: float = 1.0
-    beta: float = 1.0e-4
-    robot_R_human: tuple[tuple[float, ...], ...] = DEFAULT_ROBOT_R_HUMAN
-    max_iterations: int = 30
-    tolerance: float = 1e-4
-    cost_tolerance: float = 1e-4
-    damping: float = 1e-6
-    description: str = ""
-
-    def __post_init__(self) -> None:
-        if not self.vectors:
-            raise ValueError(f"config {self.name!r} has no vectors to match")
-        if not (self.alpha > 0 and self.beta >= 0 and self.max_iterations >= 1):
-            raise ValueError(
-                f"need alpha > 0, beta >= 0, max_iterations >= 1; got {self.alpha}, {self.beta}, "
-                f"{self.max_iterations}"
-            )
-        r = np.asarray(self.robot_R_human, dtype=np.float64)
-        if r.shape != (3, 3) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6):
-            raise ValueError(f"robot_R_human must be a 3x3 rotation, got {r.tolist()}")
-        if np.linalg.det(r) < 0:
-            raise ValueError("robot_R_human must have det +1 (a rotation, not a reflection)")
-        object.__setattr__(self, "robot_R_human", tuple(tuple(row) for row in r.tolist()))
-
-    @classmethod
-    def from_dict(cls, d: dict) -> RetargetConfig:
-        d = dict(d)
-        vectors = tuple(
-            VectorMatch(
-                human=tuple(v["human"]),
-                robot=tuple(v["robot"]),
-                kind=v.get("kind", "vector"),
-                weight=float(v.get("weight", 1.0)),
-                offset=float(v.get("offset", 0.0)),
-                optional=bool(v.get("optional", False)),
-                alpha=None if v.get("alpha") is None else float(v["alpha"]),
-            )
-            for v in d.pop("vectors")
-        )
-        known = {
-            "name",
-            "alpha",
-            "beta",
-            "robot_R_human",
-            "max_iterations",
-            "tolerance",
-            "cost_tolerance",
-            "damping",
-            "description",
-        }
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(
-                f"unknown retarget config keys {sorted(unknown)}; valid: {sorted(known)}"
-            )
-        for key in ("alpha", "beta", "tolerance", "cost_tolerance", "damping"):
-            if key in d:
-                d[key] = float(d[key])
-        return cls(vectors=vectors, **d)
-
-    @classmethod
-    def from_yaml(cls, path: str | Path) -> RetargetConfig:
-        with open(path) as f:
-            return cls.from_dict(yaml.safe_load(f))
-
-    def to_dict(self) -> dict:
-        return {
-            "name": self.name,
-            "alpha": self.alpha,
-            "beta": self.beta,
-            "robot_R_human": [list(r) for r in self.robot_R_human],
-            "max_iterations": self.max_iterations,
-            "tolerance": self.tolerance,
-            "cost_tolerance": self.cost_tolerance,
-            "damping": self.damping,
-            "vectors": [
-                {
-                    "human": list(v.human),
-                    "robot": list(v.robot),
-                    "kind": v.kind,
-                    "weight": v.weight,
-                    "offset": v.offset,
-                    "optional": v.optional,
-                }
-                for v in self.vectors
-            ],
-        }
-
-
-CONFIG_NAMES = ("parallel_gripper", "three_finger", "five_finger")
-
-
-def load_config(name: str) -> RetargetConfig:
-    """A shipped config by end-effector name (one of CONFIG_NAMES)."""
-    if name not in CONFIG_NAMES:
-        raise ValueError(f"unknown retarget config {name!r}; shipped: {list(CONFIG_NAMES)}")
-    res = importlib.resources.files("oat_teleop") / "retarget_configs" / f"{name}.yaml"
-    return RetargetConfig.from_dict(yaml.safe_load(res.read_text()))
 
 
 @dataclass
@@ -232,22 +78,7 @@ class HandRetargeter:
         config: RetargetConfig,
         ctrl_from_q: Callable[[NDArray], NDArray] | None = None,
     ) -> None:
-        if not isinstance(model, mujoco.MjModel):
-            raise ValueError(f"model must be a mujoco.MjModel, got {type(model).__name__}")
-        if model.nq != model.nv or np.any(
-            (model.jnt_type != mujoco.mjtJoint.mjJNT_HINGE)
-            & (model.jnt_type != mujoco.mjtJoint.mjJNT_SLIDE)
-        ):
-            raise ValueError("the hand model must have hinge/slide joints only (nq == nv)")
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self.config = config
-        self.ctrl_from_q = ctrl_from_q
-        n = model.nq
-        self.nq = n
-        limited = model.jnt_limited.astype(bool)
-        self.lower = np.where(limited, model.jnt_range[:, 0], -np.inf)
-        self.upper = np.where(limited, model.jnt_range[:, 1], np.inf)
+        HandKinematics.check_model(model)
         site_names = [model.site(i).name for i in range(model.nsite)]
         used: list[VectorMatch] = []
         for v in config.vectors:
@@ -264,36 +95,22 @@ class HandRetargeter:
             raise ValueError(f"no match of config {config.name!r} fits the model's sites")
         self.matches: tuple[VectorMatch, ...] = tuple(used)
         sites = sorted({s for v in used for s in v.robot if s != BASE})
-        self._site_ids = np.array([site_names.index(s) for s in sites], dtype=np.intp)
-        self._site_index = {s: k for k, s in enumerate(sites)}
-        ns, n_v = len(sites), model.nv
-        # Views into MjData, cached: each attribute access through the bindings costs ~1 us,
-        # which dominates a solve of a few joints.
-        d = self.data
-        self._qpos = d.qpos
-        self._site_xpos = d.site_xpos
-        self._xaxis_flat = d.xaxis.reshape(-1)  # (3 nv,) view: hinge/slide joints = dofs
-        self._xanchor_t = d.xanchor.T  # (3, nv) view
-        # Analytic Jacobians from the kinematic tree: joint j moves site s iff j sits on the
-        # site's body or an ancestor; then d p_s / d q_j = a_j x (p_s - c_j) for a hinge (axis
-        # a_j, anchor c_j in world) and a_j for a slide -- the translational part of
-        # mj_jacSite, without its per-site calls and mj_comPos.
-        mask = np.zeros((model.nv, 1, ns))
-        for k, sid in enumerate(self._site_ids):
-            b = int(model.site_bodyid[sid])
-            while b > 0:
-                mask[model.jnt_bodyid == b, 0, k] = 1.0
-                b = int(model.body_parentid[b])
-        self._moves = np.repeat(mask, 3, axis=1).reshape(3 * n_v, ns)  # row 3j + axis
-        # skew(a) = [[0, -a2, a1], [a2, 0, -a0], [-a1, a0, 0]] gathered from the flat axes;
-        # the rows of all joints stacked: (3 nv, 3)
-        j3 = 3 * np.arange(n_v)[:, None, None]
-        self._skew_idx = (j3 + np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])).reshape(-1, 3)
-        self._skew_sign = np.tile([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]], (n_v, 1))
-        # where a_j x c_j lands in (skew rows) @ (anchors): row 3j + i, column j
-        self._anchor_idx = np.arange(3 * n_v) * n_v + np.repeat(np.arange(n_v), 3)
-        self._slide = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE)
-        self._slide_rows = (3 * self._slide[:, None] + np.arange(3)).reshape(-1)
+        kin = HandKinematics(model, sites)
+        self.kinematics = kin
+        self.model = model
+        self.config = config
+        self.ctrl_from_q = ctrl_from_q
+        self.nq = kin.nq
+        self.lower, self.upper = kin.lower, kin.upper
+        self._site_ids = kin.site_ids
+        self._site_index = kin.site_index
+        ns = len(sites)
+        # bound methods, looked up once: the solve loop calls them a few times per iteration
+        self._fk = kin.fk
+        self._kinematics = kin.kinematics
+        self._axis_major_jacobian = kin.axis_major_jacobian
+        self.site_positions = kin.site_positions
+        self.site_jacobians = kin.site_jacobians
         # index arrays for vector / distance terms: site slot of A (or -1 for base) and B
         vec = [v for v in used if v.kind == "vector"]
         dist = [v for v in used if v.kind == "distance"]
@@ -357,9 +174,7 @@ class HandRetargeter:
         ]
         self._no_dist = np.zeros((0, 3))
         self._no_vec = np.zeros(0)
-        self._kin_q: NDArray | None = None  # the q of the cached kinematics
         self._clipped = False  # the last step left a joint on a limit
-        self._kin: tuple[NDArray, NDArray] = (np.zeros((ns, 3)), np.zeros((3 * ns, n_v)))
         q0 = np.clip(model.qpos0.copy(), self.lower, self.upper)
         self._q_init = q0
         self.reset()
@@ -377,36 +192,6 @@ class HandRetargeter:
         self.q.flags.writeable = False  # read-only: the cached kinematics are keyed by it
         self.stats = RetargetStats()
 
-    # ------------------------------------------------------------------ kinematics
-    def site_positions(self, q: NDArray) -> dict[str, NDArray]:
-        """{site: (3,) position [m] in the hand frame} for the matched sites at q."""
-        pos = self._fk(np.asarray(q, dtype=np.float64))
-        return {s: pos[k].copy() for s, k in self._site_index.items()}
-
-    def _fk(self, q: NDArray) -> NDArray:
-        """(S, 3) matched site positions [m] at q (forward kinematics only)."""
-        self._qpos[:] = q
-        mujoco.mj_kinematics(self.model, self.data)
-        return self._site_xpos[self._site_ids]
-
-    def site_jacobians(self, q: NDArray) -> NDArray:
-        """(S, 3, nv) translational Jacobians d p_s / d q of the matched sites at q (the same
-        as `mujoco.mj_jacSite`'s jacp, from the joint axes and anchors of the tree)."""
-        self._fk(np.asarray(q, dtype=np.float64))
-        jt = self._joint_site_jacobian(self._site_xpos[self._site_ids])  # (3 nv, S)
-        return np.ascontiguousarray(jt.reshape(self.nq, 3, -1).transpose(2, 1, 0))
-
-    def _joint_site_jacobian(self, pos: NDArray) -> NDArray:
-        """(3 nv, S): entry [3j + i, s] = d p_s[i] / d q_j, after forward kinematics; pos
-        (S, 3). Two small matmuls: a_j x p_s for every site, a_j x c_j for every anchor."""
-        skew = self._xaxis_flat[self._skew_idx] * self._skew_sign  # (3 nv, 3): [a_j]_x rows
-        own = (skew @ self._xanchor_t).reshape(-1)[self._anchor_idx]  # a_j x c_j, (3 nv,)
-        jt = skew @ pos.T - own[:, None]  # a_j x (p_s - c_j)
-        if self._slide.size:
-            jt[self._slide_rows] = self._xaxis_flat[self._slide_rows][:, None]
-        jt *= self._moves
-        return jt
-
     def targets(self, landmarks_hand: NDArray) -> tuple[NDArray, NDArray]:
         """Robot-frame targets: (V, 3) alpha * vectors and (D,) target lengths [m] from (21, 3)
         landmarks in the human palm frame."""
@@ -422,22 +207,6 @@ class HandRetargeter:
         dv = self._td_map @ lv
         td = self._dist_alpha * np.sqrt((dv * dv).sum(axis=1)) + self._dist_off
         return tv_w, np.maximum(td, 0.0)
-
-    def _kinematics(self, q: NDArray, pos: NDArray | None = None) -> tuple[NDArray, NDArray]:
-        """(S, 3) site positions and the (3S axis-major, nv) site Jacobian at q (`pos`: the
-        positions when forward kinematics at q just ran). The last result is kept: a solve
-        starts where the previous one ended (the warm start), so its first evaluation is
-        free."""
-        if q is self._kin_q:
-            return self._kin
-        if pos is None:
-            pos = self._fk(q)
-        self._kin_q, self._kin = q, (pos, self._axis_major_jacobian(pos))
-        return self._kin
-
-    def _axis_major_jacobian(self, pos: NDArray) -> NDArray:
-        """The site Jacobian as (3S, nv), rows i * S + s, as the selection rows expect."""
-        return self._joint_site_jacobian(pos).reshape(self.nq, -1).T
 
     def _errors(self, pos: NDArray, tv_w: NDArray, td: NDArray) -> tuple[NDArray, NDArray]:
         """Weighted residual e (R,) at site positions pos (S, 3), and the distance terms'

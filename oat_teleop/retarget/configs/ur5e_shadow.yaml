@@ -1,6 +1,6 @@
-# Five-finger hand (e.g. ur5e_shadow): all five tips, middle phalanges when the model has
-# `<finger>_mid` sites, and thumb -> fingertip vectors for pinches.
-name: five_finger
+# Shadow Dexterous Hand on the UR5e: all five tips, middle phalanges, and thumb -> fingertip
+# vectors for pinches.
+name: ur5e_shadow
 description: wrist->tip, wrist->mid and thumb->tip vectors for all fingers
 alpha: 1.0
 beta: 1.0e-4

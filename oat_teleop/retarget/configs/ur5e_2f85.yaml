@@ -1,8 +1,7 @@
-# Parallel-jaw gripper (e.g. ur5e_2f85): one joint, one scalar to match.
-# Eq. 1 term: | alpha * |thumb_tip - index_tip| + offset  -  |left_pad - right_pad| |^2.
+# UR5e + Robotiq 2F-85 (parallel-jaw gripper): one joint, one scalar to match.
 # With alpha 1 and offset -0.02 m a human pinch closer than 2 cm closes the jaws and a thumb-index
 # spread of ~10.5 cm opens an 85 mm gripper fully.
-name: parallel_gripper
+name: ur5e_2f85
 description: thumb-index distance -> pad gap
 alpha: 1.0
 beta: 1.0e-4            # [m^2 / unit(q)^2] smoothness weight on |q - q_prev|^2

@@ -1,9 +1,9 @@
-# Three-finger hand (e.g. jaco_three_finger): the robot thumb, index and "pinky" follow the
-# human thumb, index and middle finger (the middle finger opposes the thumb in a human grasp).
+# Kinova Jaco three-finger hand: the robot thumb, index and "pinky" follow the human thumb,
+# index and middle finger (the middle finger opposes the thumb in a human grasp).
 # Eq. 1 terms: thumb -> finger distances carry the grasp; a robot pinch spans about twice a human
 # one (Jaco: 0.20 m open vs. a human's 0.10 m), hence their own alpha. The wrist -> tip
 # vectors (robot: base -> tip) keep the fingers' direction, lightly weighted.
-name: three_finger
+name: jaco_three_finger
 description: thumb-tip distances (alpha 2) and wrist->tip vectors; human middle -> robot pinky
 alpha: 1.1              # robot hand length / human hand length, for the wrist -> tip vectors
 beta: 1.0e-4            # [m^2 / rad^2] smoothness weight on |q - q_prev|^2
