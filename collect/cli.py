@@ -13,6 +13,7 @@ episode finished before it.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import logging
 import signal
@@ -446,10 +447,26 @@ def main(argv: list[str] | None = None) -> int:
         from collect.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv[:1] == ["repair"]:
+        from collect.repair import main as repair_main
+
+        return repair_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
-        run(args)
-    except (FileExistsError, FileNotFoundError, PermissionError, ValueError, RuntimeError) as e:
+        results = run(args)
+    except OSError as e:
+        if e.errno == errno.ENOSPC:
+            print(
+                f"collect: error: disk full while writing the dataset ({e}); the episodes "
+                "reported kept are intact: free some space, then `collect --resume`",
+                file=sys.stderr,
+            )
+            return 1
         print(f"collect: error: {e}", file=sys.stderr)
         return 2
-    return 0
+    except (ValueError, RuntimeError) as e:
+        print(f"collect: error: {e}", file=sys.stderr)
+        return 2
+    kept = sum(r.kept for r in results)
+    # Non-zero whenever the run did not produce what was asked (the reason is printed above).
+    return 0 if kept >= args.episodes else 1

@@ -125,12 +125,18 @@ def human_signal(frame: HandFrame | None, wrist: WristPose | None) -> dict[str, 
 def check_root(root: Path, resume: bool) -> None:
     """Fail before any recording starts when `root` cannot be used."""
     root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise NotADirectoryError(
+            f"dataset root {root} is a file, not a folder; choose another --root"
+        )
     if root.exists() and not resume:
         raise FileExistsError(
             f"dataset root {root} already exists. Pass --resume to append episodes to it, "
             "or choose another --root / --repo-id."
         )
-    if resume and not (root / "meta" / "info.json").is_file():
+    from collect.repair import INFO_BACKUP
+
+    if resume and not any((root / p).exists() for p in ("meta/info.json", INFO_BACKUP)):
         raise FileNotFoundError(
             f"--resume given but {root} holds no LeRobot dataset (no meta/info.json); "
             "drop --resume to create a new one."
@@ -168,10 +174,17 @@ class EpisodeRecorder:
         self.root = Path(root)
         self.spec = spec
         check_root(self.root, resume)
+        self.repo_id = repo_id
+        self.streaming_encoding = streaming_encoding
         if resume:
-            self.dataset = LeRobotDataset.resume(
-                repo_id, root=self.root, video_backend="pyav", streaming_encoding=streaming_encoding
-            )
+            from collect.repair import repair
+
+            report = repair(self.root)  # a hard kill may have torn the last session's episode
+            if report.changed:
+                log.warning("%s", report.summary(self.root))
+            resume = report.episodes > 0  # nothing finished survived: start a new dataset
+        if resume:
+            self.dataset = self._reopen()
             have = self.dataset.meta.features
             want = spec.features()
             missing = sorted(set(want) - set(have))
@@ -182,7 +195,7 @@ class EpisodeRecorder:
                     f"(fps {self.dataset.meta.fps} vs {spec.fps}; missing features {missing}). "
                     "Use the same --task/--robot/camera options or a new --root."
                 )
-        else:
+        if not resume:
             self.dataset = LeRobotDataset.create(
                 repo_id,
                 fps=spec.fps,
@@ -197,6 +210,7 @@ class EpisodeRecorder:
         self.episodes_saved = 0
         self._created = not resume
         self._finalized = False
+        self._open = True  # False between a kept episode's finalize and the next frame
         if settings is not None:
             self.write_settings(settings)
 
@@ -222,6 +236,9 @@ class EpisodeRecorder:
         }
         for cam in self.spec.cameras:
             frame[f"observation.images.{cam}"] = obs["pixels"][cam]
+        if not self._open:
+            self.dataset = self._reopen()
+            self._open = True
         self.dataset.add_frame(frame)
         self.frames_in_episode += 1
 
@@ -230,6 +247,13 @@ class EpisodeRecorder:
         if self.frames_in_episode == 0:
             return
         self.dataset.save_episode()
+        # Durability: LeRobot keeps the data and episode-metadata parquet writers open (their
+        # footers are written on close) and counts the episode in info.json before that; only
+        # finalize() makes the files readable. So finalize after every kept episode and reopen
+        # with LeRobotDataset.resume() at the next frame (each episode gets its own files).
+        self.dataset.finalize()
+        self._open = False
+        self._backup_info()
         self.frames_in_episode = 0
         self.episodes_saved += 1
 
@@ -240,6 +264,24 @@ class EpisodeRecorder:
         self.frames_in_episode = 0
 
     # ------------------------------------------------------------------ lifetime
+    def _reopen(self):
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        return LeRobotDataset.resume(
+            self.repo_id,
+            root=self.root,
+            video_backend="pyav",
+            streaming_encoding=self.streaming_encoding,
+        )
+
+    def _backup_info(self) -> None:
+        """Copy meta/info.json (written in place by LeRobot) for `collect repair`."""
+        from collect.repair import INFO_BACKUP
+
+        tmp = self.root / (INFO_BACKUP + ".tmp")
+        shutil.copyfile(self.root / "meta" / "info.json", tmp)
+        tmp.replace(self.root / INFO_BACKUP)
+
     def write_settings(self, settings: dict) -> None:
         path = self.root / SETTINGS_FILE
         history = []
@@ -256,7 +298,8 @@ class EpisodeRecorder:
             return
         self._finalized = True
         try:
-            self.discard_episode()
+            if self._open:
+                self.discard_episode()
         finally:
             self.dataset.finalize()
         if self._created and self.episodes_saved == 0:

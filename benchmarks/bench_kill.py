@@ -1,0 +1,140 @@
+"""Durability under SIGKILL: real `collect` processes killed at random moments.
+
+Each run records pick-place with the synthetic operator (one 48x64 camera, so a run is short),
+is sent SIGKILL a random time after it created the dataset, then `collect repair ROOT` runs as
+a user would and the dataset is opened with LeRobot's own `LeRobotDataset`. A run passes when
+it loads, every episode `collect` reported kept is in it, and nothing of the killed episode is.
+
+    uv run python -m benchmarks.bench_kill --runs 20     # tests/collect/test_durability.py: 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+KEPT_LINE = re.compile(r"episode (\d+) \(seed \d+\): .* after ([\d.]+) s, kept$", re.M)
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1"}
+
+
+def collect_cmd(root: Path, episodes: int = 3, *extra: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "collect",
+        "--view",
+        "none",
+        "--quiet",
+        "--task",
+        "pick-place",
+        "--source",
+        "synthetic",
+        "--cameras",
+        "front",
+        "--camera-size",
+        "48x64",
+        "--episodes",
+        str(episodes),
+        "--root",
+        str(root),
+        *extra,
+    ]
+
+
+@dataclass
+class KillRun:
+    delay_s: float
+    reported_kept: int  # episodes `collect` said it kept before the kill
+    loaded: int  # episodes LeRobotDataset loads after `collect repair`
+    frames_match: bool  # each reported episode has the length `collect` reported (0.1 s log)
+    repair: str  # what `collect repair` printed
+    exited_before_kill: bool
+
+    @property
+    def ok(self) -> bool:
+        # The episode being finalized at the kill may be complete on disk but not yet
+        # reported: it may be kept (loaded = reported + 1) but never half of it.
+        return self.frames_match and self.loaded in (self.reported_kept, self.reported_kept + 1)
+
+
+def kill_run(root: Path, delay_s: float, fps: int = 30) -> KillRun:
+    """Start `collect`, SIGKILL it `delay_s` after it created `root`, repair, load."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    log_path = root.with_suffix(".log")
+    with log_path.open("w") as log:
+        proc = subprocess.Popen(collect_cmd(root), cwd=REPO, env=ENV, stdout=log, stderr=log)
+        # The delay counts from the dataset's creation: start-up time varies with the load.
+        while not root.exists() and proc.poll() is None:
+            time.sleep(0.05)
+        try:
+            proc.wait(timeout=delay_s)
+            exited = True
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
+            exited = False
+    kept = [(int(i), float(t)) for i, t in KEPT_LINE.findall(log_path.read_text())]
+    rep = subprocess.run(
+        [sys.executable, "-m", "collect", "repair", str(root)],
+        cwd=REPO,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    if rep.returncode != 0:
+        return KillRun(delay_s, len(kept), -1, False, rep.stderr.strip(), exited)
+    if not (root / "meta" / "info.json").is_file():
+        return KillRun(delay_s, len(kept), 0, not kept, rep.stdout.strip(), exited)
+    ds = LeRobotDataset("local/kill", root=root, video_backend="pyav")
+    lengths = [int(ds.meta.episodes[i]["length"]) for i in range(ds.num_episodes)]
+    match = all(
+        i < len(lengths) and abs(lengths[i] - t * fps) <= 0.05 * fps + 0.5 for i, t in kept
+    ) and ds.num_frames == sum(lengths)
+    if ds.num_episodes:  # the last frame of the last episode decodes (its video is whole)
+        ds[len(ds) - 1]
+    return KillRun(delay_s, len(kept), ds.num_episodes, match, rep.stdout.strip(), exited)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import random
+    import tempfile
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", type=int, default=20)
+    p.add_argument(
+        "--max-delay", type=float, default=20.0, help="kill within [0, this] s of the creation"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    rng = random.Random(args.seed)
+    failures = 0
+    print("| run | kill after [s] | reported kept | loaded after repair | ok | repair |")
+    print("|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(args.runs):
+            t0 = time.perf_counter()
+            r = kill_run(Path(tmp) / f"run{i}", rng.uniform(0.0, args.max_delay))
+            failures += not r.ok
+            note = " (exited first)" if r.exited_before_kill else ""
+            print(
+                f"| {i} | {r.delay_s:.1f}{note} | {r.reported_kept} | {r.loaded} | "
+                f"{'yes' if r.ok else 'NO'} | {r.repair.removeprefix('collect repair: ')} "
+                f"({time.perf_counter() - t0:.0f} s) |",
+                flush=True,
+            )
+    print(f"\n{args.runs - failures}/{args.runs} runs loaded with every reported episode")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
