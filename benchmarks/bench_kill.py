@@ -32,7 +32,6 @@ def collect_cmd(root: Path, episodes: int = 3, *extra: str) -> list[str]:
         "collect",
         "--view",
         "none",
-        "--quiet",
         "--task",
         "pick-place",
         "--source",

@@ -210,13 +210,50 @@ def make_env(
     return gym.make(TASKS[task], **kwargs)
 
 
+def validate_args(args: argparse.Namespace) -> None:
+    """Every argument error, found before anything (env, source, dataset folder) is created."""
+    import oat_envs
+
+    def bad(msg: str) -> None:
+        raise SystemExit(f"collect: error: {msg}")
+
+    if args.fps <= 0:
+        bad(f"--fps must be a positive rate in Hz, got {args.fps}")
+    if args.episodes < 1:
+        bad(f"--episodes must be at least 1, got {args.episodes}")
+    if args.max_attempts is not None and args.max_attempts < 1:
+        bad(f"--max-attempts must be at least 1, got {args.max_attempts}")
+    if args.scale <= 0:
+        bad(f"--scale must be positive, got {args.scale}")
+    if args.success_hold < 0:
+        bad(f"--success-hold must be >= 0 s, got {args.success_hold}")
+    if args.robot not in oat_envs.ROBOTS:
+        bad(f"unknown --robot {args.robot!r}; choose one of {', '.join(sorted(oat_envs.ROBOTS))}")
+    size = _parse_size(args.camera_size)
+    if size is not None and min(size) <= 0:
+        bad(f"--camera-size must be positive, got {args.camera_size!r}")
+    if not [c for c in args.cameras.split(",") if c.strip()]:
+        bad("--cameras names no camera; give e.g. front,wrist")
+    if args.intrinsics is not None:
+        from collect.session import load_intrinsics
+
+        try:
+            load_intrinsics(args.intrinsics)
+        except (OSError, ValueError) as e:
+            bad(str(e))
+    kind, _, arg = args.source.partition(":")
+    if kind in ("video", "replay") and not Path(arg).is_file():
+        bad(f"--source {args.source}: no such file {arg!r}")
+    if kind == "images" and not Path(arg).is_dir():
+        bad(f"--source {args.source}: no such folder {arg!r}")
+
+
 def run(args: argparse.Namespace) -> list[EpisodeResult]:
     """Record; returns one result per attempted episode."""
     from collect.recorder import DatasetSpec, EpisodeRecorder, check_root, human_signal
     from collect.session import build_interface
 
-    if args.episodes < 1:
-        raise SystemExit("--episodes must be at least 1")
+    validate_args(args)
     name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
     root = args.root or Path("datasets") / name
     repo_id = args.repo_id or f"local/{name}"
@@ -244,6 +281,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         recorder = EpisodeRecorder(root, repo_id, spec, resume=args.resume, settings=settings)
         episodes_log = Path(root) / "oat_episodes.jsonl"
         first_seed = args.seed if args.seed is not None else _next_seed(episodes_log)
+        first_index = len(_logged(episodes_log))  # --resume continues the log's numbering
         hold_steps = max(1, round(args.success_hold * args.fps))
         max_attempts = args.max_attempts or 3 * args.episodes
         bar = _progress(args, total=args.episodes)
@@ -257,8 +295,13 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             interface.reset(env, obs, seed=seed)
             streak, steps, reason, success_any = 0, 0, "time limit", False
             t_prev = time.perf_counter()
+            ended: StreamEnded | None = None
             while True:
-                step = interface.act(obs)
+                try:
+                    step = interface.act(obs)
+                except StreamEnded as e:  # the episode so far is kept with --keep-failed
+                    ended, reason = e, "source ended"
+                    break
                 next_obs, reward, terminated, truncated, info = env.step(step.action)
                 success = bool(info.get("is_success", False))
                 streak = streak + 1 if success else 0
@@ -306,7 +349,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                         _status(kept, args.episodes, steps / args.fps, success, loop_dt)
                     )
             ok = reason == "success" or (reason == "saved by operator" and success_any)
-            keep = (ok or args.keep_failed) and reason != "discarded by operator"
+            keep = (ok or args.keep_failed) and reason != "discarded by operator" and steps > 0
             duration = steps / args.fps
             if bar is not None:  # the episode's final state, not the last periodic one
                 status = _status(kept, args.episodes, duration, ok, loop_dt)
@@ -318,18 +361,21 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                     bar.update(1)
             else:
                 recorder.discard_episode()
-            res = EpisodeResult(attempt - 1, seed, ok, keep, steps, duration, reason)
+            res = EpisodeResult(first_index + attempt - 1, seed, ok, keep, steps, duration, reason)
             results.append(res)
             with episodes_log.open("a") as f:
                 f.write(json.dumps(res.__dict__) + "\n")
             log.info(
                 "episode %d (seed %d): %s after %.1f s, %s",
-                attempt - 1,
+                res.index,
                 seed,
                 reason,
                 duration,
                 "kept" if keep else "dropped",
             )
+            if ended is not None:
+                print(f"\ncollect: {ended}; finishing the dataset", file=sys.stderr)
+                break
         if bar is not None:
             bar.close()
         hz = 1.0 / float(np.mean(loop_dt)) if loop_dt else float("nan")
@@ -362,12 +408,15 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
     return results
 
 
+def _logged(episodes_log: Path) -> list[dict]:
+    if not episodes_log.is_file():
+        return []
+    return [json.loads(line) for line in episodes_log.read_text().splitlines() if line]
+
+
 def _next_seed(episodes_log: Path) -> int:
     """0 for a new dataset; after a resume, one past the last seed recorded (no repeats)."""
-    if not episodes_log.is_file():
-        return 0
-    seeds = [json.loads(line)["seed"] for line in episodes_log.read_text().splitlines() if line]
-    return max(seeds, default=-1) + 1
+    return max((e["seed"] for e in _logged(episodes_log)), default=-1) + 1
 
 
 def _versions() -> dict:
@@ -440,9 +489,36 @@ def _sleep_until(t: float) -> None:
         time.sleep(delay)
 
 
+def _choose_gl_backend() -> None:
+    """EGL when there is no display (unless the user set MUJOCO_GL): MuJoCo's default, GLFW,
+    needs an X server and dies with `mujoco.FatalError` without one."""
+    import os
+
+    if "MUJOCO_GL" in os.environ or sys.platform != "linux":
+        return
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ["MUJOCO_GL"] = "egl"
+
+
+def _silence_libraries() -> None:
+    """--quiet: only warnings and errors, and none of the libraries' progress bars."""
+    import os
+
+    os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
+    os.environ.setdefault("GLOG_minloglevel", "2")  # MediaPipe / LiteRT C++ INFO and W lines
+    os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    _choose_gl_backend()
+    quiet = "--quiet" in argv
+    if quiet:
+        _silence_libraries()
+    logging.basicConfig(
+        level=logging.WARNING if quiet else logging.INFO,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
     if argv[:1] == ["bench"]:
         from collect.bench import main as bench_main
 
@@ -455,7 +531,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         results = run(args)
     except OSError as e:
-        if e.errno == errno.ENOSPC:
+        if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
             print(
                 f"collect: error: disk full while writing the dataset ({e}); the episodes "
                 "reported kept are intact: free some space, then `collect --resume`",

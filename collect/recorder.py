@@ -211,6 +211,7 @@ class EpisodeRecorder:
         self._created = not resume
         self._finalized = False
         self._open = True  # False between a kept episode's finalize and the next frame
+        self._torn = False  # a save_episode failed part-way
         if settings is not None:
             self.write_settings(settings)
 
@@ -246,7 +247,11 @@ class EpisodeRecorder:
     def save_episode(self) -> None:
         if self.frames_in_episode == 0:
             return
-        self.dataset.save_episode()
+        try:
+            self.dataset.save_episode()
+        except BaseException:
+            self._torn = True  # e.g. ENOSPC half-way: close() cuts the episode off again
+            raise
         # Durability: LeRobot keeps the data and episode-metadata parquet writers open (their
         # footers are written on close) and counts the episode in info.json before that; only
         # finalize() makes the files readable. So finalize after every kept episode and reopen
@@ -298,10 +303,16 @@ class EpisodeRecorder:
             return
         self._finalized = True
         try:
-            if self._open:
+            if self._open and not self._torn:
                 self.discard_episode()
         finally:
-            self.dataset.finalize()
+            try:
+                self.dataset.finalize()
+            finally:
+                if self._torn and self.episodes_saved:
+                    from collect.repair import repair
+
+                    log.warning("%s", repair(self.root).summary(self.root))
         if self._created and self.episodes_saved == 0:
             log.info("no episode was saved; removing the empty dataset at %s", self.root)
             shutil.rmtree(self.root, ignore_errors=True)

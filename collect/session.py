@@ -90,7 +90,19 @@ def make_oat_interface(
         pipeline = make_pipeline(env, cam, placement, scale)
         return OATInterface(operator, pipeline, cam, auto_engage=True, **extra)
     src = open_source(source, intrinsics=intrinsics)
+    size = src.image_size
+    want = None if intrinsics is None else (intrinsics.width, intrinsics.height)
+    if want is not None and size is not None and size != want:
+        src.close()
+        raise ValueError(
+            f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
+            f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
+            "drop --intrinsics (default guess)"
+        )
     cam = intrinsics or src.intrinsics
+    if cam is None:
+        src.close()
+        raise ValueError(f"--source {source}: image size unknown; pass --intrinsics FILE")
     if intrinsics is None and not source.startswith("replay"):  # a replay records its own
         log.warning(
             "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "

@@ -1,8 +1,9 @@
 """Shared test fixtures: the one place that finds the real test data (DESIGN.md).
 
-The data lives beside the repo in `../shared/data` (or wherever `$OAT_TEST_DATA` points). Where
-it is absent (a user's clone) the tests that need it are skipped with the reason; with
-`OAT_REQUIRE_TEST_DATA=1` (set by `.ci/run`) they fail instead.
+The data is in the repository, `tests/data/` (the real hand video with its licence and source
+note), so every clone runs every test; `$OAT_TEST_DATA` points elsewhere first (an override),
+and `../shared/data` beside the repo is still searched last. Where a file is absent the tests
+that need it are skipped with the reason; with `OAT_REQUIRE_TEST_DATA=1` (CI) they fail instead.
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ HUMAN_HAND_VIDEO = "human_hand_video.mp4"  # a real right hand, 621 frames, 1280
 
 
 def data_dirs() -> list[Path]:
-    """Where test data is looked for, in order: `$OAT_TEST_DATA`, then `<repo>/../shared/data`."""
+    """Where test data is looked for, in order: `$OAT_TEST_DATA`, `tests/data`, `../shared/data`."""
     dirs = []
     if os.environ.get("OAT_TEST_DATA"):
         dirs.append(Path(os.environ["OAT_TEST_DATA"]))
+    dirs.append(REPO_ROOT / "tests" / "data")
     dirs.append(REPO_ROOT.parent / "shared" / "data")
     return dirs
 

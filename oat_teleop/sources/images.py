@@ -40,6 +40,9 @@ class ImageFolderSource(HandSource):
             raise ValueError(f"image folder {folder} has no image files ({IMAGE_SUFFIXES})")
         if fps <= 0:
             raise ValueError(f"fps must be positive, got {fps}")
+        first = cv2.imread(str(self.paths[0]), cv2.IMREAD_UNCHANGED)
+        if first is not None:  # the size is known before the first item (default intrinsics)
+            self.image_size = (first.shape[1], first.shape[0])
         cfg = dataclasses.replace(detector or DetectorConfig(), mode="image")
         self._detector = HandDetector(cfg)
         self._fps = fps

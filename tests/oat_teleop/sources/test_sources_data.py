@@ -32,3 +32,14 @@ def test_the_shared_video_is_the_documented_one(human_hand_video) -> None:
         assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == 621
     finally:
         cap.release()
+
+
+def test_the_video_ships_in_the_repository_with_its_licence(test_data, monkeypatch) -> None:
+    """A clone anywhere (no ../shared/data, no $OAT_TEST_DATA) finds the video in tests/data."""
+    from pathlib import Path
+
+    monkeypatch.delenv("OAT_TEST_DATA", raising=False)
+    path = test_data("human_hand_video.mp4")
+    assert path == Path(__file__).resolve().parents[2] / "data" / "human_hand_video.mp4"
+    assert "MIT" in (path.parent / "human_hand_video.LICENSE").read_text()
+    assert "dex-retargeting" in (path.parent / "human_hand_video.SOURCE").read_text()
