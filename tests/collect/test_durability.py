@@ -1,0 +1,153 @@
+"""Faults with real processes: SIGKILL, a full disk, bad inputs (issue 11).
+
+Two SIGKILL runs here; `benchmarks/bench_kill.py --runs 20` kills 20 at random moments.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+from benchmarks.bench_kill import ENV, REPO, collect_cmd, kill_run
+
+
+def _run(cmd: list[str], env: dict | None = None, timeout: float = 600):
+    return subprocess.run(
+        cmd, cwd=REPO, env=env or ENV, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _load(root: Path) -> LeRobotDataset:
+    return LeRobotDataset("local/test", root=root, video_backend="pyav")
+
+
+def _log(root: Path) -> list[dict]:
+    return [json.loads(x) for x in (root / "oat_episodes.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def killed(tmp_path_factory) -> tuple[Path, object]:
+    """A run SIGKILLed 7 s after it created its dataset (in episode 1 or 2 on this machine)."""
+    root = tmp_path_factory.mktemp("kill") / "ds"
+    return root, kill_run(root, 7.0)
+
+
+def test_sigkill_keeps_every_reported_episode(killed, tmp_path):
+    _, r = killed
+    assert not r.exited_before_kill
+    assert r.ok, r
+    late = kill_run(tmp_path / "late", 14.0)  # a later moment: a different episode is torn
+    assert late.ok, late
+
+
+def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
+    root, r = killed
+    if r.loaded == 0:
+        pytest.skip("the kill came before the first episode was kept (machine very slow)")
+    before = _load(root).num_episodes
+    logged = len(_log(root))
+    res = _run(collect_cmd(root, 1, "--resume", "--quiet"))
+    assert res.returncode == 0, res.stderr[-2000:]
+    ds = _load(root)
+    assert ds.num_episodes == before + 1
+    assert ds.num_frames == sum(int(ds.meta.episodes[i]["length"]) for i in range(before + 1))
+    assert [e["index"] for e in _log(root)] == list(range(logged + 1))  # numbering continues
+    noise = [ln for ln in res.stderr.splitlines() if "INFO" in ln or "Map" in ln or "W0000" in ln]
+    assert not noise, noise
+
+
+def test_repair_rebuilds_a_torn_info_json_and_episode_log(killed):
+    root, r = killed
+    if r.loaded == 0:
+        pytest.skip("no episode kept before the kill")
+    ds = _load(root)
+    n, frames = ds.num_episodes, ds.num_frames
+    info = (root / "meta" / "info.json").read_text()
+    (root / "meta" / "info.json").write_text(info[: len(info) // 2])  # killed while writing it
+    with (root / "oat_episodes.jsonl").open("a") as f:
+        f.write('{"index": 99, "se')
+    res = _run([sys.executable, "-m", "collect", "repair", str(root)])
+    assert res.returncode == 0, res.stderr
+    assert f"{n} episodes, {frames} frames" in res.stdout
+    ds = _load(root)
+    assert (ds.num_episodes, ds.num_frames) == (n, frames)
+    assert all(e["index"] != 99 for e in _log(root))
+
+
+def test_disk_full_mid_episode_is_one_clear_error_and_earlier_episodes_load(tmp_path):
+    """A 1.2 MB tmpfs (its own mount namespace) fills during episode 2 (~0.55 MB each)."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    root = mnt / "ds"
+    check = (
+        "from lerobot.datasets.lerobot_dataset import LeRobotDataset as D; import sys; "
+        "d = D('local/t', root=sys.argv[1], video_backend='pyav'); "
+        "print('LOADED', d.num_episodes, d.num_frames)"
+    )
+    collect = " ".join(collect_cmd(root, 5))
+    script = (
+        f"mount -t tmpfs -o size=1200k tmpfs {mnt} || exit 77; {collect}; echo RC=$?; "
+        f'{sys.executable} -c "{check}" {root}'
+    )
+    res = _run(["unshare", "-rm", "sh", "-c", script])
+    if res.returncode == 77:
+        pytest.skip(f"cannot mount a tmpfs here: {res.stderr[-300:]}")
+    out = res.stdout + res.stderr
+    assert "RC=1" in out, out[-3000:]
+    errors = [ln for ln in res.stderr.splitlines() if ln.startswith("collect: error: disk full")]
+    assert len(errors) == 1, res.stderr[-3000:]
+    kept = res.stderr.count(", kept")
+    assert kept >= 1, res.stderr[-3000:]
+    assert f"LOADED {kept} " in res.stdout, out[-3000:]
+
+
+def test_bad_arguments_fail_in_one_line_before_anything_is_created(tmp_path):
+    root = tmp_path / "ds"
+    afile = tmp_path / "a_file"
+    afile.write_text("x")
+    bad_k = tmp_path / "k.json"
+    bad_k.write_text(json.dumps(dict(fx=500, fy=500, cx=320, cy=240, width=640, height=480)))
+    video = REPO / "tests" / "data" / "human_hand_video.mp4"
+    cases = {
+        "--fps must be a positive": ["--fps", "0"],
+        "--episodes must be at least 1": ["--episodes", "-1"],
+        "is a file": ["--root", str(afile)],
+        "unknown --robot": ["--robot", "nope"],
+        "640x480 px images but": ["--source", f"video:{video}", "--intrinsics", str(bad_k)],
+    }
+    for expect, extra in cases.items():
+        cmd = collect_cmd(root, 1) + extra
+        res = _run(cmd, timeout=300)
+        lines = [ln for ln in res.stderr.splitlines() if ln.startswith("collect: error")]
+        assert res.returncode != 0 and len(lines) == 1 and expect in lines[0], (extra, res.stderr)
+        assert not root.exists(), extra
+        assert "Traceback" not in res.stderr
+
+
+def test_images_without_intrinsics_headless_and_a_source_ending_mid_episode(tmp_path):
+    """Real photos (20 frames of the hand video), no --intrinsics, no MUJOCO_GL, no display."""
+    import av
+
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    with av.open(str(REPO / "tests" / "data" / "human_hand_video.mp4")) as c:
+        for i, frame in enumerate(c.decode(video=0)):
+            if i >= 20:
+                break
+            frame.to_image().save(photos / f"{i:03d}.png")
+    env = {k: v for k, v in ENV.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    root = tmp_path / "ds"
+    cmd = collect_cmd(root, 1)
+    cmd[cmd.index("synthetic")] = f"images:{photos}"
+    dropped = _run(cmd, env=env)
+    assert dropped.returncode == 1, dropped.stderr[-3000:]
+    assert "hand source ended" in dropped.stderr and "Traceback" not in dropped.stderr
+    kept = _run([*cmd, "--keep-failed"], env=env)
+    assert kept.returncode == 0, kept.stderr[-3000:]
+    ds = _load(root)
+    assert ds.num_episodes == 1 and ds.num_frames == 20
