@@ -9,7 +9,7 @@ setup:
 # A second `make collect` appends to the same dataset instead of refusing an existing root.
 DEFAULT_DATASET := datasets/oat_stack_ur5e_2f85
 collect: setup  ## the main job: record stack demonstrations (synthetic operator when no webcam)
-	uv run collect --task stack $(if $(wildcard $(DEFAULT_DATASET)/meta/info.json),--resume) $(ARGS)
+	uv run collect --task stack $(if $(wildcard $(DEFAULT_DATASET)),--resume) $(ARGS)
 
 test: setup  ## the test suite (2 workers)
 	uv run pytest -n 2 -q $(ARGS)
