@@ -227,3 +227,16 @@ def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
     act_a = np.asarray(a.hf_dataset.with_format("numpy")["action"])
     act_b = np.asarray(b.hf_dataset.with_format("numpy")["action"])
     np.testing.assert_array_equal(act_a, act_b)
+
+
+def test_lerobot_dataset_viz_saves_a_rerun_recording(stack_dataset: Path, tmp_path):
+    """`lerobot-dataset-viz` (rerun-sdk is a dependency) runs headless on a recorded dataset."""
+    cmd = ["lerobot-dataset-viz", "--repo-id", "local/oat_stack_ur5e_2f85",
+           "--root", str(stack_dataset), "--episode-index", "0", "--save", "1",
+           "--output-dir", str(tmp_path), "--num-workers", "0"]  # fmt: skip
+    env = {**ENV, "HF_HUB_OFFLINE": "1"}
+    r = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rrd = tmp_path / "local_oat_stack_ur5e_2f85_episode_0.rrd"
+    assert rrd.read_bytes()[:4] == b"RRF2"  # a Rerun recording file
+    assert rrd.stat().st_size > 100_000  # the episode's frames, not only a header
