@@ -1,0 +1,93 @@
+"""Soak: a long synthetic `collect` run with two cameras; memory, NaN and loop rate over time.
+
+    uv run python -m benchmarks.soak --minutes 30
+
+Runs the real `collect` (stack, synthetic operator, front + wrist cameras) as a subprocess,
+samples its resident memory (/proc/PID/status VmRSS) each time an episode is logged, stops it
+with SIGINT after `--minutes`, then loads the dataset with LeRobotDataset and checks every
+numeric column for NaN. The loop rate of an episode is its frames over the wall time between
+two log lines (so it includes saving the episode). Targets (issue 11): RSS growth <= 50 MB
+after the first episode, no NaN, a steady loop rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.bench_kill import ENV, REPO
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--minutes", type=float, default=30.0)
+    args = p.parse_args(argv)
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "soak"
+        log_path = root / "oat_episodes.jsonl"
+        cmd = [sys.executable, "-m", "collect", "--view", "none", "--quiet", "--task", "stack",
+               "--source", "synthetic", "--cameras", "front,wrist", "--episodes", "100000",
+               "--max-attempts", "100000", "--root", str(root)]  # fmt: skip
+        proc = subprocess.Popen(cmd, cwd=REPO, env=ENV, stderr=subprocess.PIPE, text=True)
+        t_end = time.time() + 60 * args.minutes
+        rows: list[tuple[float, float, int]] = []  # (wall s, rss MB, frames) per logged episode
+        t0 = time.time()
+        seen = 0
+        while time.time() < t_end and proc.poll() is None:
+            time.sleep(0.5)
+            lines = log_path.read_text().splitlines() if log_path.is_file() else []
+            for line in lines[seen:]:
+                rows.append((time.time() - t0, _rss_mb(proc.pid), json.loads(line)["frames"]))
+            seen = len(lines)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=600)
+        ds = LeRobotDataset("local/soak", root=root, video_backend="pyav")
+        hf = ds.hf_dataset.with_format("numpy")
+        nan = sum(
+            int(np.isnan(np.asarray(hf[k], np.float64)).sum())
+            for k, f in ds.meta.features.items()
+            if f["dtype"] in ("float32", "float64")
+        )
+        n_eps = ds.num_episodes
+    if len(rows) < 3:
+        print(f"too few episodes ({len(rows)}) to judge; collect said:\n{err[-2000:]}")
+        return 1
+    wall = np.array([r[0] for r in rows])
+    rss = np.array([r[1] for r in rows])
+    frames = np.array([r[2] for r in rows])
+    hz = frames[1:] / np.diff(wall)
+    q = max(1, len(hz) // 4)
+    growth = float(rss[1:].max() - rss[0])
+    print(f"soak: {args.minutes:.1f} min requested, {wall[-1] / 60:.1f} min to the last episode, "
+          f"{len(rows)} episodes logged, {n_eps} in the dataset")  # fmt: skip
+    print("| quantity | value | target |")
+    print("|---|---|---|")
+    print(f"| RSS after episode 1 [MB] | {rss[0]:.0f} | |")
+    print(f"| RSS max after episode 1 [MB] | {rss[1:].max():.0f} | |")
+    print(f"| RSS growth after episode 1 [MB] | {growth:.1f} | <= 50 |")
+    print(f"| NaN values in the dataset | {nan} | 0 |")
+    print(f"| loop rate, first quarter of episodes [Hz] | {np.median(hz[:q]):.1f} | |")
+    print(f"| loop rate, last quarter of episodes [Hz] | {np.median(hz[-q:]):.1f} | steady |")
+    ok = growth <= 50 and nan == 0
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
