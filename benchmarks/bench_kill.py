@@ -1,11 +1,12 @@
 """Durability under SIGKILL: real `collect` processes killed at random moments.
 
 Each run records pick-place with the synthetic operator (one 48x64 camera, so a run is short),
-is sent SIGKILL a random time after it created the dataset, then `collect repair ROOT` runs as
-a user would and the dataset is opened with LeRobot's own `LeRobotDataset`. A run passes when
-it loads, every episode `collect` reported kept is in it, and nothing of the killed episode is.
+is sent SIGKILL at a random point (after 0, 1 or 2 kept episodes, plus a random fraction of an
+episode's wall time), then `collect repair ROOT` runs as a user would and the dataset is opened
+with LeRobot's own `LeRobotDataset`. A run passes when it loads, every episode `collect`
+reported kept is in it with its length, and nothing of the killed episode is.
 
-    uv run python -m benchmarks.bench_kill --runs 20     # tests/collect/test_durability.py: 3
+    uv run python -m benchmarks.bench_kill --runs 20     # tests/collect/test_durability.py: 2
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ def collect_cmd(root: Path, episodes: int = 3, *extra: str) -> list[str]:
 
 @dataclass
 class KillRun:
-    delay_s: float
+    after_kept: int  # the kill came this many logged kept episodes into the run...
+    delay_s: float  # ...plus this long
     reported_kept: int  # episodes `collect` said it kept before the kill
     loaded: int  # episodes LeRobotDataset loads after `collect repair`
     frames_match: bool  # each reported episode has the length `collect` reported (0.1 s log)
@@ -64,24 +66,40 @@ class KillRun:
         return self.frames_match and self.loaded in (self.reported_kept, self.reported_kept + 1)
 
 
-def kill_run(root: Path, delay_s: float, fps: int = 30) -> KillRun:
-    """Start `collect`, SIGKILL it `delay_s` after it created `root`, repair, load."""
+def _kept(log_path: Path) -> list[tuple[int, float]]:
+    return [(int(i), float(t)) for i, t in KEPT_LINE.findall(log_path.read_text())]
+
+
+def kill_run(root: Path, after_kept: int, fraction: float, fps: int = 30) -> KillRun:
+    """Start `collect`, SIGKILL it `fraction` of an episode's wall time after its
+    `after_kept`-th kept episode (after creating `root` when 0), repair, load.
+
+    Counting from progress, not from the start, puts the kill at the same point of the run
+    however loaded the machine is; fraction in [0, 1.1] covers recording, saving and
+    finalizing the next episode, and reopening the dataset.
+    """
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     log_path = root.with_suffix(".log")
+    exited = False
     with log_path.open("w") as log:
         proc = subprocess.Popen(collect_cmd(root), cwd=REPO, env=ENV, stdout=log, stderr=log)
-        # The delay counts from the dataset's creation: start-up time varies with the load.
         while not root.exists() and proc.poll() is None:
             time.sleep(0.05)
+        marks = [time.perf_counter()]  # the creation, then each kept episode's log line
+        while len(marks) - 1 < after_kept and proc.poll() is None:
+            time.sleep(0.05)
+            while len(marks) - 1 < len(_kept(log_path)):
+                marks.append(time.perf_counter())
+        episode_s = marks[-1] - marks[-2] if len(marks) > 1 else 12.0  # 12 s: a guess for ep. 0
+        delay = fraction * episode_s
         try:
-            proc.wait(timeout=delay_s)
+            proc.wait(timeout=delay)
             exited = True
         except subprocess.TimeoutExpired:
             proc.send_signal(signal.SIGKILL)
             proc.wait()
-            exited = False
-    kept = [(int(i), float(t)) for i, t in KEPT_LINE.findall(log_path.read_text())]
+    kept = _kept(log_path)
     rep = subprocess.run(
         [sys.executable, "-m", "collect", "repair", str(root)],
         cwd=REPO,
@@ -90,10 +108,11 @@ def kill_run(root: Path, delay_s: float, fps: int = 30) -> KillRun:
         text=True,
         timeout=300,
     )
+    args = (after_kept, delay, len(kept))
     if rep.returncode != 0:
-        return KillRun(delay_s, len(kept), -1, False, rep.stderr.strip(), exited)
+        return KillRun(*args, -1, False, rep.stderr.strip(), exited)
     if not (root / "meta" / "info.json").is_file():
-        return KillRun(delay_s, len(kept), 0, not kept, rep.stdout.strip(), exited)
+        return KillRun(*args, 0, not kept, rep.stdout.strip(), exited)
     ds = LeRobotDataset("local/kill", root=root, video_backend="pyav")
     lengths = [int(ds.meta.episodes[i]["length"]) for i in range(ds.num_episodes)]
     match = all(
@@ -101,7 +120,7 @@ def kill_run(root: Path, delay_s: float, fps: int = 30) -> KillRun:
     ) and ds.num_frames == sum(lengths)
     if ds.num_episodes:  # the last frame of the last episode decodes (its video is whole)
         ds[len(ds) - 1]
-    return KillRun(delay_s, len(kept), ds.num_episodes, match, rep.stdout.strip(), exited)
+    return KillRun(*args, ds.num_episodes, match, rep.stdout.strip(), exited)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -110,23 +129,21 @@ def main(argv: list[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=20)
-    p.add_argument(
-        "--max-delay", type=float, default=20.0, help="kill within [0, this] s of the creation"
-    )
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
     rng = random.Random(args.seed)
     failures = 0
-    print("| run | kill after [s] | reported kept | loaded after repair | ok | repair |")
+    print("| run | killed after | reported kept | loaded after repair | ok | repair |")
     print("|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.runs):
             t0 = time.perf_counter()
-            r = kill_run(Path(tmp) / f"run{i}", rng.uniform(0.0, args.max_delay))
+            r = kill_run(Path(tmp) / f"run{i}", rng.randrange(3), rng.uniform(0.0, 1.1))
             failures += not r.ok
             note = " (exited first)" if r.exited_before_kill else ""
             print(
-                f"| {i} | {r.delay_s:.1f}{note} | {r.reported_kept} | {r.loaded} | "
+                f"| {i} | {r.after_kept} kept + {r.delay_s:.1f} s{note} | {r.reported_kept} | "
+                f"{r.loaded} | "
                 f"{'yes' if r.ok else 'NO'} | {r.repair.removeprefix('collect repair: ')} "
                 f"({time.perf_counter() - t0:.0f} s) |",
                 flush=True,

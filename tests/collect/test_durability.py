@@ -1,6 +1,7 @@
 """Faults with real processes: SIGKILL, a full disk, bad inputs (issue 11).
 
-Two SIGKILL runs here; `benchmarks/bench_kill.py --runs 20` kills 20 at random moments.
+Two SIGKILL runs here (mid-episode, and at an episode's end);
+`benchmarks/bench_kill.py --runs 20` kills 20 at random moments.
 """
 
 from __future__ import annotations
@@ -32,23 +33,22 @@ def _log(root: Path) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def killed(tmp_path_factory) -> tuple[Path, object]:
-    """A run SIGKILLed 7 s after it created its dataset (in episode 1 or 2 on this machine)."""
+    """A run SIGKILLed half-way through its second episode."""
     root = tmp_path_factory.mktemp("kill") / "ds"
-    return root, kill_run(root, 7.0)
+    return root, kill_run(root, after_kept=1, fraction=0.5)
 
 
 def test_sigkill_keeps_every_reported_episode(killed, tmp_path):
     _, r = killed
     assert not r.exited_before_kill
-    assert r.ok, r
-    late = kill_run(tmp_path / "late", 14.0)  # a later moment: a different episode is torn
+    assert r.ok and r.reported_kept == 1, r
+    # Just as the second episode ends: in save_episode / finalize, or reopening the dataset.
+    late = kill_run(tmp_path / "late", after_kept=1, fraction=1.0)
     assert late.ok, late
 
 
 def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
     root, r = killed
-    if r.loaded == 0:
-        pytest.skip("the kill came before the first episode was kept (machine very slow)")
     before = _load(root).num_episodes
     logged = len(_log(root))
     res = _run(collect_cmd(root, 1, "--resume", "--quiet"))
@@ -63,8 +63,6 @@ def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
 
 def test_repair_rebuilds_a_torn_info_json_and_episode_log(killed):
     root, r = killed
-    if r.loaded == 0:
-        pytest.skip("no episode kept before the kill")
     ds = _load(root)
     n, frames = ds.num_episodes, ds.num_frames
     info = (root / "meta" / "info.json").read_text()
