@@ -503,8 +503,11 @@ def _choose_gl_backend() -> None:
 def _silence_libraries() -> None:
     """--quiet: only warnings and errors, and none of the libraries' progress bars."""
     import os
+    import warnings
 
     os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
+    # LeRobot re-enables the bars after each load; with the variable set, datasets warns.
+    warnings.filterwarnings("ignore", message="Cannot enable progress bars")
     os.environ.setdefault("GLOG_minloglevel", "2")  # MediaPipe / LiteRT C++ INFO and W lines
     os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
 

@@ -57,7 +57,8 @@ def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
     assert ds.num_episodes == before + 1
     assert ds.num_frames == sum(int(ds.meta.episodes[i]["length"]) for i in range(before + 1))
     assert [e["index"] for e in _log(root)] == list(range(logged + 1))  # numbering continues
-    noise = [ln for ln in res.stderr.splitlines() if "INFO" in ln or "Map" in ln or "W0000" in ln]
+    noisy = ("INFO", "Map", "W0000", "Warning")
+    noise = [ln for ln in res.stderr.splitlines() if any(w in ln for w in noisy)]
     assert not noise, noise
 
 
