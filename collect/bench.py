@@ -78,21 +78,62 @@ def make_interface(name: str, operator: str, env: Any, view: Any = None):
     return DeltaController(name, device, layout)
 
 
-def run_trial(env: Any, interface: Any, seed: int, hold_steps: int = 10) -> tuple[bool, float]:
-    """One trial; returns (success, completion time [s] of simulated time)."""
+def run_trial(
+    env: Any, interface: Any, seed: int, hold_steps: int = 10, view: Any = None
+) -> tuple[bool, float]:
+    """One trial; returns (success, completion time [s] of simulated time).
+
+    With a live view (a person operating: `--operator human`) the loop runs in real time,
+    shows the view, and reads the person's keys: `space` engages/disengages the OAT clutch
+    (the keyboard interface reads its own `space` for the gripper), `q`/`esc` stop the bench.
+    """
     obs, _ = env.reset(seed=seed)
     interface.reset(env, obs, seed=seed)
     dt = env.unwrapped.control_dt
     streak = steps = 0
+    clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
+    t_next = time.perf_counter()
     while True:
         step = interface.act(obs)
         obs, _, terminated, truncated, info = env.step(step.action)
         steps += 1
-        streak = streak + 1 if info.get("is_success", False) else 0
+        success = bool(info.get("is_success", False))
+        streak = streak + 1 if success else 0
+        if view is not None:
+            keys = view.take_key_presses(("q", "escape", *clutch))
+            if view.quit_requested or "q" in keys or "escape" in keys:
+                raise KeyboardInterrupt("quit from the live view")
+            if keys.count("space") % 2:
+                interface.toggle_clutch()
+            src = getattr(interface, "source", None)
+            engaged = "ENGAGED" if step.engaged else "clutch open (space)"
+            status = f"trial seed {seed}  t={steps * dt:4.1f}s  success={success}  {engaged}"
+            view.update(
+                getattr(src, "last_image", None),
+                step.frame,
+                step.wrist,
+                getattr(interface, "intrinsics", None),
+                env.render() if steps % 2 else None,
+                status,
+            )
+            t_next += dt
+            time.sleep(max(0.0, t_next - time.perf_counter()))
         if streak >= hold_steps:
             return True, (steps - hold_steps + 1) * dt
         if terminated or truncated:
             return False, steps * dt
+
+
+def open_human_view() -> Any:
+    """The live view a person operates through (`--operator human`); a clear error without one."""
+    from collect.live_view import LiveView, display_available
+
+    if not display_available():
+        raise SystemExit(
+            "collect bench --operator human needs a display for the live view (is DISPLAY "
+            "set?); without one, run the simulated operators (--operator simulated)"
+        )
+    return LiveView(title="OAT teleop — collect bench")
 
 
 def run_bench(args: argparse.Namespace) -> list[dict]:
@@ -107,20 +148,23 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
         if i not in INTERFACES:
             raise SystemExit(f"unknown interface {i!r}; valid: {list(INTERFACES)}")
     rows = []
+    view = open_human_view() if args.operator == "human" else None
     bar = tqdm(total=len(tasks) * len(interfaces) * args.trials, desc="bench", unit="trial")
     for task in tasks:
         env = make_env(task, args.robot, ("front",), None, obs_type="state")
         try:
             for name in interfaces:
-                interface = make_interface(name, args.operator, env)
+                interface = make_interface(name, args.operator, env, view)
                 times, successes = [], []
                 for k in range(args.trials):
-                    ok, t = run_trial(env, interface, seed=args.seed + k)
+                    ok, t = run_trial(env, interface, seed=args.seed + k, view=view)
                     successes.append(ok)
                     if ok:
                         times.append(t)
                     bar.update(1)
                     bar.set_postfix_str(f"{task}/{name}: {'ok' if ok else 'fail'} {t:.1f}s")
+                if hasattr(interface, "close"):
+                    interface.close()  # a webcam, a SpaceMouse: released before the next cell
                 q = np.percentile(times, [25, 50, 75]) if times else [np.nan] * 3
                 rows.append(
                     {
@@ -139,6 +183,8 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
         finally:
             env.close()
     bar.close()
+    if view is not None:
+        view.close()
     return rows
 
 
@@ -194,7 +240,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.trials < 1:
         raise SystemExit("--trials must be at least 1")
     t0 = time.perf_counter()
-    rows = run_bench(args)
+    try:
+        rows = run_bench(args)
+    except KeyboardInterrupt as e:
+        raise SystemExit(f"collect bench: stopped ({e or 'Ctrl-C'}); no results written") from e
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(rows, indent=2))
     png = args.out.with_suffix(".png")

@@ -40,6 +40,9 @@ TASKS = {
 }
 INTERFACES = ("oat", "keyboard", "spacemouse")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
+# Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
+# gripper `space`) stay queued for the interface.
+LOOP_KEYS = ("return", "backspace", "n", "q", "escape")
 
 
 class Interrupted(KeyboardInterrupt):
@@ -318,7 +321,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                 steps += 1
                 obs = next_obs
                 stop.check()
-                keys = view.take_key_presses() if view is not None else []
+                clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
+                keys = view.take_key_presses(LOOP_KEYS + clutch) if view is not None else []
                 if view is not None:
                     _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt)
                     if args.screenshot is not None and attempt == 1 and steps == 2 * args.fps:

@@ -96,6 +96,19 @@ class DeltaController:
             self.layout.pack(self.pos, self.rot, hand), info={"gripper_closed": self.closed}
         )
 
+    def settings(self) -> dict:
+        """What goes into oat_settings.json: the interface and its device's parameters."""
+        device = getattr(self.device, "settings", None)
+        return {
+            "interface": self.name,
+            "device": device() if device else type(self.device).__name__,
+        }
+
+    def close(self) -> None:
+        close = getattr(self.device, "close", None)
+        if close is not None:
+            close()
+
 
 # ---------------------------------------------------------------- simulated operators (models)
 

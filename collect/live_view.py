@@ -8,6 +8,7 @@ With no display it is not created; the collect loop shows a progress bar instead
 from __future__ import annotations
 
 import os
+from collections import Counter, deque
 from collections.abc import Iterable
 
 import numpy as np
@@ -25,6 +26,7 @@ BONES = (
 )  # fmt: skip
 DETECTED = (40, 220, 90)  # green: the detector's 2D landmarks
 REPROJECTED = (60, 120, 255)  # blue: 3D landmarks placed at the estimated wrist, projected
+MAX_QUEUED_PRESSES = 1024  # key presses kept for their reader [-]
 
 
 def display_available() -> bool:
@@ -48,7 +50,6 @@ class LiveView:
         os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
         import pygame
 
-        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
         # A software framebuffer: an SDL OpenGL/EGL context in this thread would fight MuJoCo's
         # offscreen EGL context (EGL_BAD_ACCESS on eglMakeCurrent).
         os.environ.setdefault("SDL_FRAMEBUFFER_ACCELERATION", "0")
@@ -64,7 +65,11 @@ class LiveView:
         self.font = pygame.font.Font(None, 22)
         self.has_window = True
         self.quit_requested = False
-        self._presses: list[str] = []
+        # Every key press, in order, until a reader takes it: a key pressed while the loop is
+        # inside env.step (or drawing) is queued by SDL and lands here on the next pump. Each
+        # reader takes only the keys it handles, so one reader never drops another's keys; the
+        # bound only drops keys nobody reads (e.g. motion keys under --interface oat).
+        self._presses: deque[str] = deque(maxlen=MAX_QUEUED_PRESSES)
 
     # -------------------------------------------------------------- keyboard
     def _pump(self) -> None:
@@ -74,22 +79,26 @@ class LiveView:
             elif ev.type == self.pg.KEYDOWN:
                 self._presses.append(self.pg.key.name(ev.key))
 
-    def held_keys(self) -> set[str]:
+    def held_keys(self, names: Iterable[str]) -> set[str]:
+        """Those of `names` held down right now."""
         self._pump()
         pressed = self.pg.key.get_pressed()
-        names = "wsadrfzxtgcv"
         return {k for k in names if pressed[self.pg.key.key_code(k)]}
 
     def take_key_presses(self, only: Iterable[str] | None = None) -> list[str]:
-        """Key presses since the last call (all, or just those named in `only`)."""
+        """Key presses since they were last taken (all, or just those named in `only`), in
+        order; the others stay queued for their reader."""
         self._pump()
-        if only is None:
-            out, self._presses = self._presses, []
-            return out
-        only = set(only)
-        out = [k for k in self._presses if k in only]
-        self._presses = [k for k in self._presses if k not in only]
+        only = None if only is None else set(only)
+        out = [k for k in self._presses if only is None or k in only]
+        kept = [k for k in self._presses if only is not None and k not in only]
+        self._presses.clear()
+        self._presses.extend(kept)
         return out
+
+    def count_key_presses(self, only: Iterable[str]) -> Counter[str]:
+        """`take_key_presses(only)` as a count per key."""
+        return Counter(self.take_key_presses(only))
 
     # -------------------------------------------------------------- drawing
     def _blit_image(self, image: NDArray, x0: int) -> float:
