@@ -23,6 +23,21 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
     fi
 fi
 
+# The live-view key tests drive a real window with real X key events (Xvfb + xdotool), and the
+# SpaceMouse driver (pyspacemouse -> easyhid) loads the hidapi library.
+need=()
+command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
+command -v xdotool >/dev/null 2>&1 || need+=(xdotool)
+ldconfig -p 2>/dev/null | grep -q 'libhidapi-hidraw.so' || need+=(libhidapi-hidraw0)
+if [ ${#need[@]} -gt 0 ]; then
+    if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+        echo "[setup] installing ${need[*]} (apt-get)" >&2
+        apt-get update -qq && apt-get install -y -qq "${need[@]}" >/dev/null
+    else
+        echo "[setup] warning: missing ${need[*]}; the window/key and SpaceMouse tests skip" >&2
+    fi
+fi
+
 # The MediaPipe hand model (built offline from the mediapipe==0.10.14 wheel if not cached).
 if [ -f oat_teleop/sources/model.py ]; then
     uv run --quiet python -m oat_teleop.sources.model --ensure
