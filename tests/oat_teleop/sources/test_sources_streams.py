@@ -189,8 +189,9 @@ def test_replay_of_the_real_video_is_identical_twice(video_run) -> None:
             assert src.image_size == (1280, 720) and src.last_image is None
     assert len(runs[0]) == len(runs[1]) == len(video_run.frames)
     assert all(_same(a, b) for a, b in zip(runs[0], runs[1], strict=True))
-    # and so is everything computed from them (the wrist stage, until the pipeline exists)
-    wrist = pytest.importorskip("oat_teleop.wrist")
+    # and so is everything computed from them (the wrist stage)
+    from oat_teleop import wrist
+
     poses = []
     for frames in runs:
         est = wrist.WristEstimator(CameraIntrinsics.default_guess(1280, 720))
@@ -199,8 +200,9 @@ def test_replay_of_the_real_video_is_identical_twice(video_run) -> None:
 
 
 def test_replay_through_the_pipeline_twice_gives_identical_commands(video_run) -> None:
-    pipeline = pytest.importorskip("oat_teleop.pipeline")
-    oat_envs = pytest.importorskip("oat_envs")
+    import oat_envs
+    from oat_teleop import pipeline
+
     robot = oat_envs.ROBOTS[oat_envs.DEFAULT_ROBOT]
     k = CameraIntrinsics.default_guess(1280, 720)
     runs = []

@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from oat_teleop import wrist
 from oat_teleop.types import CameraIntrinsics, HandFrame
-
-wrist = pytest.importorskip("oat_teleop.wrist", reason="the wrist estimator is not there yet")
 
 
 def _detected(run) -> list[HandFrame]:
