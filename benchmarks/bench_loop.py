@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import platform
 import shutil
 import tempfile
 import time
@@ -112,7 +111,9 @@ def collect_loop(steps: int = 300) -> str:
 
 
 def markdown_section(frames: int = 300) -> str:
-    machine = f"{platform.processor() or platform.machine()}, 2 cores, no GPU"
+    from benchmarks.report import machine as read_machine
+
+    machine = read_machine()
     return (
         "### Whole loop (Table I analogue)\n\n"
         f"`uv run python -m benchmarks.bench_loop --frames {frames}` ({machine})\n\n"
