@@ -8,7 +8,7 @@ beta2 term as extra residuals, compared with our estimator in L2 mode; retargeti
 `least_squares` with bounds, residuals [sqrt(w) e_i, sqrt(beta) (q - q_prev)], FK and Jacobians
 from the same MuJoCo calls). The optima are checked to agree, and the table prints the speed ratio.
 Inputs: a synthetic hand moving and grasping at 30 fps with detector-like noise (0.5 px, 1.5 mm).
-Robot hands: `oat_envs.ROBOTS` when importable, else the stand-ins in `oat_teleop.toy_hands`.
+Robot hands: `oat_envs.ROBOTS`.
 Timings are wall-clock on a shared machine: treat them as indicative.
 """
 
@@ -26,7 +26,6 @@ from scipy.optimize import least_squares
 
 from oat_teleop.hand_model import HandModel, grasp_pose, hand_frame_from_keypoints
 from oat_teleop.retarget import HandRetargeter, load_config
-from oat_teleop.toy_hands import TOY_HANDS
 from oat_teleop.types import CameraIntrinsics, HandFrame
 from oat_teleop.wrist import WristEstimator
 
@@ -122,15 +121,11 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
 
 # ---------------------------------------------------------------------- retargeting
 def hand_models() -> dict[str, tuple[str, object, Callable | None]]:
-    out = {}
-    try:
-        from oat_envs.robots import ROBOTS  # benchmarks may use the envs; oat_teleop may not
+    from oat_envs.robots import ROBOTS  # benchmarks may use the envs; oat_teleop may not
 
-        for name, spec in ROBOTS.items():  # every robot, each with its own config
-            out[name] = (spec.end_effector, spec.hand_model(), spec.hand_ctrl_from_q)
-    except Exception as exc:  # noqa: BLE001 - fall back to the stand-ins, and say so
-        print(f"oat_envs robots unavailable ({exc!r}); using oat_teleop.toy_hands")
-        out = {ROBOT_FOR[ee]: (ee, make(), None) for ee, make in TOY_HANDS.items()}
+    out = {}
+    for name, spec in ROBOTS.items():  # every robot, each with its own config
+        out[name] = (spec.end_effector, spec.hand_model(), spec.hand_ctrl_from_q)
     return out
 
 

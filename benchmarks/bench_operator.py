@@ -15,7 +15,9 @@ import time
 
 import numpy as np
 
-TASKS = ("pick-place", "take-knife", "stack")
+import oat_envs
+
+TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names, "pick-place", ...
 
 
 def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:

@@ -18,7 +18,8 @@ import numpy as np
 from mink.lie import SO3
 from numpy.typing import NDArray
 
-from oat_teleop.types import ActionLayout, HandFrame, WristPose
+from oat_envs.action import ActionLayout
+from oat_teleop.types import HandFrame, WristPose
 
 # robosuite's keyboard/SpaceMouse semantics expressed per 30 Hz control step.
 KEY_POS_STEP = 0.005  # m per step while a translation key is held (0.15 m/s)
@@ -130,7 +131,7 @@ class _ExpertPlan:
         from oat_envs import make_expert
 
         self.expert = make_expert(env)
-        self.layout = env.unwrapped.robot.action_layout
+        self.layout = env.unwrapped.layout
         grasp = env.unwrapped.robot.grasp
         self._open = np.asarray(grasp.open_ctrl, float)
         self._span = np.asarray(grasp.close_ctrl, float) - self._open

@@ -119,7 +119,7 @@ class OATInterface:
             # who sees the robot follow again would.
             self.operator.engage(*self.pipeline.robot_anchor)
         self._was_engaged = self.pipeline.engaged
-        action = cmd.to_action(u.robot.action_layout)
+        action = u.layout.pack(cmd.wrist_position, cmd.wrist_rotation, cmd.hand)
         info: dict = {"timings": dict(self.pipeline.timings)}
         wrist = self.pipeline.last_wrist
         if self.operator is not None and wrist is not None and wrist.valid:

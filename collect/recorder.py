@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_teleop.types import HandFrame, WristPose, rot6_from_matrix
+from oat_envs.action import rot6_from_matrix
+from oat_teleop.types import HandFrame, WristPose
 
 log = logging.getLogger(__name__)
 

@@ -1,19 +1,21 @@
 """OAT Gymnasium environments: pick-place, take-knife and stack, for several arm + hand robots.
 
-`import oat_envs` registers `oat_envs/PickPlace-v0`, `oat_envs/TakeKnife-v0` and
-`oat_envs/Stack-v0`. See `oat_envs/robots/README.md` for the robots and the conventions.
+`import oat_envs` registers `oat_envs/<Task>-v0` for every task in `oat_envs.tasks.TASKS`
+(PickPlace, TakeKnife, Stack). See `oat_envs/robots/README.md` for the robots and the
+conventions, `docs/architecture.md` for the packages.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
+from oat_envs.action import ActionLayout, ArmActionLayout
 from oat_envs.robots import DEFAULT_ROBOT, ROBOTS, RobotSpec
-from oat_envs.tasks import TASKS, make_task
+from oat_envs.tasks import TASKS, make_expert, make_task
 
 CONTROL_HZ = 30
 
-ENV_IDS: dict[str, str] = {name: f"oat_envs/{name}-v0" for name in TASKS}
+ENV_IDS: dict[str, str] = {name: entry.env_id for name, entry in TASKS.items()}
 
 
 def _register() -> None:
@@ -32,17 +34,17 @@ _register()
 
 
 def make(task: str, robot: str = DEFAULT_ROBOT, **kwargs) -> gym.Env:
-    """`gym.make` for a task name ("Stack", ...); ValueError listing valid tasks/robots."""
-    if task not in ENV_IDS:
-        raise ValueError(f"unknown task {task!r}; valid tasks: {sorted(ENV_IDS)}")
+    """`gym.make` for a task name ("Stack") or command-line name ("take-knife"); ValueError
+    listing the valid tasks / robots."""
+    entry = TASKS.resolve(task)
     ROBOTS.get_spec(robot)
-    return gym.make(ENV_IDS[task], robot=robot, **kwargs)
+    return gym.make(entry.env_id, robot=robot, **kwargs)
 
-
-from oat_envs.experts import make_expert  # noqa: E402
 
 __all__ = [
     "CONTROL_HZ",
+    "ActionLayout",
+    "ArmActionLayout",
     "ENV_IDS",
     "ROBOTS",
     "TASKS",

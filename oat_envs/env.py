@@ -20,9 +20,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from oat_envs.action import ActionLayout
 from oat_envs.ik import ArmIK, IKConfig, arm_only_model
 from oat_envs.robots import ROBOTS
 from oat_envs.scene import CAMERA_NAMES, N_SUBSTEPS, TIMESTEP, build_scene, subtree_geoms
+from oat_envs.tasks import make_task
 from oat_envs.tasks.base import Task
 
 ObsType = Literal["state", "pixels_agent_pos"]
@@ -35,26 +37,43 @@ POSITION_HIGH = (1.0, 0.9, 1.1)
 
 
 class ActionBox(gym.spaces.Box):
-    """The action Box; `sample()` returns valid actions (the 6D rotation part orthonormal).
+    """The action Box; `sample()` returns valid actions (every arm's 6D rotation orthonormal).
 
     A uniform sample of the 6 rotation entries can be degenerate (near-parallel columns),
-    which `step` rejects; the sample is therefore projected onto a rotation (Gram-Schmidt).
+    which `step` rejects; each is therefore projected onto a rotation (Gram-Schmidt).
     """
+
+    def __init__(
+        self, low: NDArray, high: NDArray, rotation_slices: tuple[slice, ...] = (), **kwargs: Any
+    ) -> None:
+        kwargs.setdefault("dtype", np.float32)
+        dtype = kwargs["dtype"]
+        super().__init__(low=np.asarray(low, dtype), high=np.asarray(high, dtype), **kwargs)
+        self.rotation_slices = tuple(rotation_slices)
+
+    @classmethod
+    def for_layout(cls, layout: ActionLayout, low: NDArray, high: NDArray) -> ActionBox:
+        """The Box of `layout` within (low, high), each arm's `ee_rot6d` block projected."""
+        rot = tuple(s for k, s in layout.blocks.items() if k.endswith("/ee_rot6d"))
+        return cls(low, high, rotation_slices=rot)
 
     def sample(self, mask: Any = None, probability: Any = None) -> NDArray:
         a = super().sample(mask=mask, probability=probability)
+        for rot in self.rotation_slices:
+            a[rot] = self._orthonormal(a[rot])
+        return a
+
+    def _orthonormal(self, r6: NDArray) -> NDArray:
         for _ in range(100):
-            c1, c2 = a[3:6].astype(np.float64), a[6:9].astype(np.float64)
+            c1, c2 = r6[:3].astype(np.float64), r6[3:].astype(np.float64)
             n1 = np.linalg.norm(c1)
             if n1 > 1e-3:
                 x = c1 / n1
                 y = c2 - (x @ c2) * x
                 ny = np.linalg.norm(y)
                 if ny > 0.2 * max(np.linalg.norm(c2), 1e-9) and ny > 1e-3:
-                    a[3:6] = x
-                    a[6:9] = y / ny
-                    return a
-            a[3:9] = self.np_random.uniform(-1.0, 1.0, 6).astype(a.dtype)
+                    return np.concatenate([x, y / ny]).astype(r6.dtype)
+            r6 = self.np_random.uniform(-1.0, 1.0, 6).astype(r6.dtype)
         raise RuntimeError("could not sample a valid rotation")  # practically unreachable
 
 
@@ -79,8 +98,6 @@ class OatEnv(gym.Env):
         if render_mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {render_mode!r}; valid: {list(RENDER_MODES)}")
         if isinstance(task, str):
-            from oat_envs.tasks import make_task
-
             task = make_task(task)
         cameras = tuple(cameras)
         bad = [c for c in cameras if c not in CAMERA_NAMES]
@@ -95,7 +112,7 @@ class OatEnv(gym.Env):
         self.camera_height = int(camera_height)
         self.camera_width = int(camera_width)
         self.render_mode = render_mode
-        self.layout = self.robot.action_layout
+        self.layout = ActionLayout((self.robot.action_layout,))  # one arm: arm0
         self.task_description = task.description
         self.control_dt = TIMESTEP * N_SUBSTEPS  # s (30 Hz)
         self.n_substeps = N_SUBSTEPS
@@ -111,7 +128,6 @@ class OatEnv(gym.Env):
         r = self.robot
         self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in r.arm_joint_names])
         self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in r.hand_joint_names])
-        self._hand_dadr = np.array([m.joint(j).dofadr[0] for j in r.hand_joint_names])
         self._arm_act = np.array([m.actuator(a).id for a in r.arm_actuator_names])
         self._hand_act = np.array([m.actuator(a).id for a in r.hand_actuator_names])
         self._ee_site = m.site(r.ee_site).id
@@ -155,10 +171,8 @@ class OatEnv(gym.Env):
         ] + task.extra_state_names()
         self.reward_term_names: tuple[str, ...] = task.reward_term_names
 
-        self.action_space = ActionBox(
-            low=np.array([*POSITION_LOW, *([-1.0] * 6), *self.layout.hand_low], dtype=np.float32),
-            high=np.array([*POSITION_HIGH, *([1.0] * 6), *self.layout.hand_high], dtype=np.float32),
-            dtype=np.float32,
+        self.action_space = ActionBox.for_layout(
+            self.layout, *self.layout.bounds(POSITION_LOW, POSITION_HIGH)
         )
         obs_spaces: dict[str, gym.Space] = {
             "agent_pos": gym.spaces.Box(
@@ -178,7 +192,6 @@ class OatEnv(gym.Env):
         self.observation_space = gym.spaces.Dict(obs_spaces)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._viewer = None
-        self._last_info: dict[str, Any] = {}
 
     # ------------------------------------------------------------------ state access
 
@@ -265,7 +278,6 @@ class OatEnv(gym.Env):
             "ik_rotation_error": 0.0,
             "ik_reachable": True,
         }
-        self._last_info = info
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), info
@@ -294,7 +306,6 @@ class OatEnv(gym.Env):
             "ik_rotation_error": ik.rotation_error,
             "ik_reachable": ik.reachable,
         }
-        self._last_info = info
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), reward, False, False, info

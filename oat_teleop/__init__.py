@@ -8,12 +8,6 @@ gives the HandFrame streams (MediaPipe on a webcam/video/images, replay, the syn
 operator). This package never imports `oat_envs` or `collect`.
 """
 
-from oat_teleop.types import (
-    ActionLayout,
-    CameraIntrinsics,
-    HandFrame,
-    TeleopCommand,
-    WristPose,
-)
+from oat_teleop.types import CameraIntrinsics, HandFrame, TeleopCommand, WristPose
 
-__all__ = ["ActionLayout", "CameraIntrinsics", "HandFrame", "TeleopCommand", "WristPose"]
+__all__ = ["CameraIntrinsics", "HandFrame", "TeleopCommand", "WristPose"]

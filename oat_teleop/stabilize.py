@@ -107,10 +107,6 @@ class GraspStabilizer:
         self._static = c.debounce_frames + 1  # frames since psi last fired
         self._moving = 0  # consecutive frames psi fired
 
-    @property
-    def bias_rotation(self) -> NDArray:
-        return self._bias_rot.as_matrix()
-
     def _hand_speed(self, signal: NDArray, t: float) -> float:
         s = np.asarray(signal, dtype=np.float64)
         if self.config.signal == "landmarks":

@@ -1,4 +1,4 @@
-"""Plain typed values that flow between the pipeline stages (see DESIGN.md).
+"""Plain typed values that flow between the pipeline stages (see docs/architecture.md).
 
 Units: metres, radians, seconds. Camera frame: OpenCV (x right, y down, z forward).
 Robot base frame: z up. Landmarks follow MediaPipe's 21-point order.
@@ -7,13 +7,12 @@ Robot base frame: z up. Landmarks follow MediaPipe's 21-point order.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-NUM_LANDMARKS = 21
 Handedness = Literal["left", "right"]
 
 # MediaPipe landmark indices.
@@ -116,8 +115,9 @@ class WristPose:
 class TeleopCommand:
     """What the env receives, in the robot base frame.
 
-    `hand` holds hand actuator targets named by the robot's ActionLayout. When `engaged` is
-    False the robot holds where it is (the clutch is open).
+    `hand` holds the robot hand's actuator targets, in the order of the env's action layout
+    (`oat_envs.action`; the env packs the command into its action). When `engaged` is False
+    the robot holds where it is (the clutch is open).
     """
 
     wrist_position: NDArray
@@ -134,9 +134,6 @@ class TeleopCommand:
         )
         hand = np.asarray(self.hand, dtype=np.float64)
         object.__setattr__(self, "hand", _as_finite("hand", hand, hand.shape))
-
-    def to_action(self, layout: ActionLayout) -> NDArray:
-        return layout.pack(self.wrist_position, self.wrist_rotation, self.hand)
 
 
 DEFAULT_FOCAL_GUESS_PX = 300.0
@@ -170,11 +167,6 @@ class CameraIntrinsics:
         """The paper's uncalibrated guess: principal point at the image centre, a stated focal."""
         return cls(focal_px, focal_px, width / 2.0, height / 2.0, int(width), int(height))
 
-    @classmethod
-    def from_fov(cls, width: int, height: int, fovy_deg: float) -> CameraIntrinsics:
-        f = 0.5 * height / np.tan(np.deg2rad(fovy_deg) / 2.0)
-        return cls(f, f, width / 2.0, height / 2.0, int(width), int(height))
-
     @property
     def K(self) -> NDArray:  # noqa: N802 - the usual name
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
@@ -204,96 +196,3 @@ class CameraIntrinsics:
             int(d["width"]),
             int(d["height"]),
         )
-
-
-# --------------------------------------------------------------------------- rotations (6D)
-
-
-def rot6_from_matrix(rotation: NDArray) -> NDArray:
-    """(3, 3) rotation -> (6,) its first two columns, column-major [r00 r10 r20 r01 r11 r21]."""
-    r = np.asarray(rotation, dtype=np.float64)
-    return np.concatenate([r[:, 0], r[:, 1]])
-
-
-def matrix_from_rot6(rot6: NDArray, min_norm: float = 1e-3, max_cos: float = 0.99) -> NDArray:
-    """(6,) first two columns -> (3, 3) rotation by Gram-Schmidt.
-
-    Raises ValueError for a degenerate input (a near-zero column or near-parallel columns),
-    which must be rejected rather than silently turned into an arbitrary rotation.
-    """
-    v = np.asarray(rot6, dtype=np.float64).reshape(6)
-    a, b = v[:3], v[3:]
-    na, nb = np.linalg.norm(a), np.linalg.norm(b)
-    if not (np.isfinite(na) and np.isfinite(nb)) or na < min_norm or nb < min_norm:
-        raise ValueError(
-            f"degenerate 6D rotation {v.tolist()}: both columns need norm >= {min_norm}"
-        )
-    x = a / na
-    if abs(float(x @ (b / nb))) > max_cos:
-        raise ValueError(f"degenerate 6D rotation {v.tolist()}: the two columns are near-parallel")
-    y = b - (x @ b) * x
-    y /= np.linalg.norm(y)
-    return np.stack([x, y, np.cross(x, y)], axis=1)
-
-
-# --------------------------------------------------------------------------- action layout
-
-
-@dataclass(frozen=True)
-class ActionLayout:
-    """The single source of truth for the action vector's names and slices.
-
-    action = [wrist position (3, m, robot base frame), wrist rotation (6, first two columns of
-    the rotation matrix), hand targets (n, named by `hand_names`)].
-    """
-
-    hand_names: tuple[str, ...]
-    hand_low: tuple[float, ...] = field(default=())
-    hand_high: tuple[float, ...] = field(default=())
-
-    POSITION = slice(0, 3)
-    ROTATION = slice(3, 9)
-
-    def __post_init__(self) -> None:
-        n = len(self.hand_names)
-        if len(self.hand_low) != n or len(self.hand_high) != n:
-            raise ValueError(f"hand_low/hand_high must each have {n} entries (one per hand name)")
-
-    @property
-    def hand(self) -> slice:
-        return slice(9, 9 + len(self.hand_names))
-
-    @property
-    def size(self) -> int:
-        return 9 + len(self.hand_names)
-
-    @property
-    def names(self) -> list[str]:
-        return (
-            ["wrist_x", "wrist_y", "wrist_z"]
-            + [f"wrist_r{row}{col}" for col in range(2) for row in range(3)]
-            + list(self.hand_names)
-        )
-
-    def pack(self, position: NDArray, rotation: NDArray, hand: NDArray) -> NDArray:
-        hand = np.asarray(hand, dtype=np.float64).reshape(-1)
-        if hand.shape[0] != len(self.hand_names):
-            raise ValueError(
-                f"hand targets have {hand.shape[0]} entries, the layout names "
-                f"{len(self.hand_names)}: {list(self.hand_names)}"
-            )
-        return np.concatenate(
-            [np.asarray(position, float).reshape(3), rot6_from_matrix(rotation), hand]
-        )
-
-    def unpack(self, action: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """action -> (position (3,), rotation (3, 3), hand (n,)); ValueError on bad input."""
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (self.size,):
-            raise ValueError(
-                f"action must have shape ({self.size},) for layout {self.names}, got {a.shape}"
-            )
-        if not np.all(np.isfinite(a)):
-            bad = [n for n, v in zip(self.names, a, strict=True) if not np.isfinite(v)]
-            raise ValueError(f"action has non-finite entries {bad} (layout {self.names})")
-        return a[self.POSITION].copy(), matrix_from_rot6(a[self.ROTATION]), a[self.hand].copy()

@@ -11,9 +11,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from oat_envs.action import ArmActionLayout
 from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, add_position_actuator, enable_gravcomp
-from oat_teleop.types import ActionLayout
 
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
 ARM_ACTUATORS = tuple(f"joint_{i}_act" for i in range(1, 7))
@@ -110,7 +110,7 @@ def make() -> RobotSpec:
     return RobotSpec(
         name="jaco_three_finger",
         end_effector="three_finger",
-        action_layout=ActionLayout(
+        action_layout=ArmActionLayout(
             hand_names=FINGER_ACTUATORS,
             hand_low=(FINGER_RANGE[0],) * n,
             hand_high=(FINGER_RANGE[1],) * n,

@@ -4,7 +4,8 @@ A robot is an arm with a hand mounted at the arm's attachment site. Its spec yie
 
 - `build_spec()`: a fresh `mujoco.MjSpec` of the whole robot (arm + hand, actuators, `ee_site`),
   rooted at the robot base, ready to be attached into a scene;
-- `action_layout`: the `ActionLayout` (hand entries = hand actuators, ranges = their ctrlrange);
+- `action_layout`: this arm's `ArmActionLayout` (`oat_envs.action`; hand entries = hand
+  actuators, ranges = their ctrlrange);
 - `hand_model()`: the hand only, its world frame equal to the end-effector site frame, one
   joint per hand action entry (see README.md for the one exception, the 2F-85);
 - `hand_q_from_ctrl` / `hand_ctrl_from_q`: the linear map between hand action and hand q.
@@ -23,7 +24,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_teleop.types import ActionLayout
+from oat_envs.action import ArmActionLayout
 
 EndEffector = Literal["parallel_gripper", "five_finger", "three_finger"]
 END_EFFECTORS: tuple[str, ...] = ("parallel_gripper", "five_finger", "three_finger")
@@ -105,7 +106,7 @@ class RobotSpec:
 
     name: str
     end_effector: EndEffector
-    action_layout: ActionLayout
+    action_layout: ArmActionLayout
     ee_site: str
     arm_joint_names: tuple[str, ...]
     arm_actuator_names: tuple[str, ...]

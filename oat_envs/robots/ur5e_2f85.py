@@ -5,9 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from oat_envs.action import ArmActionLayout
 from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
-from oat_teleop.types import ActionLayout
 
 UR5E_JOINTS = (
     "shoulder_pan_joint",
@@ -96,7 +96,7 @@ def make() -> RobotSpec:
     return RobotSpec(
         name="ur5e_2f85",
         end_effector="parallel_gripper",
-        action_layout=ActionLayout(
+        action_layout=ArmActionLayout(
             hand_names=("gripper/fingers_actuator",), hand_low=(0.0,), hand_high=(255.0,)
         ),
         ee_site="ee_site",

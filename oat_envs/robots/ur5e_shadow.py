@@ -14,6 +14,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from oat_envs.action import ArmActionLayout
 from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
 from oat_envs.robots.ur5e_2f85 import (
@@ -23,7 +24,6 @@ from oat_envs.robots.ur5e_2f85 import (
     UR5E_VEL_LIMITS,
     ur5e_arm_spec,
 )
-from oat_teleop.types import ActionLayout
 
 # Actuated joints, in the model's actuator order (wrist and distal joints removed).
 HAND_JOINTS = (
@@ -186,7 +186,7 @@ def make() -> RobotSpec:
     return RobotSpec(
         name="ur5e_shadow",
         end_effector="five_finger",
-        action_layout=ActionLayout(
+        action_layout=ArmActionLayout(
             hand_names=tuple(_act(j) for j in HAND_JOINTS), hand_low=tuple(lo), hand_high=tuple(hi)
         ),
         ee_site="hand/ee_site",

@@ -3,19 +3,51 @@
 A task is composed with a robot and a scene (robosuite-style): it adds its objects to the scene
 spec, places them from the seed, evaluates success, and names its dense reward terms. The env
 sums them: reward = float(is_success) + sum(terms.values()).
+
+A task sees the running simulation only through `Scene`, the small protocol below (the env
+implements it); it never imports the env, so the env can import the tasks.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from oat_envs.env import OatEnv
+
+class Scene(Protocol):
+    """What a task may read and write of the simulated scene (`OatEnv` implements it)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+
+    def set_object_pose(self, name: str, pos: NDArray, quat: NDArray) -> None:
+        """Place free object `name` at pos (3,) [m], quat (4,) (w x y z); zero its velocity."""
+
+    def object_pose(self, name: str) -> tuple[NDArray, NDArray]:
+        """(position (3,) [m], quaternion (4,) w x y z) of object `name`."""
+
+    def object_velocity(self, name: str) -> NDArray:
+        """Linear velocity (3,) [m/s] of object `name`."""
+
+    def tcp_position(self) -> NDArray:
+        """The hand's grasp centre (3,) [m]."""
+
+    def contacts(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
+        """Whether any active contact joins a geom of `geoms_a` and one of `geoms_b`."""
+
+    def hand_touches(self, obj: str) -> bool:
+        """Whether the hand touches object `obj`."""
+
+    def geom_ids(self, *names: str) -> set[int]:
+        """The ids of the named geoms."""
+
+    @property
+    def hand_geoms(self) -> set[int]:
+        """The geoms of the hand."""
 
 
 @dataclass(frozen=True)
@@ -97,11 +129,11 @@ class Task:
         """Add the task's bodies to the scene spec."""
         raise NotImplementedError
 
-    def place(self, env: OatEnv, rng: np.random.Generator) -> None:
-        """Write the initial object poses into env.data (qpos / mocap_pos)."""
+    def place(self, scene: Scene, rng: np.random.Generator) -> None:
+        """Write the initial object poses into scene.data (qpos / mocap_pos)."""
         raise NotImplementedError
 
-    def evaluate(self, env: OatEnv) -> tuple[bool, dict[str, float]]:
+    def evaluate(self, scene: Scene) -> tuple[bool, dict[str, float]]:
         """(is_success, {term name: value}) for the current state; called once per step."""
         raise NotImplementedError
 
@@ -112,5 +144,5 @@ class Task:
     def extra_state_names(self) -> list[str]:
         return []
 
-    def extra_state(self, env: OatEnv) -> NDArray:
+    def extra_state(self, scene: Scene) -> NDArray:
         return np.zeros(0)

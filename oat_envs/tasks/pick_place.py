@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_envs.tasks.base import PlacementSampler, Task, add_free_box, yaw_quat
-
-if TYPE_CHECKING:
-    from oat_envs.env import OatEnv
+from oat_envs.tasks.base import PlacementSampler, Scene, Task, add_free_box, yaw_quat
+from oat_envs.tasks.expert import Phase, ScriptedExpert
 
 OBJECT_HALF = 0.0225  # m, the cube's half size
 BIN_INNER_HALF = 0.08  # m, half the inner side of the square bin
@@ -56,31 +52,31 @@ class PickPlaceTask(Task):
                 rgba=rgba,
             )
 
-    def place(self, env: OatEnv, rng: np.random.Generator) -> None:
+    def place(self, scene: Scene, rng: np.random.Generator) -> None:
         xy, yaw = self.sampler_obj.sample(rng)
         bxy, _ = self.sampler_bin.sample(rng, avoid=[xy], min_distance=0.2)
-        env.set_object_pose("object", [*xy, OBJECT_HALF], yaw_quat(yaw))
-        env.data.mocap_pos[env.model.body("bin").mocapid[0]] = [*bxy, 0.0]
+        scene.set_object_pose("object", [*xy, OBJECT_HALF], yaw_quat(yaw))
+        scene.data.mocap_pos[scene.model.body("bin").mocapid[0]] = [*bxy, 0.0]
 
-    def bin_position(self, env: OatEnv) -> NDArray:
-        return env.data.mocap_pos[env.model.body("bin").mocapid[0]].copy()
+    def bin_position(self, scene: Scene) -> NDArray:
+        return scene.data.mocap_pos[scene.model.body("bin").mocapid[0]].copy()
 
-    def in_bin(self, env: OatEnv) -> bool:
+    def in_bin(self, scene: Scene) -> bool:
         """Object centre inside the bin's inner square and below its rim."""
-        p, _ = env.object_pose("object")
-        b = self.bin_position(env)
+        p, _ = scene.object_pose("object")
+        b = self.bin_position(scene)
         inside = np.all(np.abs(p[:2] - b[:2]) < BIN_INNER_HALF - 0.01)
         return bool(inside and p[2] < 2 * BIN_WALL[1])
 
     def reset_counters(self) -> None:
         self._count = 0
 
-    def evaluate(self, env: OatEnv) -> tuple[bool, dict[str, float]]:
-        p, _ = env.object_pose("object")
-        ok = self.in_bin(env) and not env.hand_touches("object")
+    def evaluate(self, scene: Scene) -> tuple[bool, dict[str, float]]:
+        p, _ = scene.object_pose("object")
+        ok = self.in_bin(scene) and not scene.hand_touches("object")
         self._count = self._count + 1 if ok else 0
-        d_reach = float(np.linalg.norm(env.tcp_position() - p))
-        goal = self.bin_position(env) + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
+        d_reach = float(np.linalg.norm(scene.tcp_position() - p))
+        goal = self.bin_position(scene) + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
         d_goal = float(np.linalg.norm(p - goal))
         terms = {
             "reward_reach": 0.1 * (1.0 - np.tanh(10.0 * d_reach)),
@@ -91,5 +87,14 @@ class PickPlaceTask(Task):
     def extra_state_names(self) -> list[str]:
         return ["bin.x", "bin.y", "bin.z"]
 
-    def extra_state(self, env: OatEnv) -> NDArray:
-        return self.bin_position(env)
+    def extra_state(self, scene: Scene) -> NDArray:
+        return self.bin_position(scene)
+
+
+class PickPlaceExpert(ScriptedExpert):
+    def plan(self) -> list[Phase]:
+
+        pick, yaw = self.pick_phases("object", grasp_z=OBJECT_HALF, yaw_period=np.pi / 2, lift=0.14)
+        b = self.env.task.bin_position(self.env)
+        goal = b + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
+        return pick + self.place_phases(goal, yaw, release_dz=0.02)

@@ -2,18 +2,15 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 
-from oat_envs.tasks.base import PlacementSampler, Task, add_free_box, yaw_quat
-
-if TYPE_CHECKING:
-    from oat_envs.env import OatEnv
+from oat_envs.tasks.base import PlacementSampler, Scene, Task, add_free_box, yaw_quat
+from oat_envs.tasks.expert import Phase, ScriptedExpert
 
 CUBE_A_HALF = 0.02  # m
 CUBE_B_HALF = 0.025  # m
+STACK_RELEASE_DZ = 0.0  # m, the expert releases cube A at its resting height on B
 
 
 class StackTask(Task):
@@ -34,33 +31,33 @@ class StackTask(Task):
         add_free_box(w, "cube_a", (CUBE_A_HALF,) * 3, (0.85, 0.15, 0.15, 1.0), 0.08)
         add_free_box(w, "cube_b", (CUBE_B_HALF,) * 3, (0.15, 0.7, 0.2, 1.0), 0.15)
 
-    def place(self, env: OatEnv, rng: np.random.Generator) -> None:
+    def place(self, scene: Scene, rng: np.random.Generator) -> None:
         xy_a, yaw_a = self.sampler_a.sample(rng)
         xy_b, yaw_b = self.sampler_b.sample(rng, avoid=[xy_a], min_distance=0.12)
-        env.set_object_pose("cube_a", [*xy_a, CUBE_A_HALF], yaw_quat(yaw_a))
-        env.set_object_pose("cube_b", [*xy_b, CUBE_B_HALF], yaw_quat(yaw_b))
+        scene.set_object_pose("cube_a", [*xy_a, CUBE_A_HALF], yaw_quat(yaw_a))
+        scene.set_object_pose("cube_b", [*xy_b, CUBE_B_HALF], yaw_quat(yaw_b))
 
     def reset_counters(self) -> None:
         self._count = 0
 
-    def a_on_b(self, env: OatEnv) -> bool:
+    def a_on_b(self, scene: Scene) -> bool:
         """A's centre above B's top face (within 1 cm of resting height, 2 cm laterally)."""
-        pa, _ = env.object_pose("cube_a")
-        pb, _ = env.object_pose("cube_b")
+        pa, _ = scene.object_pose("cube_a")
+        pb, _ = scene.object_pose("cube_b")
         dz = pa[2] - pb[2] - (CUBE_A_HALF + CUBE_B_HALF)
         return bool(np.linalg.norm(pa[:2] - pb[:2]) < CUBE_B_HALF and abs(dz) < 0.01)
 
-    def evaluate(self, env: OatEnv) -> tuple[bool, dict[str, float]]:
-        pa, _ = env.object_pose("cube_a")
-        pb, _ = env.object_pose("cube_b")
+    def evaluate(self, scene: Scene) -> tuple[bool, dict[str, float]]:
+        pa, _ = scene.object_pose("cube_a")
+        pb, _ = scene.object_pose("cube_b")
         resting = (
-            self.a_on_b(env)
-            and not env.hand_touches("cube_a")
-            and np.linalg.norm(env.object_velocity("cube_a")) < 0.05
+            self.a_on_b(scene)
+            and not scene.hand_touches("cube_a")
+            and np.linalg.norm(scene.object_velocity("cube_a")) < 0.05
             and pb[2] < CUBE_B_HALF + 0.005
         )
         self._count = self._count + 1 if resting else 0
-        d_reach = float(np.linalg.norm(env.tcp_position() - pa))
+        d_reach = float(np.linalg.norm(scene.tcp_position() - pa))
         goal = pb + np.array([0.0, 0.0, CUBE_A_HALF + CUBE_B_HALF])
         d_goal = float(np.linalg.norm(pa - goal))
         terms = {
@@ -71,3 +68,12 @@ class StackTask(Task):
 
     def extra_state_names(self) -> list[str]:
         return []
+
+
+class StackExpert(ScriptedExpert):
+    def plan(self) -> list[Phase]:
+
+        pick, yaw = self.pick_phases("cube_a", grasp_z=CUBE_A_HALF, yaw_period=np.pi / 2, lift=0.12)
+        pb, _ = self.env.object_pose("cube_b")
+        goal = pb + np.array([0.0, 0.0, CUBE_B_HALF + CUBE_A_HALF])
+        return pick + self.place_phases(goal, yaw, release_dz=STACK_RELEASE_DZ)

@@ -7,15 +7,14 @@ handle is >= LIFT_HEIGHT above its resting height, for HOLD_STEPS consecutive co
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
-from oat_envs.tasks.base import PlacementSampler, Task, yaw_quat
-
-if TYPE_CHECKING:
-    from oat_envs.env import OatEnv
+from oat_envs.tasks.base import PlacementSampler, Scene, Task, quat_yaw, yaw_quat
+from oat_envs.tasks.expert import MAX_RETRIES, Phase, ScriptedExpert, topdown_rotation
 
 HANDLE_HALF = (0.055, 0.0125, 0.02)  # m; along the knife (x), across (y), up (z): a chunky handle
 BLADE_HALF = (0.075, 0.016, 0.002)  # m; a flat blade, bottom flush with the handle's
@@ -57,39 +56,73 @@ class TakeKnifeTask(Task):
             friction=[0.8, 0.005, 0.0001],
         )
 
-    def place(self, env: OatEnv, rng: np.random.Generator) -> None:
+    def place(self, scene: Scene, rng: np.random.Generator) -> None:
         xy, yaw = self.sampler.sample(rng)
-        env.set_object_pose("knife", [*xy, HANDLE_HALF[2]], yaw_quat(yaw))
+        scene.set_object_pose("knife", [*xy, HANDLE_HALF[2]], yaw_quat(yaw))
 
     def reset_counters(self) -> None:
         self._count = 0
 
-    def held_by_handle(self, env: OatEnv) -> bool:
+    def held_by_handle(self, scene: Scene) -> bool:
         """Hand touches the handle and the knife touches nothing but the hand."""
-        knife = env.geom_ids("knife_handle", "knife_blade")
-        if not env.contacts(env.hand_geoms, env.geom_ids("knife_handle")):
+        knife = scene.geom_ids("knife_handle", "knife_blade")
+        if not scene.contacts(scene.hand_geoms, scene.geom_ids("knife_handle")):
             return False
-        d, m = env.data, env.model
+        d, m = scene.data, scene.model
         for i in range(d.ncon):
             g1, g2 = d.contact.geom1[i], d.contact.geom2[i]
             if (g1 in knife) != (g2 in knife):
                 other = g2 if g1 in knife else g1
-                if other not in env.hand_geoms and m.geom_bodyid[other] != m.body("knife").id:
+                if other not in scene.hand_geoms and m.geom_bodyid[other] != m.body("knife").id:
                     return False
         return True
 
-    def lift(self, env: OatEnv) -> float:
+    def lift(self, scene: Scene) -> float:
         """Handle height above its resting height [m]."""
-        p, _ = env.object_pose("knife")
+        p, _ = scene.object_pose("knife")
         return float(p[2] - HANDLE_HALF[2])
 
-    def evaluate(self, env: OatEnv) -> tuple[bool, dict[str, float]]:
-        p, _ = env.object_pose("knife")
-        ok = self.lift(env) >= LIFT_HEIGHT and self.held_by_handle(env)
+    def evaluate(self, scene: Scene) -> tuple[bool, dict[str, float]]:
+        p, _ = scene.object_pose("knife")
+        ok = self.lift(scene) >= LIFT_HEIGHT and self.held_by_handle(scene)
         self._count = self._count + 1 if ok else 0
-        d_reach = float(np.linalg.norm(env.tcp_position() - p))
+        d_reach = float(np.linalg.norm(scene.tcp_position() - p))
         terms = {
             "reward_reach": 0.1 * (1.0 - np.tanh(10.0 * d_reach)),
-            "reward_lift": 0.2 * float(np.clip(self.lift(env) / LIFT_HEIGHT, 0.0, 1.0)),
+            "reward_lift": 0.2 * float(np.clip(self.lift(scene) / LIFT_HEIGHT, 0.0, 1.0)),
         }
         return self._count >= HOLD_STEPS, terms
+
+
+class TakeKnifeExpert(ScriptedExpert):
+    def plan(self) -> list[Phase]:
+
+        # The closing line runs across the handle: the knife's yaw + 90 deg, mod pi for the
+        # hand's symmetry, but the two choices differ for the arm (and for an asymmetric hand,
+        # the Shadow hand, whose wrist sits to one side of the pinch): take the one the IK
+        # reaches best, preferring the smaller wrist turn.
+        pos, quat = self.env.object_pose("knife")
+        at = np.array([pos[0], pos[1], max(HANDLE_HALF[2], self.robot.grasp.min_tcp_height)])
+        base = self.grasp_yaw(quat_yaw(quat) + np.pi / 2, np.pi)
+        costs = []
+        for k, cand in enumerate((base, base + np.pi)):
+            rot = topdown_rotation(cand) @ self.r_grasp_ee
+            cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
+            costs.append(cost + 0.002 * k)
+        flip = (costs[1] < costs[0]) != bool(self.retries % 2)
+        chosen = base + (np.pi if flip else 0.0)
+        offset = chosen - quat_yaw(quat)
+        pick, yaw = self.pick_phases(
+            "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.24, yaw_offset=offset
+        )
+        pick[-1].dwell = 2.0  # hold it up until the episode ends
+        return pick
+
+    def __call__(self, obs: Any = None) -> NDArray:
+        action = super().__call__(obs)
+        # Missed the handle (nothing came up once the lift arrived): open, go back up and try
+        # again with the other grasp yaw, as a person would.
+        missed = self.phase_name == "lift" and self.timer > 0.3 and self.retries < MAX_RETRIES
+        if missed and self.env.task.lift(self.env) < 0.03:
+            self.retry()
+        return action

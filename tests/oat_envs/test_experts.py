@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import oat_envs
-from oat_envs.experts import MAX_ANGULAR_SPEED, MAX_SPEED
+from oat_envs.tasks.expert import MAX_ANGULAR_SPEED, MAX_SPEED
 
 TASK_NAMES = tuple(oat_envs.ENV_IDS)
 

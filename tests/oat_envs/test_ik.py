@@ -6,7 +6,7 @@ import mink
 import numpy as np
 import pytest
 
-from oat_envs.experts import topdown_rotation
+from oat_envs.tasks.expert import topdown_rotation
 
 
 def _rot_err(a: np.ndarray, b: np.ndarray) -> float:

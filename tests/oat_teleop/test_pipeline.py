@@ -3,11 +3,11 @@ import json
 import numpy as np
 import pytest
 from oat_method_helpers import CAMERA, FACING
+from toy_hands import toy_gripper
 
 from oat_teleop.hand_model import HandModel, grasp_pose, hand_frame_from_keypoints
 from oat_teleop.mapping import base_R_camera_for
 from oat_teleop.pipeline import STAGES, PipelineConfig, build_pipeline
-from oat_teleop.toy_hands import toy_gripper
 from oat_teleop.types import HandFrame
 
 EE = (np.array([0.4, 0.0, 0.3]), np.eye(3))

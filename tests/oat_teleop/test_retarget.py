@@ -3,6 +3,7 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
+from toy_hands import TOY_HANDS, random_q
 
 from oat_teleop.hand_model import HandModel, grasp_pose
 from oat_teleop.retarget import (
@@ -12,7 +13,6 @@ from oat_teleop.retarget import (
     load_config,
     shipped_configs,
 )
-from oat_teleop.toy_hands import TOY_HANDS, random_q
 
 #: the robot whose config each toy hand borrows (same site names)
 CONFIG_FOR_TOY = {

@@ -1,10 +1,12 @@
-"""Scripted experts: privileged-state state machines that solve each task for every robot.
+"""The scripted-expert base: privileged-state state machines that solve a task for every robot.
+
+Each task's expert lives beside its task (`oat_envs/tasks/<task>.py`) and fills in `plan()`.
 
 The expert plans a list of phases (tcp target, hand yaw, hand ctrl, dwell) from the object poses
 and moves its *commanded* wrist pose towards each target at a bounded speed (<= MAX_SPEED m/s,
 <= MAX_ANGULAR_SPEED rad/s) and the hand ctrl at a bounded rate, so that the command is smooth
-enough for a human hand to imitate (it drives the synthetic operator). It reads only
-`env.unwrapped`'s object poses, ee pose, robot spec and layout.
+enough for a human hand to imitate (it drives the synthetic operator). It reads only what
+`ExpertScene` declares of `env.unwrapped`: object poses, ee pose, robot spec, layout, IK.
 
 Grasp frame at yaw psi: z = -z_world (down), y (closing line) = (cos psi, sin psi, 0),
 x = y cross z. The ee frame is the grasp frame rotated by the robot's `grasp.grasp_rotvec`
@@ -15,14 +17,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import mink
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_envs.tasks.base import quat_yaw
+from oat_envs.action import ActionLayout
+from oat_envs.robots.spec import RobotSpec
+from oat_envs.tasks.base import Scene, Task, quat_yaw
 
 MAX_SPEED = 0.25  # m/s, commanded wrist translation
 MAX_ANGULAR_SPEED = 1.2  # rad/s, commanded wrist rotation
@@ -30,7 +34,30 @@ HAND_RATE = 1.5  # hand ranges per second (full open->close in ~0.67 s)
 ARRIVE_TOL = 0.01  # m, actual tcp within this of the target to finish a phase
 MAX_RETRIES = 2  # new attempts after a missed or lost grasp
 HELD_DIST = 0.08  # m, carrying: the object's centre farther than this from the tcp = not held
-STACK_RELEASE_DZ = 0.0  # m, cube A released at its resting height on B
+
+
+class ArmKinematics(Protocol):
+    """The arm's IK as the expert uses it (`oat_envs.ik.ArmIK`)."""
+
+    def fk(self, arm_q: NDArray) -> tuple[NDArray, NDArray]:
+        """(ee position (3,) [m], ee rotation (3, 3)) at arm joint angles `arm_q`."""
+
+    def reachability(self, position: NDArray, rotation: NDArray, dt: float) -> float:
+        """A cost of reaching the ee pose (lower = reached better)."""
+
+
+class ExpertScene(Scene, Protocol):
+    """What an expert reads of the env (`OatEnv` implements it): the task's scene plus the
+    robot, the action layout, the control period [s], the task and the arm's kinematics."""
+
+    robot: RobotSpec
+    layout: ActionLayout
+    control_dt: float
+    task: Task
+    ik: ArmKinematics
+
+    def ee_pose(self) -> tuple[NDArray, NDArray]:
+        """Current ee (position (3,) [m], rotation (3, 3)) in the robot base frame."""
 
 
 def topdown_rotation(yaw: float, tilt: float = 0.0) -> NDArray:
@@ -71,7 +98,7 @@ class ScriptedExpert:
     """Callable obs -> action; `reset()` before each episode (done lazily on a new episode)."""
 
     def __init__(self, env: gym.Env) -> None:
-        self.env = env.unwrapped
+        self.env: ExpertScene = env.unwrapped
         self.robot = self.env.robot
         self.layout = self.env.layout
         self.dt = self.env.control_dt
@@ -242,73 +269,3 @@ class ScriptedExpert:
             Phase("release", tcp_for(release_dz), yaw, self.release, dwell=0.4, tol=0.05),
             Phase("retreat", tcp_for(0.15), yaw, self.release, tol=0.05),
         ]
-
-
-class StackExpert(ScriptedExpert):
-    def plan(self) -> list[Phase]:
-        from oat_envs.tasks.stack import CUBE_A_HALF, CUBE_B_HALF
-
-        pick, yaw = self.pick_phases("cube_a", grasp_z=CUBE_A_HALF, yaw_period=np.pi / 2, lift=0.12)
-        pb, _ = self.env.object_pose("cube_b")
-        goal = pb + np.array([0.0, 0.0, CUBE_B_HALF + CUBE_A_HALF])
-        return pick + self.place_phases(goal, yaw, release_dz=STACK_RELEASE_DZ)
-
-
-class PickPlaceExpert(ScriptedExpert):
-    def plan(self) -> list[Phase]:
-        from oat_envs.tasks.pick_place import BIN_FLOOR, OBJECT_HALF
-
-        pick, yaw = self.pick_phases("object", grasp_z=OBJECT_HALF, yaw_period=np.pi / 2, lift=0.14)
-        b = self.env.task.bin_position(self.env)
-        goal = b + np.array([0.0, 0.0, 2 * BIN_FLOOR + OBJECT_HALF])
-        return pick + self.place_phases(goal, yaw, release_dz=0.02)
-
-
-class TakeKnifeExpert(ScriptedExpert):
-    def plan(self) -> list[Phase]:
-        from oat_envs.tasks.take_knife import HANDLE_HALF
-
-        # The closing line runs across the handle: the knife's yaw + 90 deg, mod pi for the
-        # hand's symmetry, but the two choices differ for the arm (and for an asymmetric hand,
-        # the Shadow hand, whose wrist sits to one side of the pinch): take the one the IK
-        # reaches best, preferring the smaller wrist turn.
-        pos, quat = self.env.object_pose("knife")
-        at = np.array([pos[0], pos[1], max(HANDLE_HALF[2], self.robot.grasp.min_tcp_height)])
-        base = self.grasp_yaw(quat_yaw(quat) + np.pi / 2, np.pi)
-        costs = []
-        for k, cand in enumerate((base, base + np.pi)):
-            rot = topdown_rotation(cand) @ self.r_grasp_ee
-            cost = self.env.ik.reachability(self.tcp_to_ee(at, rot), rot, self.dt)
-            costs.append(cost + 0.002 * k)
-        flip = (costs[1] < costs[0]) != bool(self.retries % 2)
-        chosen = base + (np.pi if flip else 0.0)
-        offset = chosen - quat_yaw(quat)
-        pick, yaw = self.pick_phases(
-            "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.24, yaw_offset=offset
-        )
-        pick[-1].dwell = 2.0  # hold it up until the episode ends
-        return pick
-
-    def __call__(self, obs: Any = None) -> NDArray:
-        action = super().__call__(obs)
-        # Missed the handle (nothing came up once the lift arrived): open, go back up and try
-        # again with the other grasp yaw, as a person would.
-        missed = self.phase_name == "lift" and self.timer > 0.3 and self.retries < MAX_RETRIES
-        if missed and self.env.task.lift(self.env) < 0.03:
-            self.retry()
-        return action
-
-
-EXPERTS: dict[str, type[ScriptedExpert]] = {
-    "PickPlace": PickPlaceExpert,
-    "TakeKnife": TakeKnifeExpert,
-    "Stack": StackExpert,
-}
-
-
-def make_expert(env: gym.Env) -> ScriptedExpert:
-    """The scripted expert for `env`'s task (any robot): a callable obs -> action."""
-    name = env.unwrapped.task.name
-    if name not in EXPERTS:
-        raise ValueError(f"no expert for task {name!r}; experts exist for {sorted(EXPERTS)}")
-    return EXPERTS[name](env)

@@ -1,6 +1,6 @@
-"""Small stand-in robot hands (MuJoCo models) with the robot-hand conventions of `oat_envs`.
+"""Test fixture: small stand-in robot hands (MuJoCo models) with the conventions of `oat_envs`.
 
-They let the retargeter be tested and benchmarked without the environment package. Same
+They let the retargeter be tested on hands other than the shipped robots'. Same
 conventions as `oat_envs.ROBOTS[name].hand_model()`: hand-only model, base at the world origin
 (world frame = robot end-effector frame), +z from the palm towards the fingertips, +x out of the
 palm (grasping side), +y = z x x (a gripper closes along y), exactly one joint per hand action,
