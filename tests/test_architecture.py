@@ -90,6 +90,41 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
+def strongly_connected(graph: dict[str, set[str]]) -> list[set[str]]:
+    """The strongly connected components (Tarjan): modules that import each other, directly
+    or through others, share one; a component of two or more modules is an import circle."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[set[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.add(w)
+                if w == v:
+                    break
+            out.append(comp)
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
 # ---------------------------------------------------------------------- the checker itself
 
 
@@ -125,8 +160,12 @@ def test_the_checker_finds_a_lazy_circle_and_a_type_checking_circle(tmp_path):
     assert set(cycle) in ({"pkg.a", "pkg.b", "pkg.c"}, {"pkg.sub.x", "pkg.sub.y"})
     graph["pkg.c"].clear()
     assert set(find_cycle(graph)) == {"pkg.sub.x", "pkg.sub.y"}
+    assert sorted(map(sorted, (c for c in strongly_connected(graph) if len(c) > 1))) == [
+        ["pkg.sub.x", "pkg.sub.y"]
+    ]
     graph["pkg.sub.y"].clear()
     assert find_cycle(graph) is None
+    assert all(len(c) == 1 for c in strongly_connected(graph))
 
 
 # ---------------------------------------------------------------------- the repository
@@ -143,29 +182,26 @@ def test_the_graph_covers_the_packages(graph):
     assert "oat_envs.tasks" in graph["oat_envs.env"]
 
 
-@pytest.mark.parametrize(
-    "package",
-    [
-        "oat_teleop",
-        "oat_envs",
-        "gym_oat",
-        pytest.param(
-            "collect",
-            marks=pytest.mark.xfail(
-                strict=True, reason="cli <-> bench, cli -> session -> oat_interface -> cli: next"
-            ),
-        ),
-    ],
-)
-def test_no_import_circle_between_modules(graph, package):
-    """Within each package (a circle across packages would break a direction rule below)."""
-    sub = {
-        m: {t for t in ts if t.split(".")[0] == package}
-        for m, ts in graph.items()
-        if m.split(".")[0] == package
-    }
-    cycle = find_cycle(sub)
-    assert cycle is None, "import circle: " + " -> ".join(cycle or [])
+# Circles that exist today and are to go, each with who removes it. The test fails on any
+# other circle, and on a listed one that has gone (then delete its line).
+KNOWN_CIRCLES: dict[frozenset[str], str] = {
+    frozenset({"collect.cli", "collect.bench", "collect.session", "collect.oat_interface"}): (
+        "StreamEnded / TASKS / make_env in cli.py: the collect restructuring (issue 14)"
+    ),
+    frozenset({"oat_teleop.retarget.config", "oat_teleop.retarget.solver"}): (
+        "RetargetConfig.build imports the solver lazily, the solver imports the config: "
+        "the retargeting split (issue 14)"
+    ),
+}
+
+
+def test_no_import_circle_between_modules(graph):
+    """Every strongly connected set of modules (all the circles at once, not just the first)."""
+    circles = {frozenset(c) for c in strongly_connected(graph) if len(c) > 1}
+    new = [sorted(c) for c in circles - set(KNOWN_CIRCLES)]
+    assert not new, f"import circles: {new}"
+    gone = [sorted(c) for c in set(KNOWN_CIRCLES) - circles]
+    assert not gone, f"these circles are gone: delete them from KNOWN_CIRCLES: {gone}"
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
