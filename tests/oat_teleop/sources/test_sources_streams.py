@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from oat_teleop.sources import (
+    SOURCE_KINDS,
     SPEC_FORMS,
     ImageFolderSource,
     IteratorSource,
@@ -24,6 +25,7 @@ from oat_teleop.sources import (
     open_source,
     read_header,
     record,
+    source_kind,
 )
 from oat_teleop.types import CameraIntrinsics, HandFrame
 
@@ -330,6 +332,18 @@ def test_unknown_spec_lists_the_valid_forms(spec) -> None:
     with pytest.raises(ValueError, match="webcam"):
         open_source(spec)
     assert "replay:PATH" in SPEC_FORMS
+
+
+def test_source_kinds_declare_who_operates_and_the_closed_loop() -> None:
+    """The properties the collect loop relies on are declared per kind, not guessed from the
+    spec: only a live camera has a person at it, only the synthetic operator must be fed the
+    robot's intent each step, only a replay carries its recorded intrinsics."""
+    assert {k for k, v in SOURCE_KINDS.items() if v.operated_by_person} == {"webcam"}
+    assert {k for k, v in SOURCE_KINDS.items() if v.closed_loop} == {"synthetic"}
+    assert {k for k, v in SOURCE_KINDS.items() if v.own_intrinsics} == {"replay"}
+    assert source_kind("webcam") is source_kind("webcam:2") is SOURCE_KINDS["webcam"]
+    assert source_kind("replay:x.jsonl").name == "replay"
+    assert tuple(k.form for k in SOURCE_KINDS.values()) == SPEC_FORMS
 
 
 def test_unknown_options_are_rejected(short_video) -> None:
