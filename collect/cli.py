@@ -26,11 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from collect.interfaces import StreamEnded
+
 log = logging.getLogger("collect")
-
-
-class StreamEnded(RuntimeError):
-    """The hand source has no more frames (a camera was lost, a video or replay ended)."""
 
 
 TASKS = {

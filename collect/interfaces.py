@@ -28,6 +28,11 @@ SPACEMOUSE_MAX_VEL = 0.25  # m/s at full deflection
 SPACEMOUSE_MAX_ANG_VEL = 1.2  # rad/s at full deflection
 
 
+class StreamEnded(RuntimeError):
+    """Raised by `act` when the hand source has no more frames (a camera was lost, a video or
+    replay ended): the episode loop ends the episode on it."""
+
+
 @dataclass
 class Step:
     """One interface step: the action plus the human signal that produced it (if any)."""
@@ -119,7 +124,7 @@ def _rotvec_error(target: NDArray, current: NDArray) -> NDArray:
     return SO3.from_matrix(target @ current.T).log()
 
 
-class _ExpertPlan:
+class ExpertPlan:
     """The shared task plan: the scripted expert's intended wrist pose and grasp state."""
 
     def __init__(self) -> None:
@@ -155,7 +160,7 @@ class SimKeyboard:
     """
 
     def __init__(self, pos_tol: float = 0.002, rot_tol: float = 0.03) -> None:
-        self.plan = _ExpertPlan()
+        self.plan = ExpertPlan()
         self.pos_tol, self.rot_tol = pos_tol, rot_tol
         self.closed = False
 
@@ -188,7 +193,7 @@ class SimSpaceMouse:
     """A SpaceMouse operator model: a proportional 6-D velocity, saturated at the device's range."""
 
     def __init__(self, dt: float = 1 / 30, gain: float = 4.0) -> None:
-        self.plan = _ExpertPlan()
+        self.plan = ExpertPlan()
         self.dt, self.gain = dt, gain
         self.closed = False
 

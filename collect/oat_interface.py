@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from collect.cli import StreamEnded
-from collect.interfaces import Step, _ExpertPlan
+from collect.interfaces import ExpertPlan, Step, StreamEnded
 from oat_teleop.pipeline import TeleopPipeline
 from oat_teleop.sources.synthetic import SyntheticOperator
 from oat_teleop.types import CameraIntrinsics
@@ -49,7 +48,7 @@ class OATInterface:
         self.intrinsics = intrinsics
         self.auto_engage = auto_engage
         self.operator = source if isinstance(source, SyntheticOperator) else None
-        self.plan = _ExpertPlan() if self.operator is not None else None
+        self.plan = ExpertPlan() if self.operator is not None else None
         self.env: Any = None
         self.want_engaged = False
         # Self-calibration (paper III-D): the first `calibrate_frames` hand frames of the session
