@@ -70,37 +70,24 @@ def video_loop(frames: int = 300) -> str:
 
 
 def collect_loop(steps: int = 300) -> str:
-    from collect.cli import make_env
-    from collect.recorder import DatasetSpec, EpisodeRecorder, human_signal
-    from collect.session import make_oat_interface
+    """`collect`'s own episode loop (`collect.loop.run_episode`), timed per part."""
+    from collect.loop import run_episode
+    from collect.recorder import DatasetSpec, EpisodeRecorder
+    from collect.session import make_env, make_oat_interface
 
     env = make_env("stack", "ur5e_2f85", ("front", "wrist"), None)
     iface = make_oat_interface(env, "synthetic")
     root = Path(tempfile.mkdtemp()) / "ds"
     rec = EpisodeRecorder(root, "local/bench", DatasetSpec.from_env(env, 30))
-    obs, _ = env.reset(seed=0)
-    iface.reset(env, obs, seed=0)
-    dts = {"interface": [], "env.step + 2 cameras": [], "add_frame": [], "loop": []}
     try:
-        for _ in range(steps):
-            t0 = time.perf_counter()
-            step = iface.act(obs)
-            t1 = time.perf_counter()
-            nxt, r, term, trunc, info = env.step(step.action)
-            t2 = time.perf_counter()
-            rec.add_frame(obs, step.action, r, False, info["is_success"],
-                          human_signal(step.frame, step.wrist))  # fmt: skip
-            t3 = time.perf_counter()
-            obs = nxt
-            for k, dt in zip(dts, (t1 - t0, t2 - t1, t3 - t2, t3 - t0), strict=True):
-                dts[k].append(dt)
-            if term or trunc:
-                break
+        out = run_episode(env, iface, 0, hold_steps=10, recorder=rec, max_steps=steps, timings=True)
         rec.save_episode()
     finally:
         rec.close()
         env.close()
         shutil.rmtree(root.parent, ignore_errors=True)
+    label = {"env.step": "env.step + 2 cameras"}
+    dts = {label.get(k, k): v for k, v in out.timings.items()}
     hz = 1.0 / float(np.mean(dts["loop"]))
     rows = [f"| {k} | {_ms(v)} |" for k, v in dts.items()]
     return "\n".join(

@@ -22,8 +22,7 @@ TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names, "pick-place", ...
 
 def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
     from collect.bench import run_trial
-    from collect.cli import make_env
-    from collect.session import make_oat_interface
+    from collect.session import make_env, make_oat_interface
 
     env = make_env(task, robot, ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
@@ -31,7 +30,7 @@ def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
     results = []
     for s in range(seeds):
         results.append(run_trial(env, iface, seed=s))
-        errors.extend(iface.wrist_errors)  # per-frame |estimate - truth| of that trial
+        errors.extend(iface.closed_loop.wrist_errors)  # per-frame |estimate - truth| of that trial
     env.close()
     ok = [t for s, t in results if s]
     e = np.asarray(errors)

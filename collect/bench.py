@@ -22,7 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from collect.cli import TASKS, make_env
+import oat_envs
+from collect.loop import StepView, run_episode
+from collect.session import make_env
+
+TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names: "pick-place", "take-knife", "stack"
 
 INTERFACES = ("keyboard", "spacemouse", "oat")
 ROW_KEYS = (
@@ -64,7 +68,7 @@ def make_interface(name: str, operator: str, env: Any, view: Any = None):
     """The interface + operator for one benchmark cell."""
     from collect.interfaces import DeltaController, SimKeyboard, SimSpaceMouse
 
-    layout = env.unwrapped.robot.action_layout
+    layout = env.unwrapped.layout
     if name == "oat":
         from collect.session import make_oat_interface
 
@@ -81,47 +85,45 @@ def make_interface(name: str, operator: str, env: Any, view: Any = None):
 def run_trial(
     env: Any, interface: Any, seed: int, hold_steps: int = 10, view: Any = None
 ) -> tuple[bool, float]:
-    """One trial; returns (success, completion time [s] of simulated time).
+    """One trial (the collect episode loop, nothing recorded); returns (success, completion
+    time [s] of simulated time: to the step where the held success began).
 
     With a live view (a person operating: `--operator human`) the loop runs in real time,
     shows the view, and reads the person's keys: `space` engages/disengages the OAT clutch
     (the keyboard interface reads its own `space` for the gripper), `q`/`esc` stop the bench.
     """
-    obs, _ = env.reset(seed=seed)
-    interface.reset(env, obs, seed=seed)
     dt = env.unwrapped.control_dt
-    streak = steps = 0
     clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
-    t_next = time.perf_counter()
-    while True:
-        step = interface.act(obs)
-        obs, _, terminated, truncated, info = env.step(step.action)
-        steps += 1
-        success = bool(info.get("is_success", False))
-        streak = streak + 1 if success else 0
-        if view is not None:
-            keys = view.take_key_presses(("q", "escape", *clutch))
-            if view.quit_requested or "q" in keys or "escape" in keys:
-                raise KeyboardInterrupt("quit from the live view")
-            if keys.count("space") % 2:
-                interface.toggle_clutch()
-            src = getattr(interface, "source", None)
-            engaged = "ENGAGED" if step.engaged else "clutch open (space)"
-            status = f"trial seed {seed}  t={steps * dt:4.1f}s  success={success}  {engaged}"
-            view.update(
-                getattr(src, "last_image", None),
-                step.frame,
-                step.wrist,
-                getattr(interface, "intrinsics", None),
-                env.render() if steps % 2 else None,
-                status,
-            )
-            t_next += dt
-            time.sleep(max(0.0, t_next - time.perf_counter()))
-        if streak >= hold_steps:
-            return True, (steps - hold_steps + 1) * dt
-        if terminated or truncated:
-            return False, steps * dt
+
+    def show(v: StepView) -> None:
+        keys = view.take_key_presses(("q", "escape", *clutch))
+        if view.quit_requested or "q" in keys or "escape" in keys:
+            raise KeyboardInterrupt("quit from the live view")
+        if keys.count("space") % 2:
+            interface.toggle_clutch()
+        src = getattr(interface, "source", None)
+        engaged = "ENGAGED" if v.step.engaged else "clutch open (space)"
+        status = f"trial seed {seed}  t={v.steps * dt:4.1f}s  success={v.success}  {engaged}"
+        view.update(
+            getattr(src, "last_image", None),
+            v.step.frame,
+            v.step.wrist,
+            getattr(interface, "intrinsics", None),
+            env.render() if v.steps % 2 else None,
+            status,
+        )
+
+    out = run_episode(
+        env,
+        interface,
+        seed,
+        hold_steps=hold_steps,
+        on_step=None if view is None else show,
+        fps=None if view is None else 1.0 / dt,
+    )
+    if out.success_step is not None:
+        return True, out.success_step * dt
+    return False, out.steps * dt
 
 
 def open_human_view() -> Any:

@@ -4,6 +4,10 @@
                                        │                                │
                                        └──── human signal ──────────────┴─▶ EpisodeRecorder
 
+`run` is LeRobot's `record`: it sets up the env, the interface, the dataset and the live view
+and loops over episodes; each episode is `collect.loop.run_episode` (the `record_loop`), with
+this module's step hook for the live view, the keys, the progress bar and the signals.
+
 An episode ends when success has held for `--success-hold` seconds, at the env's time limit,
 or on the operator's save key; only successful episodes are kept unless `--keep-failed`.
 Ctrl-C or SIGTERM drops the episode in progress and leaves a loadable dataset with every
@@ -18,7 +22,6 @@ import json
 import logging
 import signal
 import sys
-import time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,16 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from collect.interfaces import StreamEnded
+# The env, the interfaces and the loop import MuJoCo, which reads MUJOCO_GL on import: they
+# are imported inside the functions, after main() has chosen the GL backend.
 
 log = logging.getLogger("collect")
 
 
-TASKS = {
-    "pick-place": "oat_envs/PickPlace-v0",
-    "take-knife": "oat_envs/TakeKnife-v0",
-    "stack": "oat_envs/Stack-v0",
-}
 INTERFACES = ("oat", "keyboard", "spacemouse")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
 # Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
@@ -77,7 +76,11 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--task", choices=sorted(TASKS), default="stack", help="the task to record")
+    import oat_envs  # the task names (registers the envs)
+
+    p.add_argument(
+        "--task", choices=sorted(oat_envs.TASKS.slugs), default="stack", help="the task to record"
+    )
     p.add_argument("--robot", default="ur5e_2f85", help="robot name (see oat_envs.ROBOTS)")
     p.add_argument(
         "--source",
@@ -189,28 +192,6 @@ def _parse_size(text: str | None) -> tuple[int, int] | None:
     return h, w
 
 
-def make_env(
-    task: str,
-    robot: str,
-    cameras: tuple[str, ...],
-    size: tuple[int, int] | None,
-    obs_type: str = "pixels_agent_pos",
-):
-    import gymnasium as gym
-
-    import oat_envs  # noqa: F401  (registers the envs)
-
-    kwargs: dict[str, Any] = {
-        "robot": robot,
-        "obs_type": obs_type,
-        "cameras": cameras,
-        "render_mode": "rgb_array",
-    }
-    if size is not None:
-        kwargs["camera_height"], kwargs["camera_width"] = size
-    return gym.make(TASKS[task], **kwargs)
-
-
 def validate_args(args: argparse.Namespace) -> None:
     """Every argument error, found before anything (env, source, dataset folder) is created."""
     import oat_envs
@@ -251,8 +232,10 @@ def validate_args(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> list[EpisodeResult]:
     """Record; returns one result per attempted episode."""
-    from collect.recorder import DatasetSpec, EpisodeRecorder, check_root, human_signal
-    from collect.session import build_interface
+    from collect.interfaces import StreamEnded
+    from collect.loop import DISCARD, SAVE, StepView, run_episode
+    from collect.recorder import DatasetSpec, EpisodeRecorder, check_root
+    from collect.session import build_interface, make_env
 
     validate_args(args)
     name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
@@ -289,69 +272,47 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         kept = 0
         attempt = 0
         loop_dt: deque[float] = deque(maxlen=120)
+
+        def on_step(v: StepView) -> set[str]:
+            """After each step: signals, the live view and its keys, the progress bar."""
+            stop.check()
+            events: set[str] = set()
+            if view is not None:
+                clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
+                keys = view.take_key_presses(LOOP_KEYS + clutch)
+                _update_view(
+                    view, interface, v.step, v.obs, args, kept, v.steps, v.success, loop_dt
+                )
+                if args.screenshot is not None and attempt == 1 and v.steps == 2 * args.fps:
+                    view.screenshot(str(args.screenshot))
+                if view.quit_requested or "q" in keys or "escape" in keys:
+                    raise KeyboardInterrupt("quit from the live view")
+                if "space" in keys and hasattr(interface, "toggle_clutch"):
+                    interface.toggle_clutch()
+                if "return" in keys:
+                    events.add(SAVE)
+                if "backspace" in keys or "n" in keys:
+                    events.add(DISCARD)
+            if bar is not None and v.steps % 15 == 0:
+                status = _status(kept, args.episodes, v.steps / args.fps, v.success, loop_dt)
+                bar.set_postfix_str(status)
+            return events
+
         while kept < args.episodes and attempt < max_attempts:
             seed = first_seed + attempt
             attempt += 1
-            obs, _ = env.reset(seed=seed)
-            interface.reset(env, obs, seed=seed)
-            streak, steps, reason, success_any = 0, 0, "time limit", False
-            t_prev = time.perf_counter()
-            ended: StreamEnded | None = None
-            while True:
-                try:
-                    step = interface.act(obs)
-                except StreamEnded as e:  # the episode so far is kept with --keep-failed
-                    ended, reason = e, "source ended"
-                    break
-                next_obs, reward, terminated, truncated, info = env.step(step.action)
-                success = bool(info.get("is_success", False))
-                streak = streak + 1 if success else 0
-                success_any |= success
-                done = streak >= hold_steps or terminated or truncated
-                recorder.add_frame(
-                    obs,
-                    step.action,
-                    float(reward),
-                    done,
-                    success,
-                    human_signal(step.frame, step.wrist),
-                )
-                steps += 1
-                obs = next_obs
-                stop.check()
-                clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
-                keys = view.take_key_presses(LOOP_KEYS + clutch) if view is not None else []
-                if view is not None:
-                    _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt)
-                    if args.screenshot is not None and attempt == 1 and steps == 2 * args.fps:
-                        view.screenshot(str(args.screenshot))
-                    if view.quit_requested or "q" in keys or "escape" in keys:
-                        raise KeyboardInterrupt("quit from the live view")
-                    if "space" in keys and hasattr(interface, "toggle_clutch"):
-                        interface.toggle_clutch()
-                if realtime:
-                    _sleep_until(t_prev + 1.0 / args.fps)
-                now = time.perf_counter()
-                loop_dt.append(now - t_prev)
-                t_prev = now
-                if streak >= hold_steps:
-                    reason = "success"
-                    break
-                if "return" in keys:
-                    reason = "saved by operator"
-                    break
-                if "backspace" in keys or "n" in keys:
-                    reason = "discarded by operator"
-                    break
-                if terminated or truncated:
-                    reason = "terminated" if terminated else "time limit"
-                    break
-                if bar is not None and steps % 15 == 0:
-                    bar.set_postfix_str(
-                        _status(kept, args.episodes, steps / args.fps, success, loop_dt)
-                    )
-            ok = reason == "success" or (reason == "saved by operator" and success_any)
-            keep = (ok or args.keep_failed) and reason != "discarded by operator" and steps > 0
+            out = run_episode(
+                env,
+                interface,
+                seed,
+                hold_steps=hold_steps,
+                recorder=recorder,
+                on_step=on_step,
+                fps=args.fps if realtime else None,
+                loop_dt=loop_dt,
+            )
+            steps, reason, ok = out.steps, out.reason, out.success
+            keep = (ok or args.keep_failed) and not out.discarded and steps > 0
             duration = steps / args.fps
             if bar is not None:  # the episode's final state, not the last periodic one
                 status = _status(kept, args.episodes, duration, ok, loop_dt)
@@ -375,8 +336,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
                 duration,
                 "kept" if keep else "dropped",
             )
-            if ended is not None:
-                print(f"\ncollect: {ended}; finishing the dataset", file=sys.stderr)
+            if out.ended is not None:  # a camera lost, the end of a video or replay
+                print(f"\ncollect: {out.ended}; finishing the dataset", file=sys.stderr)
                 break
         if bar is not None:
             bar.close()
@@ -483,12 +444,6 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
     status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
     status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
     view.update(image, step.frame, step.wrist, getattr(interface, "intrinsics", None), sim, status)
-
-
-def _sleep_until(t: float) -> None:
-    delay = t - time.perf_counter()
-    if delay > 0:
-        time.sleep(delay)
 
 
 def _choose_gl_backend() -> None:

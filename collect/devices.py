@@ -17,10 +17,6 @@ from collect.interfaces import (
 )
 
 # robosuite's keyboard layout: w/s x, a/d y, r/f z; z/x roll, t/g pitch, c/v yaw; space gripper.
-KEYBOARD_HELP = (
-    "keyboard: w/s ±x  a/d ±y  r/f ±z  z/x roll  t/g pitch  c/v yaw  space gripper | "
-    "enter save  backspace discard  n reset  q quit"
-)
 _KEY_AXES = {
     "w": (0, -1.0),
     "s": (0, 1.0),
@@ -49,6 +45,8 @@ class KeyboardDevice:
     moves one step per press, a held key one step per read, and every `space` press toggles
     the gripper (two presses between reads cancel, as they would on a real gripper button).
     """
+
+    operated_by_person = True
 
     def __init__(self, view: Any) -> None:
         if view is None or not getattr(view, "has_window", False):
@@ -84,6 +82,8 @@ class SpaceMouseDevice:
     the rotations about the same axes). Every HID report that arrived since the last step is
     read, and every button press counts, so a short press during env.step is not lost.
     """
+
+    operated_by_person = True
 
     def __init__(self, dt: float = 1 / 30) -> None:
         try:

@@ -45,11 +45,23 @@ class Step:
 
 
 class Interface(Protocol):
+    """What the episode loop drives (`collect.loop.run_episode`).
+
+    Attributes:
+        name: "oat" | "keyboard" | "spacemouse" (saved in the dataset's settings).
+        operated_by_person: a person is at the controls (a live camera, a real keyboard or
+            SpaceMouse): the loop runs in real time and the person engages the clutch; false
+            for the simulated operators and recordings.
+    """
+
     name: str
+    operated_by_person: bool
 
-    def reset(self, env: Any, obs: dict, seed: int | None = None) -> None: ...
+    def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
+        """A new episode of `env` (after `env.reset`)."""
 
-    def act(self, obs: dict) -> Step: ...
+    def act(self, obs: dict) -> Step:
+        """The next step; raises StreamEnded when the source has no more frames."""
 
 
 @dataclass
@@ -62,6 +74,8 @@ class DeltaCommand:
 
 
 class DeltaDevice(Protocol):
+    operated_by_person: bool  # a physical device in a person's hand (not an operator model)
+
     def reset(self, env: Any, obs: dict) -> None: ...
 
     def read(self, obs: dict, target_pos: NDArray, target_rot: NDArray) -> DeltaCommand: ...
@@ -73,6 +87,7 @@ class DeltaController:
     def __init__(self, name: str, device: DeltaDevice, layout: ActionLayout) -> None:
         self.name = name
         self.device = device
+        self.operated_by_person = bool(device.operated_by_person)
         self.layout = layout
         self.closed = False
         self.pos = np.zeros(3)
@@ -159,6 +174,8 @@ class SimKeyboard:
     (one key press, which costs that step) when the plan's grasp state changes.
     """
 
+    operated_by_person = False
+
     def __init__(self, pos_tol: float = 0.002, rot_tol: float = 0.03) -> None:
         self.plan = ExpertPlan()
         self.pos_tol, self.rot_tol = pos_tol, rot_tol
@@ -191,6 +208,8 @@ class SimKeyboard:
 
 class SimSpaceMouse:
     """A SpaceMouse operator model: a proportional 6-D velocity, saturated at the device's range."""
+
+    operated_by_person = False
 
     def __init__(self, dt: float = 1 / 30, gain: float = 4.0) -> None:
         self.plan = ExpertPlan()

@@ -1,10 +1,11 @@
 """The OAT interface: a hand source through the OAT pipeline into env actions.
 
     HandSource ─HandFrame|None─▶ TeleopPipeline.step(frame, robot ee pose) ─TeleopCommand─▶ action
-      ▲ (synthetic operator only)
-      └── intent: the expert's wrist target + grasp closure, and the robot pose it sees
+      ▲ (a closed-loop source only)
+      └── ClosedLoop.before_frame: what the robot is meant to do (`collect.closed_loop`)
 
-The synthetic operator is wired here, where both the env (its expert) and the source are known.
+The interface does not know which source it reads: whether a person operates it and whether
+it is a closed loop come from the source's declared kind (`collect.session` wires them).
 """
 
 from __future__ import annotations
@@ -12,11 +13,9 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-import numpy as np
-
-from collect.interfaces import ExpertPlan, Step, StreamEnded
+from collect.closed_loop import ClosedLoop
+from collect.interfaces import Step, StreamEnded
 from oat_teleop.pipeline import TeleopPipeline
-from oat_teleop.sources.synthetic import SyntheticOperator
 from oat_teleop.types import CameraIntrinsics
 
 
@@ -24,11 +23,16 @@ class OATInterface:
     """Drives the env from a HandSource through the OAT pipeline.
 
     Args:
-        source: an iterator of `HandFrame | None` (webcam, video, replay, or a SyntheticOperator).
+        source: an iterator of `HandFrame | None` (a `HandSource`: webcam, video, replay, the
+            synthetic operator).
         pipeline: the OAT pipeline (estimator, retargeter, stabilizer, camera→robot mapping).
         intrinsics: the camera intrinsics in use (for the live view's reprojection).
-        auto_engage: engage the clutch on the first valid frame of each episode (the synthetic
-            operator, a replay); a person engages with the clutch key instead.
+        operated_by_person: a person moves their hand in front of the camera: they engage
+            the clutch with the clutch key; otherwise (a recording, the synthetic operator) it
+            engages on the first valid frame of each episode.
+        closed_loop: a closed-loop source's feedback (`collect.closed_loop.ClosedLoop`): told
+            each step what the robot is meant to do, and when the clutch engages.
+        spec: the source spec, written into a --record-stream recording's header.
     """
 
     name = "oat"
@@ -38,17 +42,19 @@ class OATInterface:
         source: Any,
         pipeline: TeleopPipeline,
         intrinsics: CameraIntrinsics,
-        auto_engage: bool = True,
+        operated_by_person: bool = False,
+        closed_loop: ClosedLoop | None = None,
         calibrate_frames: int = 0,
         pipeline_factory: Any = None,
         record_stream: Any = None,
+        spec: str = "oat",
     ) -> None:
         self.source = source
         self.pipeline = pipeline
         self.intrinsics = intrinsics
-        self.auto_engage = auto_engage
-        self.operator = source if isinstance(source, SyntheticOperator) else None
-        self.plan = ExpertPlan() if self.operator is not None else None
+        self.operated_by_person = operated_by_person
+        self.auto_engage = not operated_by_person
+        self.closed_loop = closed_loop
         self.env: Any = None
         self.want_engaged = False
         # Self-calibration (paper III-D): the first `calibrate_frames` hand frames of the session
@@ -66,7 +72,7 @@ class OATInterface:
 
             self.stream_recorder = Recorder(
                 record_stream,
-                source="synthetic" if self.operator is not None else "oat",
+                source=spec,
                 intrinsics=intrinsics,
                 image_size=(intrinsics.width, intrinsics.height),
             )
@@ -76,11 +82,8 @@ class OATInterface:
         self.pipeline.reset()
         self.want_engaged = False
         self._was_engaged = False
-        self.wrist_errors: list[float] = []  # synthetic operator: |estimate - truth| per frame
-        if self.operator is not None:
-            self.operator.reset(seed)
-            assert self.plan is not None
-            self.plan.reset(env)
+        if self.closed_loop is not None:
+            self.closed_loop.reset(env, obs, seed)
 
     def toggle_clutch(self) -> None:
         self.want_engaged = not self.want_engaged
@@ -88,16 +91,14 @@ class OATInterface:
     def act(self, obs: dict) -> Step:
         u = self.env.unwrapped
         ee_pos, ee_rot = u.ee_pose()
-        if self.operator is not None:
-            assert self.plan is not None
-            pos, rot, _ = self.plan.intent(obs)
-            self.operator.command(pos, rot, self.plan.closure, robot_pos=ee_pos)
+        if self.closed_loop is not None:
+            self.closed_loop.before_frame(self.env, obs)
         try:
             frame = next(self.source)
         except StopIteration as e:
             raise StreamEnded("the hand source ended (camera lost, or end of file)") from e
         if self.stream_recorder is not None:
-            t = getattr(self.source, "t", None) or getattr(self.source, "last_t", None)
+            t = getattr(self.source, "last_t", None)
             self.stream_recorder.write(frame, t=frame.t if frame is not None else t)
         calibrating = self.calibration is None and self.calibrate_frames > 0
         if calibrating and frame is not None:
@@ -113,20 +114,14 @@ class OATInterface:
             else:
                 self.pipeline.disengage()
         cmd = self.pipeline.step(frame, (ee_pos, ee_rot))
-        if self.operator is not None and self.pipeline.engaged and not self._was_engaged:
-            # The pipeline (re-)anchored the clutch: the operator re-anchors with it, as a person
-            # who sees the robot follow again would.
-            self.operator.engage(*self.pipeline.robot_anchor)
+        if self.closed_loop is not None and self.pipeline.engaged and not self._was_engaged:
+            self.closed_loop.engaged(self.pipeline.robot_anchor)  # the clutch (re-)anchored
         self._was_engaged = self.pipeline.engaged
         action = u.layout.pack(cmd.wrist_position, cmd.wrist_rotation, cmd.hand)
         info: dict = {"timings": dict(self.pipeline.timings)}
         wrist = self.pipeline.last_wrist
-        if self.operator is not None and wrist is not None and wrist.valid:
-            truth = self.operator.truth
-            assert truth is not None
-            # Measurement only: the truth never goes back into the pipeline.
-            info["wrist_error_m"] = float(np.linalg.norm(wrist.position - truth.position))
-            self.wrist_errors.append(info["wrist_error_m"])
+        if self.closed_loop is not None:  # measurement only: never fed back into the pipeline
+            info.update(self.closed_loop.measure(wrist))
         return Step(action=action, frame=frame, wrist=wrist, engaged=cmd.engaged, info=info)
 
     def close(self) -> None:
@@ -155,8 +150,8 @@ class OATInterface:
 
     def settings(self) -> dict:
         out = {"interface": self.name, "pipeline": self.pipeline.settings()}
-        if self.operator is not None:
-            out["synthetic_operator"] = self.operator.settings()
+        if self.closed_loop is not None:
+            out.update(self.closed_loop.settings())
         out["intrinsics"] = self.intrinsics.to_dict()
         if self.calibration is not None:
             out["calibration"] = {

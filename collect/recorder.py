@@ -70,7 +70,7 @@ class DatasetSpec:
             task=u.task_description,
             state_names=tuple(u.agent_pos_names),
             env_state_names=tuple(u.environment_state_names),
-            action_names=tuple(u.robot.action_layout.names),
+            action_names=tuple(u.layout.names),
             cameras=cams,
         )
 

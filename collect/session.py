@@ -1,7 +1,10 @@
-"""Wiring: a source spec + an interface name + an env -> a ready interface.
+"""Wiring: a task -> its env; a source spec + an interface name + an env -> a ready interface.
 
 This is the one place where the env (its robot, its scripted expert) meets the hand sources
-and the OAT pipeline, so the synthetic operator is built here (DESIGN: the synthetic operator).
+and the OAT pipeline, so a closed-loop source (the synthetic operator) is built and wired to
+the env's expert here (`collect.closed_loop`). What a source is — a person at a live camera,
+a closed loop, a recording with its own intrinsics — is what its kind declares
+(`oat_teleop.sources.SOURCE_KINDS`), never read from the spec's text.
 """
 
 from __future__ import annotations
@@ -31,6 +34,29 @@ def load_intrinsics(path: Path) -> CameraIntrinsics:
         raise ValueError(
             f"--intrinsics {path}: expected JSON with fx, fy, cx, cy, width, height ({e})"
         ) from e
+
+
+def make_env(
+    task: str,
+    robot: str,
+    cameras: tuple[str, ...],
+    size: tuple[int, int] | None,
+    obs_type: str = "pixels_agent_pos",
+):
+    """The env of a task (its name or command-line name, `oat_envs.TASKS`) for `robot`."""
+    import gymnasium as gym
+
+    import oat_envs
+
+    kwargs: dict[str, Any] = {
+        "robot": robot,
+        "obs_type": obs_type,
+        "cameras": cameras,
+        "render_mode": "rgb_array",
+    }
+    if size is not None:
+        kwargs["camera_height"], kwargs["camera_width"] = size
+    return gym.make(oat_envs.TASKS.resolve(task).env_id, **kwargs)
 
 
 def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale: float):
@@ -72,63 +98,73 @@ def make_oat_interface(
     calibrate: bool = False,
     record_stream: Path | None = None,
 ):
-    """The OAT interface on `source` ("synthetic", or a spec for `open_source`)."""
+    """The OAT interface on `source`, a spec of `oat_teleop.sources.open_source`; "synthetic"
+    is the synthetic operator of the env's task."""
+    from collect.closed_loop import ExpertIntent
     from collect.oat_interface import OATInterface
-    from oat_teleop.sources import open_source
+    from oat_teleop.sources import open_source, source_kind
 
-    extra: dict[str, Any] = {"record_stream": record_stream}
+    if source == "synthetic":
+        source = f"synthetic:{env.unwrapped.task.name}"
+    kind = source_kind(source)
+    extra: dict[str, Any] = {"record_stream": record_stream, "spec": source}
     if calibrate:
         extra["calibrate_frames"] = CALIBRATION_FRAMES
         extra["pipeline_factory"] = lambda k: make_pipeline(env, k, placement, scale)
 
-    if source.startswith("synthetic"):
+    closed_loop = None
+    if kind.closed_loop:
         # A calibrated virtual camera, unless self-calibration is asked for: then the pipeline
         # starts from the paper's uncalibrated guess, as it would with an unknown webcam.
         guess = CameraIntrinsics.default_guess(VIRTUAL_CAMERA.width, VIRTUAL_CAMERA.height)
         cam = intrinsics or (guess if calibrate else VIRTUAL_CAMERA)
         operator = make_synthetic_operator(VIRTUAL_CAMERA, placement, scale, errors=errors)
-        pipeline = make_pipeline(env, cam, placement, scale)
-        return OATInterface(operator, pipeline, cam, auto_engage=True, **extra)
-    src = open_source(source, intrinsics=intrinsics)
-    size = src.image_size
-    want = None if intrinsics is None else (intrinsics.width, intrinsics.height)
-    if want is not None and size is not None and size != want:
-        src.close()
-        raise ValueError(
-            f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
-            f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
-            "drop --intrinsics (default guess)"
-        )
-    cam = intrinsics or src.intrinsics
-    if cam is None:
-        src.close()
-        raise ValueError(f"--source {source}: image size unknown; pass --intrinsics FILE")
-    if intrinsics is None and not source.startswith("replay"):  # a replay records its own
-        log.warning(
-            "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "
-            "image centre (pass --intrinsics FILE or --calibrate for metric depth)",
-            cam.fx,
-        )
+        closed_loop = ExpertIntent(operator)
+        src = open_source(source, operator=operator)
+    else:
+        src = open_source(source, intrinsics=intrinsics)
+        size = src.image_size
+        want = None if intrinsics is None else (intrinsics.width, intrinsics.height)
+        if want is not None and size is not None and size != want:
+            src.close()
+            raise ValueError(
+                f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
+                f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
+                "drop --intrinsics (default guess)"
+            )
+        cam = intrinsics or src.intrinsics
+        if cam is None:
+            src.close()
+            raise ValueError(f"--source {source}: image size unknown; pass --intrinsics FILE")
+        if intrinsics is None and not kind.own_intrinsics:  # a replay records its own
+            log.warning(
+                "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "
+                "image centre (pass --intrinsics FILE or --calibrate for metric depth)",
+                cam.fx,
+            )
     pipeline = make_pipeline(env, cam, placement, scale)
-    person = source.startswith("webcam")
-    return OATInterface(src, pipeline, cam, auto_engage=not person, **extra)
+    return OATInterface(
+        src,
+        pipeline,
+        cam,
+        operated_by_person=kind.operated_by_person,
+        closed_loop=closed_loop,
+        **extra,
+    )
 
 
 def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
-    """(interface, realtime) for the CLI options."""
+    """(interface, realtime) for the CLI options; real time by default when a person operates
+    (the interface declares it)."""
     from collect.interfaces import DeltaController
 
-    layout = env.unwrapped.robot.action_layout
-    if args.interface == "keyboard":
-        from collect.devices import KeyboardDevice
+    layout = env.unwrapped.layout
+    if args.interface in ("keyboard", "spacemouse"):
+        from collect.devices import KeyboardDevice, SpaceMouseDevice
 
-        iface = DeltaController("keyboard", KeyboardDevice(view), layout)
-        return iface, True if args.realtime is None else args.realtime
-    if args.interface == "spacemouse":
-        from collect.devices import SpaceMouseDevice
-
-        iface = DeltaController("spacemouse", SpaceMouseDevice(), layout)
-        return iface, True if args.realtime is None else args.realtime
+        device = KeyboardDevice(view) if args.interface == "keyboard" else SpaceMouseDevice()
+        iface = DeltaController(args.interface, device, layout)
+        return iface, iface.operated_by_person if args.realtime is None else args.realtime
     intrinsics = load_intrinsics(args.intrinsics) if args.intrinsics else None
 
     def make(source: str):
@@ -158,6 +194,5 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
             )
     else:
         iface = make(source)
-    person = source.startswith("webcam")
-    realtime = person if args.realtime is None else args.realtime
+    realtime = iface.operated_by_person if args.realtime is None else args.realtime
     return iface, realtime

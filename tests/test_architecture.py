@@ -185,9 +185,6 @@ def test_the_graph_covers_the_packages(graph):
 # Circles that exist today and are to go, each with who removes it. The test fails on any
 # other circle, and on a listed one that has gone (then delete its line).
 KNOWN_CIRCLES: dict[frozenset[str], str] = {
-    frozenset({"collect.cli", "collect.bench"}): (
-        "TASKS / make_env in cli.py: the collect restructuring (issue 14)"
-    ),
     frozenset({"oat_teleop.retarget.config", "oat_teleop.retarget.solver"}): (
         "RetargetConfig.build imports the solver lazily, the solver imports the config: "
         "the retargeting split (issue 14)"

@@ -13,8 +13,8 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 class IteratorSource(HandSource):
     """Wraps an iterable of `HandFrame | None`, e.g. the synthetic operator.
 
-    If the wrapped object has `intrinsics`, `image_size`, `last_image` or `last_t` attributes
-    they are passed through (read after each item); its `close()` is called on close. The
+    If the wrapped object has `intrinsics`, `image_size`, `last_image` or `last_t` (or `t`)
+    attributes they are passed through (read after each item); its `close()` is called on close. The
     wrapped object itself is `operator` (the caller feeds a closed-loop operator through it).
     """
 
@@ -42,7 +42,10 @@ class IteratorSource(HandSource):
             raise ValueError(f"{self.name} yielded {kind}; expected HandFrame | None")
         img: NDArray | None = getattr(self._obj, "last_image", None)
         self.last_image = img
-        self.last_t = item.t if item is not None else getattr(self._obj, "last_t", self.last_t)
+        if item is not None:
+            self.last_t = item.t
+        else:  # the wrapped clock (the synthetic operator's `t`) when the frame was dropped
+            self.last_t = getattr(self._obj, "last_t", getattr(self._obj, "t", self.last_t))
         size = getattr(self._obj, "image_size", None)
         if size is not None:
             self.image_size = tuple(size)  # type: ignore[assignment]

@@ -11,7 +11,7 @@ from conftest import first_window
 
 from collect.bench import main as bench_main
 from collect.bench import make_interface, run_trial
-from collect.cli import make_env
+from collect.session import make_env
 
 
 def test_human_keyboard_trial_runs_in_real_time_and_q_stops_it(display, xdo, monkeypatch):

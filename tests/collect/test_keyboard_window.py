@@ -17,8 +17,8 @@ import numpy as np
 from conftest import first_window
 from mink.lie import SO3
 
-from collect.cli import make_env
 from collect.interfaces import KEY_POS_STEP, KEY_ROT_STEP
+from collect.session import make_env
 
 SEED = 5  # the seed of the successful (fourth) attempt below (few keys)
 AXIS_KEYS = (("w", "s"), ("a", "d"), ("f", "r"))  # (negative, positive) per base axis
@@ -45,8 +45,9 @@ def pick_place_plan(seed: int) -> list[tuple[list[str], float]]:
     The keyboard integrates whole steps from the ee pose at reset, so the targets are exact
     up to half a step (2.5 mm, 0.01 rad).
     """
-    from oat_envs import make_expert
     from oat_envs.experts import topdown_rotation
+
+    from oat_envs import make_expert
     from oat_envs.tasks.base import quat_yaw
 
     env = make_env("pick-place", "ur5e_2f85", ("front",), None, obs_type="state")

@@ -9,8 +9,9 @@ import time
 import numpy as np
 from conftest import first_window
 
-from collect.cli import LOOP_KEYS, make_env
+from collect.cli import LOOP_KEYS
 from collect.interfaces import KEY_POS_STEP, DeltaController
+from collect.session import make_env
 
 
 def test_space_and_motion_taps_pressed_during_env_step_are_not_lost(display, xdo, monkeypatch):
@@ -22,7 +23,7 @@ def test_space_and_motion_taps_pressed_during_env_step_are_not_lost(display, xdo
     env = make_env("pick-place", "ur5e_2f85", ("front",), None, obs_type="state")
     try:
         obs, _ = env.reset(seed=0)
-        ctrl = DeltaController("keyboard", KeyboardDevice(view), env.unwrapped.robot.action_layout)
+        ctrl = DeltaController("keyboard", KeyboardDevice(view), env.unwrapped.layout)
         ctrl.reset(env, obs)
         win = first_window(xdo)
         xdo("windowfocus", "--sync", win)

@@ -14,8 +14,8 @@ import pytest
 from mink.lie import SO3
 
 from collect.cli import main as collect_main
-from collect.cli import make_env
 from collect.interfaces import SPACEMOUSE_MAX_ANG_VEL, SPACEMOUSE_MAX_VEL, DeltaController
+from collect.session import make_env
 
 FULL = 350  # the SpaceNavigator's axis_scale: raw counts at full deflection
 
@@ -76,7 +76,7 @@ def _controller(env):
     from collect.devices import SpaceMouseDevice
 
     obs, _ = env.reset(seed=0)
-    ctrl = DeltaController("spacemouse", SpaceMouseDevice(), env.unwrapped.robot.action_layout)
+    ctrl = DeltaController("spacemouse", SpaceMouseDevice(), env.unwrapped.layout)
     ctrl.reset(env, obs)
     return ctrl, obs
 

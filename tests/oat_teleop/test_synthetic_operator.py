@@ -89,8 +89,7 @@ def test_a_hand_that_leaves_the_image_is_not_detected():
 def test_synthetic_operator_completes_each_task_through_the_pipeline(task):
     """2 seeds per task here; `benchmarks/bench_operator.py --seeds 20` gives the rates."""
     from collect.bench import run_trial
-    from collect.cli import make_env
-    from collect.session import make_oat_interface
+    from collect.session import make_env, make_oat_interface
 
     env = make_env(task, "ur5e_2f85", ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
@@ -98,7 +97,7 @@ def test_synthetic_operator_completes_each_task_through_the_pipeline(task):
     results = []
     for s in range(2):
         results.append(run_trial(env, iface, seed=s))
-        errors.extend(iface.wrist_errors)
+        errors.extend(iface.closed_loop.wrist_errors)
     env.close()
     assert all(ok for ok, _ in results), f"{task}: {results}"
     e = np.asarray(errors)
