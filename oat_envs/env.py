@@ -9,6 +9,13 @@ in `agent_pos_names`; `environment_state` = object poses (+ task extras), names 
 `environment_state_names`; `pixels` = {camera: (H, W, 3) uint8} when obs_type is
 "pixels_agent_pos". `info`: `is_success`, one entry per dense reward term, `ik_position_error`
 [m], `ik_rotation_error` [rad], `ik_reachable`. reward = float(is_success) + sum(terms).
+
+Actions outside `action_space` are clipped to it, entry by entry (the wrist position to the
+workspace box POSITION_LOW..POSITION_HIGH, the rotation entries to [-1, 1], the hand to its
+ctrlrange); the clipped rotation columns are then orthonormalised (Gram-Schmidt). A non-finite
+entry (NaN, inf), a wrong shape or a degenerate rotation (a zero or a parallel column) raises
+ValueError naming it. The IK keeps every arm link and the hand base above the table plane
+(z = 0, extended beyond the table), so no action sequence drives the arm under the table.
 """
 
 from __future__ import annotations
@@ -119,10 +126,16 @@ class OatEnv(gym.Env):
         self._hand_geoms = subtree_geoms(m, hand_root)
         self._hand_geom_set = set(self._hand_geoms)
         self._table_geom = m.geom("table").id
-        ik_model = arm_only_model(build_scene(self.robot, render_lod=False), r.arm_joint_names)
-        # Table avoidance for the hand base and the last three arm links (the wrist).
-        wrist_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[-3]).id]
-        ik_geoms = subtree_geoms(ik_model, wrist_root)
+        ik_spec = build_scene(self.robot, render_lod=False)
+        # The table's top face as a plane, extended beyond the table (IK model only): every
+        # link from the second arm joint on, and the hand base, stays above it. Behind or
+        # beside the table an arm that dipped below z = 0 would come back under the table.
+        ik_spec.worldbody.add_geom(
+            name="table_plane", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0]
+        )
+        ik_model = arm_only_model(ik_spec, r.arm_joint_names)
+        links_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[1]).id]
+        ik_geoms = subtree_geoms(ik_model, links_root)
         self._obj_body = {n: m.body(n).id for n in task.object_names}
         self._obj_qadr = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
         self._obj_dadr = {n: m.jnt_dofadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
@@ -138,8 +151,8 @@ class OatEnv(gym.Env):
             r.arm_joint_names,
             np.asarray(r.home_arm_q),
             r.arm_joint_velocity_limits,
-            hand_geoms=ik_geoms,
-            table_geoms=[ik_model.geom("table").id],
+            link_geoms=ik_geoms,
+            table_plane=ik_model.geom("table_plane").id,
             config=ik_config,
         )
         self.tcp_offset = np.asarray(r.grasp.tcp_offset, dtype=float)
@@ -160,6 +173,8 @@ class OatEnv(gym.Env):
             high=np.array([*POSITION_HIGH, *([1.0] * 6), *self.layout.hand_high], dtype=np.float32),
             dtype=np.float32,
         )
+        self._action_low = self.action_space.low.astype(np.float64)
+        self._action_high = self.action_space.high.astype(np.float64)
         obs_spaces: dict[str, gym.Space] = {
             "agent_pos": gym.spaces.Box(
                 -np.inf, np.inf, (len(self.agent_pos_names),), dtype=np.float64
@@ -272,13 +287,15 @@ class OatEnv(gym.Env):
 
     def step(self, action: NDArray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one 30 Hz action: [wrist pos (3), wrist rot6 (6), hand ctrl (n)]."""
-        pos, rot, hand = self.layout.unpack(action)  # ValueError on a bad action
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_low.shape or not np.isfinite(a).all():
+            self.layout.unpack(a)  # raises the layout's ValueError naming the bad entries
+        a = np.minimum(np.maximum(a, self._action_low), self._action_high)  # clip to the Box
+        pos, rot, hand = self.layout.unpack(a)  # ValueError on a degenerate rotation
         m, d = self.model, self.data
         ik = self.ik.solve(pos, rot, self.control_dt)
-        lo = np.asarray(self.layout.hand_low)
-        hi = np.asarray(self.layout.hand_high)
         d.ctrl[self._arm_act] = ik.arm_q
-        d.ctrl[self._hand_act] = np.clip(hand, lo, hi)
+        d.ctrl[self._hand_act] = hand
         for _ in range(self.n_substeps):
             mujoco.mj_step(m, d)
         if not np.all(np.isfinite(d.qpos)):

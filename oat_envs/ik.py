@@ -26,7 +26,7 @@ class IKConfig:
         position_cost, orientation_cost: FrameTask weights [1/m], [1/rad].
         posture_cost: PostureTask weight on the arm joints (pulls towards home) [1/rad].
         damping: Levenberg-Marquardt damping of the solve.
-        min_table_distance: the hand/wrist geoms keep at least this from the table [m].
+        min_table_distance: the link geoms keep at least this from the table (plane) [m].
         reach_tolerance: (position [m], rotation [rad]) below which the target counts as reached.
     """
 
@@ -92,6 +92,67 @@ def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> muj
     return spec.compile()
 
 
+class TablePlaneLimit(mink.Limit):
+    """Listed geoms stay above a horizontal plane: the table top, extended beyond the table.
+
+    For each geom within `detection_distance` of the plane, its lowest point p (from
+    `mj_geomDistance`) may approach by at most `gain` of the gap to `margin` per solve:
+    -J_z(p) dq <= gain * (distance - margin), so it slows down as it comes (the servos then
+    follow without overshoot). Below the margin the bound turns negative and lifts the geom
+    back to it (at most `max_rise` per solve, so the QP stays feasible).
+    mink's CollisionAvoidanceLimit is not used: it divides that bound by dt although the QP
+    variable is the displacement dq (so it allows 1/dt times the gap), and below the
+    minimum it only stops further approach, so linearisation error accumulates into
+    centimetres of penetration over a few seconds of pushing.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        geoms: list[int],
+        plane: int,
+        margin: float = 0.002,
+        detection_distance: float = 0.1,
+        gain: float = 0.05,
+        max_rise: float = 0.002,
+    ) -> None:
+        if model.geom_type[plane] != mujoco.mjtGeom.mjGEOM_PLANE:
+            raise ValueError(f"geom {plane} is not a plane")
+        self.model = model
+        self.geoms = np.asarray(geoms, dtype=int)
+        self.plane = plane
+        self.margin = margin
+        self.distmax = margin + detection_distance
+        self.gain = gain
+        self.max_rise = max_rise
+        self._rbound = model.geom_rbound[self.geoms]
+        self._bodies = model.geom_bodyid[self.geoms]
+        self._fromto = np.zeros(6)
+        self._jac = np.zeros((3, model.nv))
+
+    def compute_qp_inequalities(
+        self, configuration: mink.Configuration, dt: float
+    ) -> mink.Constraint:
+        del dt  # a bound on the displacement, not on the velocity
+        m, d = self.model, configuration.data
+        height = d.geom_xpos[self.geoms, 2] - d.geom_xpos[self.plane, 2]
+        near = np.flatnonzero(height - self._rbound <= self.distmax)  # bounding-sphere cull
+        rows, bounds = [], []
+        for i in near:
+            dist = mujoco.mj_geomDistance(
+                m, d, int(self.geoms[i]), self.plane, self.distmax, self._fromto
+            )
+            if dist >= self.distmax:
+                continue
+            mujoco.mj_jac(m, d, self._jac, None, self._fromto[:3], int(self._bodies[i]))
+            rows.append(-self._jac[2].copy())  # (nv,): the lowest point's upward motion
+            gap = dist - self.margin
+            bounds.append(self.gain * gap if gap >= 0.0 else max(gap, -self.max_rise))
+        if not rows:
+            return mink.Constraint()
+        return mink.Constraint(G=np.array(rows), h=np.array(bounds))
+
+
 class ArmIK:
     """mink IK on the env's own model (a private MjData; the simulation is never touched)."""
 
@@ -102,8 +163,8 @@ class ArmIK:
         arm_joint_names: tuple[str, ...],
         home_arm_q: NDArray,
         velocity_limits: tuple[float, ...],
-        hand_geoms: list[int],
-        table_geoms: list[int],
+        link_geoms: list[int],
+        table_plane: int | None,
         config: IKConfig | None = None,
     ) -> None:
         self.model = model
@@ -128,15 +189,12 @@ class ArmIK:
             mink.ConfigurationLimit(model),
             mink.VelocityLimit(model, dict(zip(arm_joint_names, velocity_limits, strict=True))),
         ]
-        if hand_geoms and table_geoms:
-            self.limits.append(
-                mink.CollisionAvoidanceLimit(
-                    model,
-                    geom_pairs=[(hand_geoms, table_geoms)],
-                    minimum_distance_from_collisions=c.min_table_distance,
-                    collision_detection_distance=c.min_table_distance + 0.03,
-                )
+        self.table_limit: TablePlaneLimit | None = None
+        if link_geoms and table_plane is not None:
+            self.table_limit = TablePlaneLimit(
+                model, link_geoms, table_plane, margin=c.min_table_distance
             )
+            self.limits.append(self.table_limit)
         self.ee_site_id = model.site(ee_site).id
         self._q = np.zeros(model.nq)
         self._posture_q = np.zeros(model.nq)

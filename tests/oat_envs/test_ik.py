@@ -44,14 +44,16 @@ def test_unreachable_target_is_approached_and_flagged(env_cache) -> None:
     u = env.unwrapped
     env.reset(seed=0)
     rot = topdown_rotation(-np.pi / 2)
-    far = u.layout.pack(np.array([2.0, 0.0, 0.3]), rot, [0.0])  # beyond the 0.85 m reach
+    target = np.array([1.0, 0.0, 1.1])  # the action box's far top edge, beyond the 0.85 m reach
+    far = u.layout.pack(target, rot, [0.0])
+    start = np.linalg.norm(u.ee_pose()[0] - target)
     for _ in range(60):
         obs, _, _, _, info = env.step(far)
     assert not info["ik_reachable"]
-    assert info["ik_position_error"] > 0.9
+    assert info["ik_position_error"] > 0.4
     assert np.all(np.isfinite(obs["agent_pos"]))
     p, _ = u.ee_pose()
-    assert p[0] > 0.7  # it went as far as it could
+    assert start - np.linalg.norm(p - target) > 0.2  # it went as far as it could
     below = u.layout.pack(np.array([0.5, 0.0, -0.2]), rot, [0.0])  # under the table
     for _ in range(45):
         _, _, _, _, info = env.step(below)
