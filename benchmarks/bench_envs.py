@@ -1,10 +1,13 @@
-"""Benchmark the OAT envs: steps/s with and without rendering, camera-size sweep, expert success.
+"""Benchmark the OAT envs: env-step cost and its split, steps/s with and without rendering,
+camera-size sweep, expert success.
 
     MUJOCO_GL=egl uv run python benchmarks/bench_envs.py [--steps 150] [--expert-seeds 20]
+    MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --step-only   # the env-step table
 
-Prints markdown sections; `speed_markdown()` and `expert_markdown()` return them as strings
-(for benchmarks/README.md). Rendering is software (llvmpipe) on CPU-only machines: it
-dominates the loop. Timings depend on the machine's load; state it beside the numbers.
+Prints markdown sections; `step_markdown()`, `speed_markdown()` and `expert_markdown()` return
+them as strings (for benchmarks/README.md). Rendering is software (llvmpipe) on CPU-only
+machines: it dominates the loop. Timings depend on the machine's load; the step table
+therefore interleaves ours and the reference in one run and reports their ratio.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import argparse
 import os
 import platform
 import time
+from collections.abc import Callable
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -21,6 +25,7 @@ import numpy as np  # noqa: E402
 
 import oat_envs  # noqa: E402
 from oat_envs.env import DEFAULT_CAMERA_HEIGHT, DEFAULT_CAMERA_WIDTH  # noqa: E402
+from oat_envs.ik import IKConfig  # noqa: E402
 
 
 def _rate(env: gym.Env, steps: int, seed: int = 0) -> float:
@@ -33,6 +38,132 @@ def _rate(env: gym.Env, steps: int, seed: int = 0) -> float:
     for _ in range(steps):
         obs, _, term, trunc, _ = env.step(expert(obs))
     return steps / (time.perf_counter() - t0)
+
+
+def _expert_actions(robot: str, task: str, steps: int, seed: int) -> list[np.ndarray]:
+    """The scripted expert's actions over one episode (`steps` long at most)."""
+    env = gym.make(oat_envs.ENV_IDS[task], robot=robot)
+    obs, _ = env.reset(seed=seed)
+    expert = oat_envs.make_expert(env)
+    actions = []
+    for _ in range(steps):
+        actions.append(expert(obs))
+        obs, *_ = env.step(actions[-1])
+    env.close()
+    return actions
+
+
+class _Timed:
+    """Wraps a callable and adds its CPU time [s] to `self.cpu`."""
+
+    def __init__(self, fn: Callable) -> None:
+        self.fn, self.cpu = fn, 0.0
+
+    def __call__(self, *args, **kwargs):
+        t0 = time.process_time()
+        out = self.fn(*args, **kwargs)
+        self.cpu += time.process_time() - t0
+        return out
+
+
+def _reference_env(robot: str, task: str) -> gym.Env:
+    """The previous IK in the same env: mink's generic `solve_ik`, always 4 iterations."""
+    env = gym.make(
+        oat_envs.ENV_IDS[task], robot=robot, ik_config=IKConfig(converged_tolerance=(0.0, 0.0))
+    )
+    ik = env.unwrapped.ik
+    ik.qp_step = ik.mink_qp_step
+    return env
+
+
+def step_markdown(rounds: int = 5, steps: int = 300, task: str = "Stack") -> str:
+    """Markdown: state-only env-step cost per robot, ours vs the previous IK, interleaved.
+
+    Both replay the same expert actions (recorded once) from the same reset; only `env.step`
+    is timed, in CPU time of this process (robust to other jobs queueing for the cores) and
+    wall time. Rounds alternate reference / ours; totals are summed over the rounds.
+    """
+    load0 = os.getloadavg()[0]
+    lines = [
+        f"### Env step, state only ({task}, the expert's actions replayed, {rounds} rounds x "
+        f"{steps} steps, interleaved; load avg {load0:.1f} at the start)",
+        "",
+        "`MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --step-only`",
+        "",
+        "| robot | IK | steps/s (CPU time) | steps/s (wall) | ms/step (CPU) | IK ms"
+        " | 16 x mj_step ms | task + obs ms | IK iterations/step | IK error median / max [mm] |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    ratios = []
+    for robot in oat_envs.ROBOTS:
+        actions = _expert_actions(robot, task, steps, seed=0)
+        envs = {"previous (mink solve_ik x 4)": _reference_env(robot, task),
+                "ours": gym.make(oat_envs.ENV_IDS[task], robot=robot)}  # fmt: skip
+        stats = {k: {"cpu": 0.0, "wall": 0.0, "ik": 0.0, "task": 0.0, "err": [], "it": 0, "n": 0}
+                 for k in envs}  # fmt: skip
+        for _ in range(rounds):
+            for name, env in envs.items():
+                u = env.unwrapped
+                env.reset(seed=0)
+                ik, ev, ob = _Timed(u.ik.solve), _Timed(u.task.evaluate), _Timed(u._get_obs)
+                u.ik.solve, u.task.evaluate, u._get_obs = ik, ev, ob
+                it0 = u.ik.iterations_run
+                st = stats[name]
+                w0, c0 = time.perf_counter(), time.process_time()
+                for a in actions:
+                    _, _, _, _, info = u.step(a)
+                    st["err"].append(info["ik_position_error"])
+                st["cpu"] += time.process_time() - c0
+                st["wall"] += time.perf_counter() - w0
+                st["ik"] += ik.cpu
+                st["task"] += ev.cpu + ob.cpu
+                st["it"] += u.ik.iterations_run - it0
+                st["n"] += len(actions)
+                del u.ik.solve, u.task.evaluate, u._get_obs  # back to the class methods
+        for name, st in stats.items():
+            n = st["n"]
+            ms = 1e3 / n
+            mj = st["cpu"] - st["ik"] - st["task"]  # the rest: 16 mj_step + clipping/unpack
+            err = 1e3 * np.asarray(st["err"])
+            lines.append(
+                f"| {robot} | {name} | {n / st['cpu']:.0f} | {n / st['wall']:.0f} | "
+                f"{st['cpu'] * ms:.3f} | {st['ik'] * ms:.3f} | {mj * ms:.3f} | "
+                f"{st['task'] * ms:.3f} | {st['it'] / n:.2f} | "
+                f"{np.median(err):.2f} / {err.max():.2f} |"
+            )
+        ref, ours = stats.values()
+        ratios.append(f"{robot} {ref['cpu'] / ours['cpu']:.2f}x")
+        for env in envs.values():
+            env.close()
+    lines += [
+        "",
+        f"Speed-up, ours over previous (CPU time, same run): {', '.join(ratios)}. "
+        '"16 x mj_step" is the step\'s remainder (physics plus action clipping and '
+        "unpacking); \"IK error\" is `info['ik_position_error']` (the commanded pose's "
+        "distance from the target) along the expert's trajectory. Load avg at the end "
+        f"{os.getloadavg()[0]:.1f}.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def render_markdown(
+    steps: int = 150, size: tuple[int, int] = (224, 224), task: str = "Stack"
+) -> str:
+    """Markdown: steps/s with two cameras at `size` per robot (the expert acting)."""
+    h, w = size
+    lines = [
+        f"### Env step + two {h}x{w} cameras ({task}, the expert acting; load avg "
+        f"{os.getloadavg()[0]:.1f})",
+        "",
+        "| robot | steps/s, step + 2 cameras |",
+        "| --- | ---: |",
+    ]
+    for robot in oat_envs.ROBOTS:
+        env = gym.make(oat_envs.ENV_IDS[task], robot=robot, obs_type="pixels_agent_pos",
+                       camera_height=h, camera_width=w)  # fmt: skip
+        lines.append(f"| {robot} | {_rate(env, steps):.0f} |")
+        env.close()
+    return "\n".join(lines) + "\n"
 
 
 def speed_markdown(steps: int = 150, task: str = "Stack") -> str:
@@ -109,8 +240,15 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=150, help="timed control steps per config")
     ap.add_argument("--expert-seeds", type=int, default=20, help="0 skips the success table")
     ap.add_argument("--no-speed", action="store_true", help="skip the speed tables")
+    ap.add_argument("--step-only", action="store_true", help="only the env-step table")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the step table")
     args = ap.parse_args()
+    if args.step_only:
+        print(step_markdown(args.rounds))
+        return
     if not args.no_speed:
+        print(step_markdown(args.rounds))
+        print(render_markdown(args.steps))
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
         print(expert_markdown(args.expert_seeds))

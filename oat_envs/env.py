@@ -268,8 +268,7 @@ class OatEnv(gym.Env):
         mujoco.mj_forward(m, d)
         self.ik.reset(d.qpos[self._arm_qadr])
         # Let the objects settle on the table with the robot holding still.
-        for _ in range(self.n_substeps * 3):
-            mujoco.mj_step(m, d)
+        mujoco.mj_step(m, d, self.n_substeps * 3)
         self.task.reset_counters()
         success, terms = self.task.evaluate(self)
         pos, rot = self.ee_pose()
@@ -296,8 +295,7 @@ class OatEnv(gym.Env):
         ik = self.ik.solve(pos, rot, self.control_dt)
         d.ctrl[self._arm_act] = ik.arm_q
         d.ctrl[self._hand_act] = hand
-        for _ in range(self.n_substeps):
-            mujoco.mj_step(m, d)
+        mujoco.mj_step(m, d, self.n_substeps)
         if not np.all(np.isfinite(d.qpos)):
             raise RuntimeError(
                 "simulation diverged (non-finite qpos); this is a bug: report the seed and actions"

@@ -1,16 +1,24 @@
 """Differential IK for the arm with mink: wrist (ee site) pose target -> arm joint targets.
 
-Each control step runs a few QP iterations (FrameTask + PostureTask, configuration and velocity
-limits, collision avoidance between the hand/wrist and the table) starting from the previous
-commanded configuration, so the command is smooth and independent of tracking errors. Only the
-arm dofs move: IK runs on its own arm-only model (`arm_only_model`: the robot + table with
-every non-arm joint removed, so the hand is rigid at its zero pose and no object is present).
+Each control step runs up to `IKConfig.iterations` QP iterations (FrameTask + PostureTask,
+configuration and velocity limits, the arm links and hand base kept above the table plane)
+starting from the previous commanded configuration, so the command is smooth and independent
+of tracking errors; it stops early once the target is reached (`converged_tolerance`), which
+is most steps of a slow or held motion. Only the arm dofs move: IK runs on its own arm-only
+model (`arm_only_model`: the robot + table with every non-arm joint removed, so the hand is
+rigid at its zero pose and no object is present).
+
+The QP is mink's (`mink.build_ik` with the same tasks and limits gives the same step, tested)
+but assembled here for speed: the arm's joints are hinges, so the configuration and velocity
+limits are one box on dq (built from arrays fixed at construction), and the QP goes straight
+to daqp without qpsolvers' generic conversion.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import daqp
 import mink
 import mujoco
 import numpy as np
@@ -28,6 +36,9 @@ class IKConfig:
         damping: Levenberg-Marquardt damping of the solve.
         min_table_distance: the link geoms keep at least this from the table (plane) [m].
         reach_tolerance: (position [m], rotation [rad]) below which the target counts as reached.
+        converged_tolerance: (position [m], rotation [rad]) below which no further iteration
+            runs in the step (the target is reached; the posture task has no effect on a
+            6-dof arm).
     """
 
     iterations: int = 4
@@ -37,6 +48,7 @@ class IKConfig:
     damping: float = 1e-4
     min_table_distance: float = 0.002
     reach_tolerance: tuple[float, float] = (0.005, np.deg2rad(2.0))
+    converged_tolerance: tuple[float, float] = (1e-5, np.deg2rad(0.005))
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
@@ -198,6 +210,21 @@ class ArmIK:
         self.ee_site_id = model.site(ee_site).id
         self._q = np.zeros(model.nq)
         self._posture_q = np.zeros(model.nq)
+        # Fixed parts of the QP: hinge arm joints, so q and dq share indices.
+        hinge = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+        if model.nq != model.nv or any(int(t) not in hinge for t in model.jnt_type):
+            raise ValueError("the IK model's joints must all be hinges or slides")
+        limited = model.jnt_limited.astype(bool)
+        lim = self.limits[0]  # mink.ConfigurationLimit: its gain and margin, reused
+        self._q_low = np.where(limited, lim.lower, -np.inf)
+        self._q_high = np.where(limited, lim.upper, np.inf)
+        self._limit_gain = lim.gain
+        self._v_max = np.zeros(model.nv)
+        self._v_max[self.arm_dof_adr] = velocity_limits
+        self._posture_w = posture_cost  # (nv,) the PostureTask's cost
+        self._eye_nv = np.eye(model.nv)
+        self.iterations_run = 0  # QP solves since construction (benchmarks read it)
+        self.failed_solves = 0  # QPs daqp found infeasible (the step then holds still)
 
     def reset(self, arm_q: NDArray) -> None:
         """Start from arm configuration `arm_q` (n_arm,) [rad]."""
@@ -241,6 +268,62 @@ class ArmIK:
             3, 3
         ).copy()
 
+    def qp_step(self, dt: float) -> NDArray:
+        """One QP iteration at the current configuration: the displacement dq (nv,) [rad].
+
+        min |W_f (J_f dq + e_f)|^2 + |W_p (dq + e_p)|^2 + damping |dq|^2
+        s.t. box(config limits, velocity limits * dt), table-plane rows.
+        """
+        conf = self.configuration
+        w_jac, w_err, mu = self.frame_task.compute_qp_residual(conf)  # (6, nv), (6,), float
+        q = conf.data.qpos
+        post_err = self._posture_w * (q - self.posture_task.target_q)  # weighted e_p, gain 1
+        h_mat = w_jac.T @ w_jac + (self.config.damping + mu) * self._eye_nv
+        h_mat.flat[:: self.model.nv + 1] += self._posture_w**2
+        c = -(w_err @ w_jac) + self._posture_w * post_err
+        step = self._v_max * dt
+        upper = np.minimum(step, self._limit_gain * (self._q_high - q))
+        lower = np.maximum(-step, -self._limit_gain * (q - self._q_low))
+        table = (
+            self.table_limit.compute_qp_inequalities(conf, dt)
+            if self.table_limit is not None
+            else mink.Constraint()
+        )
+        if table.inactive:
+            a_mat = np.zeros((0, self.model.nv))
+            b_up, b_low = upper, lower
+        else:
+            a_mat = table.G
+            b_up = np.concatenate([upper, table.h])
+            b_low = np.concatenate([lower, np.full(table.h.shape[0], -1e30)])
+        sense = np.zeros(b_up.shape[0], dtype=np.intc)
+        dq, _, exitflag, _ = daqp.solve(h_mat, c, a_mat, b_up, b_low, sense)
+        if exitflag <= 0 or not np.all(np.isfinite(dq)):
+            self.failed_solves += 1
+            return np.zeros(self.model.nv)
+        return dq
+
+    def mink_qp_step(self, dt: float) -> NDArray:
+        """`qp_step` through mink's generic `solve_ik` (same tasks and limits): the reference
+        that tests and benchmarks compare the assembled QP with."""
+        vel = mink.solve_ik(
+            self.configuration,
+            [self.frame_task, self.posture_task],
+            dt,
+            solver="daqp",
+            damping=self.config.damping,
+            limits=self.limits,
+        )
+        return vel * dt
+
+    def _pose_error(self, position: NDArray, rotation: NDArray) -> tuple[float, float]:
+        """(position [m], rotation [rad]) error of the ee site at the current configuration."""
+        d = self.configuration.data
+        pos_err = float(np.linalg.norm(d.site_xpos[self.ee_site_id] - position))
+        r_err = d.site_xmat[self.ee_site_id].reshape(3, 3).T @ rotation
+        rot_err = float(np.arccos(np.clip((np.trace(r_err) - 1.0) / 2.0, -1.0, 1.0)))
+        return pos_err, rot_err
+
     def solve(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
         """One control step: move the commanded arm q towards the ee target.
 
@@ -249,27 +332,20 @@ class ArmIK:
             rotation: (3, 3) target ee rotation.
             dt: control period [s]; the velocity limits bound the motion within it.
         """
-        self.configuration.update(self._q)
+        conf = self.configuration
+        conf.update(self._q)
         target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
         self.frame_task.set_target(target)
-        tasks = [self.frame_task, self.posture_task]
         sub_dt = dt / self.config.iterations
+        conv_p, conv_r = self.config.converged_tolerance
+        pos_err, rot_err = self._pose_error(position, rotation)
         for _ in range(self.config.iterations):
-            vel = mink.solve_ik(
-                self.configuration,
-                tasks,
-                sub_dt,
-                solver="daqp",
-                damping=self.config.damping,
-                limits=self.limits,
-            )
-            vel[~np.isfinite(vel)] = 0.0
-            self.configuration.integrate_inplace(vel, sub_dt)
-        self._q = self.configuration.q.copy()
-        pos, rot = self._site_pose()
-        pos_err = float(np.linalg.norm(pos - position))
-        r_err = rot.T @ rotation
-        rot_err = float(np.arccos(np.clip((np.trace(r_err) - 1.0) / 2.0, -1.0, 1.0)))
+            if pos_err <= conv_p and rot_err <= conv_r:
+                break
+            conf.update(conf.data.qpos + self.qp_step(sub_dt))  # hinges: q + dq
+            self.iterations_run += 1
+            pos_err, rot_err = self._pose_error(position, rotation)
+        self._q = conf.data.qpos.copy()
         tol_p, tol_r = self.config.reach_tolerance
         return IKResult(
             arm_q=self.arm_q,

@@ -6,6 +6,7 @@ import mink
 import numpy as np
 import pytest
 
+import oat_envs
 from oat_envs.experts import topdown_rotation
 
 
@@ -62,3 +63,25 @@ def test_unreachable_target_is_approached_and_flagged(env_cache) -> None:
     # The rigid hand base stays above the table (collision avoidance in the IK).
     p, r = u.ee_pose()
     assert p[2] > 0.0
+
+
+@pytest.mark.parametrize("robot", tuple(oat_envs.ROBOTS))
+def test_assembled_qp_step_equals_minks_solve_ik(robot: str, env_cache) -> None:
+    """Our QP assembly gives mink's `solve_ik` step (same tasks and limits) at random states,
+    including states where the table-plane rows are active."""
+    u = env_cache("Stack", robot).unwrapped
+    u.reset(seed=0)
+    ik = u.ik
+    rng = np.random.default_rng(0)
+    table_rows = 0
+    for _ in range(60):
+        q = ik.home_arm_q + rng.normal(0.0, 0.6, ik.home_arm_q.shape)
+        ik.configuration.update(np.clip(q, 0.99 * ik._q_low, 0.99 * ik._q_high))
+        pos = rng.uniform([0.2, -0.5, -0.05], [0.8, 0.5, 0.6])
+        rot = mink.SO3.exp(rng.normal(0.0, 1.5, 3))
+        ik.frame_task.set_target(mink.SE3.from_rotation_and_translation(rot, pos))
+        rows = ik.table_limit.compute_qp_inequalities(ik.configuration, 1 / 120)
+        table_rows += 0 if rows.inactive else rows.G.shape[0]
+        np.testing.assert_allclose(ik.qp_step(1 / 120), ik.mink_qp_step(1 / 120), atol=1e-9)
+    assert table_rows > 10  # the table constraint was exercised
+    assert ik.failed_solves == 0
