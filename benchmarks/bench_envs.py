@@ -3,6 +3,7 @@ camera-size sweep, expert success.
 
     MUJOCO_GL=egl uv run python benchmarks/bench_envs.py [--steps 150] [--expert-seeds 20]
     MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --step-only   # the env-step table
+    benchmarks/compare/setup.sh && MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --compare
 
 Prints markdown sections; `step_markdown()`, `speed_markdown()` and `expert_markdown()` return
 them as strings (for benchmarks/README.md). Rendering is software (llvmpipe) on CPU-only
@@ -13,10 +14,13 @@ therefore interleaves ours and the reference in one run and reports their ratio.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import subprocess
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -76,7 +80,7 @@ def _reference_env(robot: str, task: str) -> gym.Env:
     return env
 
 
-def step_markdown(rounds: int = 5, steps: int = 300, task: str = "Stack") -> str:
+def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str:
     """Markdown: state-only env-step cost per robot, ours vs the previous IK, interleaved.
 
     Both replay the same expert actions (recorded once) from the same reset; only `env.step`
@@ -166,6 +170,88 @@ def render_markdown(
     return "\n".join(lines) + "\n"
 
 
+COMPARE_PYTHON = Path(__file__).resolve().parent / "compare" / ".venv" / "bin" / "python"
+
+
+def _ours_random(robot: str, cams: bool, size: int, steps: int, task: str = "Stack") -> dict:
+    """Our env under uniform random actions in its action space (as the references run)."""
+    kw = {"obs_type": "pixels_agent_pos", "camera_height": size, "camera_width": size}
+    env = gym.make(oat_envs.ENV_IDS[task], robot=robot, **(kw if cams else {}))
+    u = env.unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(5):
+        u.step(env.action_space.sample())
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        u.step(env.action_space.sample())
+    row = {
+        "env": f"ours {task} ({robot}, mink IK)",
+        "config": f"2 cameras {size}x{size}" if cams else "state only",
+        "steps_per_s": steps / (time.perf_counter() - w0),
+        "cpu_steps_per_s": steps / (time.process_time() - c0),
+        "control_hz": 30,
+        "substeps": u.n_substeps,
+    }
+    env.close()
+    return row
+
+
+def compare_markdown(rounds: int = 2, steps: int = 200, size: int = 224) -> str:
+    """Markdown: ours vs robosuite 1.5.2 and gym_hil, alternating runs, random actions.
+
+    The references run in their own venv (`benchmarks/compare/setup.sh`); without it the
+    section says so instead of a table.
+    """
+    cmd = (
+        "benchmarks/compare/setup.sh && "
+        "MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --compare"
+    )
+    if not COMPARE_PYTHON.is_file():
+        return (
+            "### Ours vs robosuite and gym_hil\n\nNot run: the reference venv is missing; "
+            f"`{cmd}` builds it (~1 min) and runs the comparison.\n"
+        )
+    script = str(COMPARE_PYTHON.parent.parent.parent / "reference_envs.py")
+    runs: dict[tuple[str, str], list[dict]] = {}
+    for _ in range(rounds):
+        out = subprocess.run(
+            [str(COMPARE_PYTHON), script, "--steps", str(steps), "--size", str(size)],
+            capture_output=True, text=True, check=True, env={**os.environ, "MUJOCO_GL": "egl"},
+        )  # fmt: skip
+        rows = [json.loads(x) for x in out.stdout.splitlines() if x.startswith("{")]
+        rows += [_ours_random("ur5e_2f85", cams, size, steps) for cams in (False, True)]
+        for r in rows:
+            runs.setdefault((r["env"], r["config"]), []).append(r)
+    lines = [
+        f"### Ours vs robosuite and gym_hil ({rounds} alternating rounds x {steps} random "
+        f"actions each; load avg {os.getloadavg()[0]:.1f} at the end)",
+        "",
+        f"`{cmd}`",
+        "",
+        "| env | config | control Hz (substeps) | steps/s (CPU time) | steps/s (wall) "
+        "| simulated s per CPU s |",
+        "| --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for (env, config), rs in runs.items():
+        cpu = float(np.median([r["cpu_steps_per_s"] for r in rs]))
+        wall = float(np.median([r["steps_per_s"] for r in rs]))
+        hz = rs[0]["control_hz"]
+        lines.append(
+            f"| {env} | {config} | {hz} ({rs[0]['substeps']}) | {cpu:.0f} | {wall:.0f} "
+            f"| {cpu / hz:.1f} |"
+        )
+    lines += [
+        "",
+        "Medians over the rounds. Every env gets uniform random actions in its own action "
+        "space (ours: wrist targets anywhere in the workspace box, so the IK runs its full 4 "
+        "iterations, slower than on an expert's trajectory). robosuite runs at 30 Hz here to "
+        "match ours (its default is 20 Hz); gym_hil at its own 10 Hz. CPU time of each "
+        "process (the machine is shared; wall time includes waiting for a core).",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def speed_markdown(steps: int = 150, task: str = "Stack") -> str:
     """Markdown: per robot, steps/s for obs_type state and pixels (front + wrist, default size)."""
     h, w = DEFAULT_CAMERA_HEIGHT, DEFAULT_CAMERA_WIDTH
@@ -241,14 +327,19 @@ def main() -> None:
     ap.add_argument("--expert-seeds", type=int, default=20, help="0 skips the success table")
     ap.add_argument("--no-speed", action="store_true", help="skip the speed tables")
     ap.add_argument("--step-only", action="store_true", help="only the env-step table")
+    ap.add_argument("--compare", action="store_true", help="only the robosuite/gym_hil table")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the step table")
     args = ap.parse_args()
     if args.step_only:
-        print(step_markdown(args.rounds))
+        print(step_markdown(args.rounds, args.steps))
+        return
+    if args.compare:
+        print(compare_markdown())
         return
     if not args.no_speed:
-        print(step_markdown(args.rounds))
+        print(step_markdown(args.rounds, args.steps))
         print(render_markdown(args.steps))
+        print(compare_markdown())
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
         print(expert_markdown(args.expert_seeds))
