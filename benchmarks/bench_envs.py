@@ -153,20 +153,31 @@ def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str
 def render_markdown(
     steps: int = 150, size: tuple[int, int] = (224, 224), task: str = "Stack"
 ) -> str:
-    """Markdown: steps/s with two cameras at `size` per robot (the expert acting)."""
+    """Markdown: env steps/s with two cameras at `size` per robot (expert actions replayed)."""
     h, w = size
     lines = [
-        f"### Env step + two {h}x{w} cameras ({task}, the expert acting; load avg "
-        f"{os.getloadavg()[0]:.1f})",
+        f"### Env step + two {h}x{w} cameras ({task}, the expert's actions replayed, "
+        f"{steps} steps; load avg {os.getloadavg()[0]:.1f})",
         "",
-        "| robot | steps/s, step + 2 cameras |",
-        "| --- | ---: |",
+        f"`MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --render --steps {steps}`",
+        "",
+        "| robot | steps/s, step + 2 cameras (CPU time) | steps/s (wall) |",
+        "| --- | ---: | ---: |",
     ]
     for robot in oat_envs.ROBOTS:
+        actions = _expert_actions(robot, task, steps, seed=0)
         env = gym.make(oat_envs.ENV_IDS[task], robot=robot, obs_type="pixels_agent_pos",
                        camera_height=h, camera_width=w)  # fmt: skip
-        lines.append(f"| {robot} | {_rate(env, steps):.0f} |")
+        env.reset(seed=0)
+        env.unwrapped.step(actions[0])  # warm-up: the renderer's creation
+        w0, c0 = time.perf_counter(), time.process_time()
+        for a in actions[1:]:
+            env.unwrapped.step(a)
+        n = len(actions) - 1
+        cpu, wall = n / (time.process_time() - c0), n / (time.perf_counter() - w0)
+        lines.append(f"| {robot} | {cpu:.0f} | {wall:.0f} |")
         env.close()
+    lines += ["", "CPU time of this process, the software renderer's (llvmpipe) threads included."]
     return "\n".join(lines) + "\n"
 
 
@@ -328,6 +339,7 @@ def main() -> None:
     ap.add_argument("--no-speed", action="store_true", help="skip the speed tables")
     ap.add_argument("--step-only", action="store_true", help="only the env-step table")
     ap.add_argument("--compare", action="store_true", help="only the robosuite/gym_hil table")
+    ap.add_argument("--render", action="store_true", help="only the two-224x224-camera table")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the step table")
     args = ap.parse_args()
     if args.step_only:
@@ -335,6 +347,9 @@ def main() -> None:
         return
     if args.compare:
         print(compare_markdown())
+        return
+    if args.render:
+        print(render_markdown(args.steps))
         return
     if not args.no_speed:
         print(step_markdown(args.rounds, args.steps))

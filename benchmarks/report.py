@@ -84,7 +84,18 @@ def main(argv: list[str] | None = None) -> int:
     n = 60 if a.quick else 300
     seeds = 3 if a.quick else 20
     sections = [
-        ("env", lambda: bench_envs.speed_markdown() + "\n\n" + bench_envs.expert_markdown(seeds)),
+        (
+            "env",
+            lambda: "\n\n".join(
+                [
+                    bench_envs.step_markdown(rounds=2 if a.quick else 5),
+                    bench_envs.render_markdown(),
+                    bench_envs.compare_markdown(rounds=1 if a.quick else 2),
+                    bench_envs.speed_markdown(),
+                    bench_envs.expert_markdown(seeds),
+                ]
+            ),
+        ),
         ("mediapipe", lambda: bench_mediapipe.markdown_section(frames=n)),
         ("latency", lambda: bench_latency.markdown_section(frames=n)),
         ("loop", lambda: bench_loop.markdown_section(frames=n)),

@@ -20,6 +20,7 @@ ValueError naming it. The IK keeps every arm link and the hand base above the ta
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -296,7 +297,7 @@ class OatEnv(gym.Env):
         d.ctrl[self._arm_act] = ik.arm_q
         d.ctrl[self._hand_act] = hand
         mujoco.mj_step(m, d, self.n_substeps)
-        if not np.all(np.isfinite(d.qpos)):
+        if not math.isfinite(d.qpos.sum()):  # NaN/inf propagate into the sum
             raise RuntimeError(
                 "simulation diverged (non-finite qpos); this is a bug: report the seed and actions"
             )

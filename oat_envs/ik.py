@@ -16,6 +16,7 @@ to daqp without qpsolvers' generic conversion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import daqp
@@ -319,10 +320,10 @@ class ArmIK:
     def _pose_error(self, position: NDArray, rotation: NDArray) -> tuple[float, float]:
         """(position [m], rotation [rad]) error of the ee site at the current configuration."""
         d = self.configuration.data
-        pos_err = float(np.linalg.norm(d.site_xpos[self.ee_site_id] - position))
-        r_err = d.site_xmat[self.ee_site_id].reshape(3, 3).T @ rotation
-        rot_err = float(np.arccos(np.clip((np.trace(r_err) - 1.0) / 2.0, -1.0, 1.0)))
-        return pos_err, rot_err
+        dp = d.site_xpos[self.ee_site_id] - position
+        # trace(R^T R_target) = sum(R * R_target), elementwise (site_xmat is R row-major)
+        cos = (float(d.site_xmat[self.ee_site_id] @ rotation.reshape(9)) - 1.0) / 2.0
+        return math.sqrt(float(dp @ dp)), math.acos(min(1.0, max(-1.0, cos)))
 
     def solve(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
         """One control step: move the commanded arm q towards the ee target.
