@@ -6,6 +6,7 @@ import mink
 import numpy as np
 import pytest
 
+import oat_envs
 from oat_envs.tasks.expert import topdown_rotation
 
 
@@ -44,14 +45,16 @@ def test_unreachable_target_is_approached_and_flagged(env_cache) -> None:
     u = env.unwrapped
     env.reset(seed=0)
     rot = topdown_rotation(-np.pi / 2)
-    far = u.layout.pack(np.array([2.0, 0.0, 0.3]), rot, [0.0])  # beyond the 0.85 m reach
+    target = np.array([1.0, 0.0, 1.1])  # the action box's far top edge, beyond the 0.85 m reach
+    far = u.layout.pack(target, rot, [0.0])
+    start = np.linalg.norm(u.ee_pose()[0] - target)
     for _ in range(60):
         obs, _, _, _, info = env.step(far)
     assert not info["ik_reachable"]
-    assert info["ik_position_error"] > 0.9
+    assert info["ik_position_error"] > 0.4
     assert np.all(np.isfinite(obs["agent_pos"]))
     p, _ = u.ee_pose()
-    assert p[0] > 0.7  # it went as far as it could
+    assert start - np.linalg.norm(p - target) > 0.2  # it went as far as it could
     below = u.layout.pack(np.array([0.5, 0.0, -0.2]), rot, [0.0])  # under the table
     for _ in range(45):
         _, _, _, _, info = env.step(below)
@@ -60,3 +63,25 @@ def test_unreachable_target_is_approached_and_flagged(env_cache) -> None:
     # The rigid hand base stays above the table (collision avoidance in the IK).
     p, r = u.ee_pose()
     assert p[2] > 0.0
+
+
+@pytest.mark.parametrize("robot", tuple(oat_envs.ROBOTS))
+def test_assembled_qp_step_equals_minks_solve_ik(robot: str, env_cache) -> None:
+    """Our QP assembly gives mink's `solve_ik` step (same tasks and limits) at random states,
+    including states where the table-plane rows are active."""
+    u = env_cache("Stack", robot).unwrapped
+    u.reset(seed=0)
+    ik = u.ik
+    rng = np.random.default_rng(0)
+    table_rows = 0
+    for _ in range(60):
+        q = ik.home_arm_q + rng.normal(0.0, 0.6, ik.home_arm_q.shape)
+        ik.configuration.update(np.clip(q, 0.99 * ik._q_low, 0.99 * ik._q_high))
+        pos = rng.uniform([0.2, -0.5, -0.05], [0.8, 0.5, 0.6])
+        rot = mink.SO3.exp(rng.normal(0.0, 1.5, 3))
+        ik.frame_task.set_target(mink.SE3.from_rotation_and_translation(rot, pos))
+        rows = ik.table_limit.compute_qp_inequalities(ik.configuration, 1 / 120)
+        table_rows += 0 if rows.inactive else rows.G.shape[0]
+        np.testing.assert_allclose(ik.qp_step(1 / 120), ik.mink_qp_step(1 / 120), atol=1e-9)
+    assert table_rows > 10  # the table constraint was exercised
+    assert ik.failed_solves == 0
