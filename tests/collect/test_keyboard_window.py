@@ -45,7 +45,7 @@ def pick_place_plan(seed: int) -> list[tuple[list[str], float]]:
     The keyboard integrates whole steps from the ee pose at reset, so the targets are exact
     up to half a step (2.5 mm, 0.01 rad).
     """
-    from oat_envs.experts import topdown_rotation
+    from oat_envs.tasks.expert import topdown_rotation
 
     from oat_envs import make_expert
     from oat_envs.tasks.base import quat_yaw
