@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from oat_envs.robots import jaco_three_finger, ur5e_2f85, ur5e_shadow
+from oat_envs.robots import jaco_three_finger, ur5e_2f85, ur5e_allegro, ur5e_leap, ur5e_shadow
 from oat_envs.robots.spec import KEYPOINTS, GraspProfile, RobotRegistry, RobotSpec
 
 DEFAULT_ROBOT = "ur5e_2f85"
@@ -12,6 +12,8 @@ ROBOTS = RobotRegistry(
         "ur5e_2f85": ur5e_2f85.make,
         "ur5e_shadow": ur5e_shadow.make,
         "jaco_three_finger": jaco_three_finger.make,
+        "ur5e_allegro": ur5e_allegro.make,
+        "ur5e_leap": ur5e_leap.make,
     }
 )
 

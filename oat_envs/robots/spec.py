@@ -25,12 +25,22 @@ from numpy.typing import NDArray
 
 from oat_teleop.types import ActionLayout
 
-EndEffector = Literal["parallel_gripper", "five_finger", "three_finger"]
-END_EFFECTORS: tuple[str, ...] = ("parallel_gripper", "five_finger", "three_finger")
+EndEffector = Literal["parallel_gripper", "five_finger", "four_finger", "three_finger"]
+END_EFFECTORS: tuple[str, ...] = ("parallel_gripper", "five_finger", "four_finger", "three_finger")
 
 KEYPOINTS: dict[str, tuple[str, ...]] = {
     "parallel_gripper": ("left_pad", "right_pad"),
     "three_finger": ("thumb_tip", "index_tip", "pinky_tip"),
+    "four_finger": (
+        "thumb_tip",
+        "index_tip",
+        "middle_tip",
+        "ring_tip",
+        "thumb_mid",
+        "index_mid",
+        "middle_mid",
+        "ring_mid",
+    ),
     "five_finger": (
         "thumb_tip",
         "index_tip",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -13,7 +15,13 @@ ROBOT_NAMES = tuple(ROBOTS)
 
 
 def test_registry_names_and_unknown_robot() -> None:
-    assert set(ROBOTS) == {"ur5e_2f85", "ur5e_shadow", "jaco_three_finger"}
+    assert set(ROBOTS) >= {
+        "ur5e_2f85",
+        "ur5e_shadow",
+        "jaco_three_finger",
+        "ur5e_allegro",
+        "ur5e_leap",
+    }
     with pytest.raises(KeyError, match="valid robots.*ur5e_2f85"):
         ROBOTS["kuka_allegro"]
     with pytest.raises(ValueError, match="valid robots.*jaco_three_finger"):
@@ -34,9 +42,13 @@ def test_spec_consistent_with_models(name: str) -> None:
     h = r.hand_model()
     assert h.njnt == h.nq == r.n_hand_q
     sites = {h.site(i).name for i in range(h.nsite)}
-    required = {"parallel_gripper": 2, "three_finger": 3, "five_finger": 10}[r.end_effector]
+    required = {"parallel_gripper": 2, "three_finger": 3, "four_finger": 8, "five_finger": 10}[
+        r.end_effector
+    ]
     assert set(KEYPOINTS[r.end_effector][:required]) <= sites
     assert len(r.licence_files) >= 1
+    for f in r.licence_files:
+        assert Path(f).is_file(), f
 
 
 @pytest.mark.parametrize("name", ROBOT_NAMES)
@@ -69,7 +81,8 @@ def test_hand_model_matches_robot_and_frame_convention(name: str) -> None:
     # Convention: fingertips lie along +z (approach) from the ee origin, thumb towards +y.
     dh.qpos[:] = r.hand_q_from_ctrl(lo)
     mujoco.mj_kinematics(h, dh)
-    tips = [s for s in kp if s.endswith("tip") or s.endswith("pad")]
+    # (the thumb may point sideways at its limits, e.g. the Allegro's: only its side is checked)
+    tips = [s for s in kp if (s.endswith("tip") or s.endswith("pad")) and s != "thumb_tip"]
     for s in tips:
         assert dh.site_xpos[h.site(s).id][2] > 0.08, s
     if "thumb_tip" in kp:
