@@ -19,7 +19,7 @@ from oat_envs.robots.spec import RobotSpec
 
 NAME = "ur5e_allegro"
 DESCRIPTION = "UR5e arm with the Wonik Allegro Hand V3 (four fingers, 16 actuators)"
-MIN_TCP_HEIGHT = 0.02  # m
+MIN_TCP_HEIGHT = 0.0225  # m
 ASSET = "wonik_allegro"
 FINGERS = {"index": "ff", "middle": "mf", "ring": "rf", "thumb": "th"}
 HAND_JOINTS = tuple(f"{f}j{k}" for f in ("ff", "mf", "rf", "th") for k in range(4))
@@ -41,15 +41,17 @@ KEYPOINTS = {
 # pinch axis horizontal with the hand's lowest point 2.5 cm below the pinch centre.
 RING_AWAY = dict(rfj0=0.0, rfj1=1.6, rfj2=1.7, rfj3=1.6)
 PREGRASP = dict(
-    RING_AWAY, ffj0=-0.416, ffj1=0.565, ffj2=0.647, ffj3=0.635, mfj0=-0.138, mfj1=0.678,
-    mfj2=0.782, mfj3=0.714, thj0=0.733, thj1=0.674, thj2=0.548, thj3=0.779,
+    RING_AWAY, ffj0=-0.357, ffj1=0.758, ffj2=0.48, ffj3=0.457, mfj0=-0.104, mfj1=0.655,
+    mfj2=0.806, mfj3=0.737, thj0=0.737, thj1=0.729, thj2=0.562, thj3=0.814,
 )  # fmt: skip
 PINCH = dict(
-    RING_AWAY, ffj0=-0.046, ffj1=0.676, ffj2=0.743, ffj3=0.684, mfj0=0.107, mfj1=0.771,
-    mfj2=0.81, mfj3=0.712, thj0=0.899, thj1=0.559, thj2=0.771, thj3=0.792,
+    RING_AWAY, ffj0=-0.062, ffj1=0.667, ffj2=0.752, ffj3=0.699, mfj0=0.135, mfj1=0.707,
+    mfj2=0.82, mfj3=0.754, thj0=0.938, thj1=0.627, thj2=0.701, thj3=0.759,
 )  # fmt: skip
-PINCH_CENTRE = (0.091, 0.036, 0.112)
-PINCH_ROTVEC = (1.0187, -1.731, 1.0223)
+PINCH_CENTRE = (0.0941, 0.0348, 0.1106)
+PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
+# Letting go: the fingers straighten and the thumb swings back to its rest (nothing stays wedged)
+RELEASE = PREGRASP
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 

@@ -46,6 +46,7 @@ PREGRASP = dict(RING_AWAY)
 PINCH = dict(RING_AWAY, if_mcp=1.0, mf_mcp=1.0, th_cmc=1.0)
 PINCH_CENTRE = (0.05, 0.0, 0.14)
 PINCH_ROTVEC = (0.0, 0.0, 0.0)
+RELEASE = dict(RING_AWAY)
 FINGER_GAIN = 5.0  # x Menagerie's kp 3 N m/rad, so that a pinch holds a cube
 ARMATURE = 0.001  # kg m^2 per joint (the servos' rotor inertia; Menagerie has none)
 _GRIP = vendored.grip_edit(FINGER_GAIN, ("tip", "thumb_tip"), ARMATURE)

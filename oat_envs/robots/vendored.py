@@ -116,6 +116,10 @@ def build_on_ur5e(hand_spec: Callable[[bool], mujoco.MjSpec]) -> mujoco.MjSpec:
     """The UR5e with the hand (`hand_spec(on_flange=True)`) attached at its flange (prefix
     `hand/`), gravity compensated."""
     arm = ur5e_arm_spec()
+    # as for the 2F-85: a fingertip pinch creeps (the cube slides out within a second) with
+    # MuJoCo's default pyramidal cone and impratio 1; the options live on the parent spec
+    arm.option.impratio = 10.0
+    arm.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     hand = hand_spec(True)
     enable_gravcomp(hand.body("palm"))
     arm.attach(hand, site=arm.site("attachment_site"), prefix="hand/")
@@ -184,12 +188,13 @@ def four_finger_spec(
 
 def spec_of_module(module: ModuleType) -> RobotSpec:
     """`four_finger_spec` from a robot module's constants: NAME, ASSET, DESCRIPTION,
-    HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT
-    and its `hand(on_flange)` builder."""
+    HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, RELEASE, PINCH_CENTRE, PINCH_ROTVEC,
+    MIN_TCP_HEIGHT and its `hand(on_flange)` builder."""
     m = module
     grasp = dict(
         open_ctrl=m.PREGRASP,
         close_ctrl=m.PINCH,
+        release_ctrl=m.RELEASE,
         tcp_offset=m.PINCH_CENTRE,
         grasp_rotvec=m.PINCH_ROTVEC,
         close_time=0.8,
