@@ -73,17 +73,19 @@ def speed_markdown(steps: int = 150, task: str = "Stack") -> str:
     return "\n".join(lines) + "\n"
 
 
-def expert_markdown(seeds: int = 20) -> str:
-    """Markdown: scripted-expert success rate per task x robot over `seeds` seeds (no render)."""
+def expert_markdown(seeds: int = 20, robots: tuple[str, ...] | None = None) -> str:
+    """Markdown: scripted-expert success rate per task x robot over `seeds` seeds (no render),
+    for `robots` (default: all of oat_envs.ROBOTS)."""
+    robots = tuple(oat_envs.ROBOTS) if robots is None else robots
     lines = [
         f"### Scripted expert success ({seeds} seeds, seeds 0..{seeds - 1})",
         "",
-        "| task | " + " | ".join(oat_envs.ROBOTS) + " |",
-        "| --- |" + " ---: |" * len(oat_envs.ROBOTS),
+        "| task | " + " | ".join(robots) + " |",
+        "| --- |" + " ---: |" * len(robots),
     ]
     for task, env_id in oat_envs.ENV_IDS.items():
         row = []
-        for robot in oat_envs.ROBOTS:
+        for robot in robots:
             env = gym.make(env_id, robot=robot)
             ok, steps = 0, []
             for seed in range(seeds):
@@ -109,11 +111,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=150, help="timed control steps per config")
     ap.add_argument("--expert-seeds", type=int, default=20, help="0 skips the success table")
     ap.add_argument("--no-speed", action="store_true", help="skip the speed tables")
+    ap.add_argument("--robots", nargs="+", choices=list(oat_envs.ROBOTS), help="default: all")
     args = ap.parse_args()
     if not args.no_speed:
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
-        print(expert_markdown(args.expert_seeds))
+        robots = None if args.robots is None else tuple(args.robots)
+        print(expert_markdown(args.expert_seeds, robots))
 
 
 if __name__ == "__main__":

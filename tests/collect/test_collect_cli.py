@@ -240,3 +240,45 @@ def test_lerobot_dataset_viz_saves_a_rerun_recording(stack_dataset: Path, tmp_pa
     rrd = tmp_path / "local_oat_stack_ur5e_2f85_episode_0.rrd"
     assert rrd.read_bytes()[:4] == b"RRF2"  # a Rerun recording file
     assert rrd.stat().st_size > 100_000  # the episode's frames, not only a header
+
+
+def _one_robot_per_hand_kind() -> list[str]:
+    """The first robot of each end-effector kind other than the default robot's (recording
+    takes ~1.5 min per robot; robots of one kind share the pipeline's code path)."""
+    import oat_envs
+
+    kinds = {oat_envs.ROBOTS[oat_envs.DEFAULT_ROBOT].end_effector}
+    out = []
+    for name, spec in oat_envs.ROBOTS.items():
+        if spec.end_effector not in kinds:
+            kinds.add(spec.end_effector)
+            out.append(name)
+    return out
+
+
+@pytest.mark.parametrize("robot", _one_robot_per_hand_kind())
+def test_collect_records_with_every_robot(tmp_path: Path, robot: str):
+    """`collect --robot <name>` as a user runs it (the default robot: `stack_dataset`), one
+    robot per hand kind: one
+    attempt with the synthetic operator through the pipeline and the robot's own retargeting
+    config, kept whatever its outcome; the dataset names the robot and its hand actions."""
+    import oat_envs
+
+    root = tmp_path / robot
+    r = _collect(
+        "--task", "pick-place", "--robot", robot, "--source", "synthetic", "--episodes", "1",
+        "--max-attempts", "1", "--keep-failed", "--cameras", "front", "--camera-size", "48x64",
+        "--root", str(root),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    ds = LeRobotDataset(f"local/oat_pick_place_{robot}", root=root)
+    spec = oat_envs.ROBOTS[robot]
+    assert ds.meta.robot_type == robot and ds.meta.total_episodes == 1
+    assert ds.meta.features["action"]["shape"] == (9 + len(spec.hand_actuator_names),)
+    actions = np.stack([ds[i]["action"].numpy() for i in range(0, len(ds), 10)])
+    hand = actions[:, 9:]
+    lo, hi = np.array(spec.action_layout.hand_low), np.array(spec.action_layout.hand_high)
+    assert np.all(np.isfinite(actions)) and np.all(hand >= lo - 1e-5) and np.all(hand <= hi + 1e-5)
+    assert np.ptp(hand, axis=0).max() > 0.05 * (hi - lo).max()  # the retargeted hand moved
+    settings = json.loads((root / "oat_settings.json").read_text())
+    assert robot in json.dumps(settings)
