@@ -16,7 +16,8 @@ over the fingers dex-retargeting's config matches) and the thumb-index pinch dis
 (|robot thumb tip - index tip| against the human's, unscaled) [mm].
 
     bash benchmarks/peers/setup_dex_retargeting.sh PATH/TO/dex-urdf
-    OMP_NUM_THREADS=1 uv run python -m benchmarks.bench_dex_retargeting [--frames 621]
+    OMP_NUM_THREADS=1 uv run python -m benchmarks.bench_dex_retargeting \
+        --out benchmarks/results/dex_retargeting.md
 """
 
 from __future__ import annotations
@@ -143,7 +144,13 @@ def markdown_section(frames: int = 621) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=621, help="video frames to use (621 = all)")
-    print(markdown_section(ap.parse_args().frames))
+    ap.add_argument("--out", type=Path, help="also write the section here (report.py reads "
+                    "benchmarks/results/dex_retargeting.md)")  # fmt: skip
+    args = ap.parse_args()
+    text = markdown_section(args.frames)
+    print(text)
+    if args.out:
+        args.out.write_text(text)
 
 
 if __name__ == "__main__":

@@ -104,9 +104,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
         parts.append(fn().strip() + "\n")
         print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    il = HERE / "results" / "il_result.md"
-    if il.is_file():
-        parts.append(il.read_text().strip() + "\n")
+    # results of runs that need more than this machine's default set-up or time, kept as files:
+    # ACT training, dex-retargeting side by side (its own venv), the new hands' expert table
+    for name in ("il_result.md", "dex_retargeting.md", "hands_experts.md"):
+        f = HERE / "results" / name
+        if f.is_file():
+            parts.append(f.read_text().strip() + "\n")
     a.out.write_text("\n".join(parts))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
