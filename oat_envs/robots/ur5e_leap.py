@@ -22,7 +22,7 @@ from oat_envs.robots.spec import RobotSpec
 
 NAME = "ur5e_leap"
 DESCRIPTION = "UR5e arm with the LEAP Hand (four fingers, 16 actuators)"
-MIN_TCP_HEIGHT = 0.03  # m
+MIN_TCP_HEIGHT = 0.0225  # m
 ASSET = "leap_hand"
 FINGERS = {"index": "if", "middle": "mf", "ring": "rf"}
 HAND_JOINTS = tuple(f"{f}_{j}" for f in FINGERS.values() for j in ("mcp", "rot", "pip", "dip")) + (
@@ -41,12 +41,24 @@ KEYPOINTS = {
     "thumb_mid": ("th_px", (0.0, 0.023, -0.015)),
 }
 
+# Expert grasp: as the Allegro's (`ur5e_allegro.py`), designed by FK least squares with the cube
+# (4.5 cm) and the table in the loop: the thumb against the index + middle tips, the ring finger
+# curled away, the palm turned down; PINCH closes the tips to 6 cm apart (squeeze ~1 cm), the
+# rigid palm and the UR5e wrist stay >= 1 cm above the table at the grasp height.
 RING_AWAY = dict(rf_mcp=2.2, rf_pip=1.8, rf_dip=1.2)
-PREGRASP = dict(RING_AWAY)
-PINCH = dict(RING_AWAY, if_mcp=1.0, mf_mcp=1.0, th_cmc=1.0)
-PINCH_CENTRE = (0.05, 0.0, 0.14)
-PINCH_ROTVEC = (0.0, 0.0, 0.0)
-RELEASE = dict(RING_AWAY)
+PREGRASP = dict(
+    RING_AWAY, if_mcp=0.661, if_rot=0.142, if_pip=0.457, if_dip=0.701, mf_mcp=0.664,
+    mf_rot=-0.113, mf_pip=0.501, mf_dip=0.747, th_cmc=0.706, th_axl=1.385, th_mcp=0.927,
+    th_ipl=0.286,
+)  # fmt: skip
+PINCH = dict(
+    RING_AWAY, if_mcp=0.773, if_rot=0.162, if_pip=0.547, if_dip=0.764, mf_mcp=0.824,
+    mf_rot=-0.141, mf_pip=0.583, mf_dip=0.783, th_cmc=0.838, th_axl=1.083, th_mcp=0.873,
+    th_ipl=0.213,
+)  # fmt: skip
+PINCH_CENTRE = (0.1203, 0.0333, 0.0854)
+PINCH_ROTVEC = (0.8984, -1.2456, 1.0541)
+RELEASE = PREGRASP
 FINGER_GAIN = 5.0  # x Menagerie's kp 3 N m/rad, so that a pinch holds a cube
 ARMATURE = 0.001  # kg m^2 per joint (the servos' rotor inertia; Menagerie has none)
 _GRIP = vendored.grip_edit(FINGER_GAIN, ("tip", "thumb_tip"), ARMATURE)
