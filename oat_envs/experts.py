@@ -77,7 +77,8 @@ class ScriptedExpert:
         self.dt = self.env.control_dt
         g = self.robot.grasp
         self.open = np.asarray(g.open_ctrl, dtype=float)
-        self.close = np.asarray(g.close_ctrl, dtype=float)
+        close = dict(g.task_close_ctrl).get(self.env.task.name, g.close_ctrl)
+        self.close = np.asarray(close, dtype=float)
         self.release = np.asarray(
             g.release_ctrl if g.release_ctrl is not None else g.open_ctrl, dtype=float
         )

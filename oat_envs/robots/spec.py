@@ -70,6 +70,8 @@ class GraspProfile:
             y along the closing line, x = y cross z) [rad]; zero when the hand closes along its
             own y axis approaching straight down (the 2F-85, the Jaco).
         task_grasp_rotvec: per-task overrides of `grasp_rotvec`, as (task name, rotvec) pairs.
+        task_close_ctrl: per-task overrides of `close_ctrl`, as (task name, ctrl) pairs (a
+            fingertip pinch sized for the cubes does not reach the thinner knife handle).
         close_time: seconds to hold after commanding `close_ctrl` before lifting [s].
         release_ctrl: (n,) hand ctrl to let go of a placed object (defaults to open_ctrl);
             a small opening that does not sweep the fingers across the scene.
@@ -83,6 +85,7 @@ class GraspProfile:
     tcp_offset: tuple[float, float, float]
     grasp_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
     task_grasp_rotvec: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    task_close_ctrl: tuple[tuple[str, tuple[float, ...]], ...] = ()
     close_time: float = 0.5
     release_ctrl: tuple[float, ...] | None = None
     min_tcp_height: float = 0.024

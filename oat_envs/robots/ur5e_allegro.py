@@ -48,6 +48,11 @@ PINCH = dict(
     RING_AWAY, ffj0=-0.062, ffj1=0.667, ffj2=0.752, ffj3=0.699, mfj0=0.135, mfj1=0.707,
     mfj2=0.82, mfj3=0.754, thj0=0.938, thj1=0.627, thj2=0.701, thj3=0.759,
 )  # fmt: skip
+# TakeKnife: the same pinch closed to 4 cm between the tips (the handle is 2.5 cm thick)
+KNIFE_PINCH = dict(
+    RING_AWAY, ffj0=-0.029, ffj1=0.718, ffj2=0.807, ffj3=0.728, mfj0=0.165, mfj1=0.770,
+    mfj2=0.881, mfj3=0.783, thj0=1.108, thj1=0.398, thj2=0.773, thj3=0.491,
+)  # fmt: skip
 PINCH_CENTRE = (0.0941, 0.0348, 0.1106)
 PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
 # Letting go: the fingers straighten and the thumb swings back to its rest (nothing stays wedged)

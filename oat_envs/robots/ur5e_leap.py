@@ -56,6 +56,12 @@ PINCH = dict(
     mf_rot=-0.141, mf_pip=0.583, mf_dip=0.783, th_cmc=0.838, th_axl=1.083, th_mcp=0.873,
     th_ipl=0.213,
 )  # fmt: skip
+# TakeKnife: the same pinch closed to 4 cm between the tips (the handle is 2.5 cm thick)
+KNIFE_PINCH = dict(
+    RING_AWAY, if_mcp=0.856, if_rot=0.108, if_pip=0.575, if_dip=0.762, mf_mcp=0.899,
+    mf_rot=-0.188, mf_pip=0.588, mf_dip=0.767, th_cmc=0.989, th_axl=0.903, th_mcp=0.827,
+    th_ipl=0.132,
+)  # fmt: skip
 PINCH_CENTRE = (0.1203, 0.0333, 0.0854)
 PINCH_ROTVEC = (0.8984, -1.2456, 1.0541)
 RELEASE = PREGRASP

@@ -162,6 +162,7 @@ def four_finger_spec(
     for key in ("open_ctrl", "close_ctrl", "release_ctrl"):
         if key in g:
             g[key] = ctrl(g[key])
+    g["task_close_ctrl"] = tuple((task, ctrl(pose)) for task, pose in g.get("task_close_ctrl", ()))
     names = tuple(f"hand/{a}" for a in actuators)
     return RobotSpec(
         name=name,
@@ -188,13 +189,14 @@ def four_finger_spec(
 
 def spec_of_module(module: ModuleType) -> RobotSpec:
     """`four_finger_spec` from a robot module's constants: NAME, ASSET, DESCRIPTION,
-    HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, RELEASE, PINCH_CENTRE, PINCH_ROTVEC,
-    MIN_TCP_HEIGHT and its `hand(on_flange)` builder."""
+    HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, KNIFE_PINCH (TakeKnife's close), RELEASE,
+    PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT and its `hand(on_flange)` builder."""
     m = module
     grasp = dict(
         open_ctrl=m.PREGRASP,
         close_ctrl=m.PINCH,
         release_ctrl=m.RELEASE,
+        task_close_ctrl=(("TakeKnife", m.KNIFE_PINCH),),
         tcp_offset=m.PINCH_CENTRE,
         grasp_rotvec=m.PINCH_ROTVEC,
         close_time=0.8,
