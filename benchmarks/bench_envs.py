@@ -301,17 +301,19 @@ def speed_markdown(steps: int = 150, task: str = "Stack") -> str:
     return "\n".join(lines) + "\n"
 
 
-def expert_markdown(seeds: int = 20) -> str:
-    """Markdown: scripted-expert success rate per task x robot over `seeds` seeds (no render)."""
+def expert_markdown(seeds: int = 20, robots: tuple[str, ...] | None = None) -> str:
+    """Markdown: scripted-expert success rate per task x robot over `seeds` seeds (no render),
+    for `robots` (default: all of oat_envs.ROBOTS)."""
+    robots = tuple(oat_envs.ROBOTS) if robots is None else robots
     lines = [
         f"### Scripted expert success ({seeds} seeds, seeds 0..{seeds - 1})",
         "",
-        "| task | " + " | ".join(oat_envs.ROBOTS) + " |",
-        "| --- |" + " ---: |" * len(oat_envs.ROBOTS),
+        "| task | " + " | ".join(robots) + " |",
+        "| --- |" + " ---: |" * len(robots),
     ]
     for task, env_id in oat_envs.ENV_IDS.items():
         row = []
-        for robot in oat_envs.ROBOTS:
+        for robot in robots:
             env = gym.make(env_id, robot=robot)
             ok, steps = 0, []
             for seed in range(seeds):
@@ -341,6 +343,7 @@ def main() -> None:
     ap.add_argument("--compare", action="store_true", help="only the robosuite/gym_hil table")
     ap.add_argument("--render", action="store_true", help="only the two-224x224-camera table")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the step table")
+    ap.add_argument("--robots", nargs="+", choices=list(oat_envs.ROBOTS), help="default: all")
     args = ap.parse_args()
     if args.step_only:
         print(step_markdown(args.rounds, args.steps))
@@ -357,7 +360,8 @@ def main() -> None:
         print(compare_markdown())
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
-        print(expert_markdown(args.expert_seeds))
+        robots = None if args.robots is None else tuple(args.robots)
+        print(expert_markdown(args.expert_seeds, robots))
 
 
 if __name__ == "__main__":
