@@ -2,7 +2,7 @@
 # `make collect` and `make test` are all you need.
 export MUJOCO_GL ?= egl
 
-.PHONY: setup collect test lint bench
+.PHONY: setup collect test lint bench il
 setup:
 	@bash scripts/setup.sh
 
@@ -19,3 +19,10 @@ lint: setup
 
 bench: setup  ## regenerate benchmarks/README.md
 	uv run python -m benchmarks.report
+
+# One imitation-learning run (benchmarks/il/run.py): record DEMOS demos with collect, train with
+# lerobot-train, evaluate with lerobot-eval on held-out seeds, write benchmarks/results/il/*.json.
+TASK ?= stack
+DEMOS ?= 50
+il: setup  ## record -> lerobot-train -> lerobot-eval (e.g. make il TASK=stack DEMOS=50 ARGS="--steps 4000")
+	uv run python -m benchmarks.il.run --task $(TASK) --demos $(DEMOS) $(ARGS)

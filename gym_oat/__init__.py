@@ -1,6 +1,7 @@
 """LeRobot's name for our envs: `lerobot-eval --env.type=oat` imports `gym_oat` and makes
-`gym_oat/<Task>-v0`. The ids are aliases of `oat_envs/<Task>-v0` (same entry point, same
-time limit); the env config lives in `gym_oat.lerobot_config`."""
+`gym_oat/<Task>-v0`. The ids are `oat_envs/<Task>-v0` (same env, same time limit) with one more
+keyword, `action_mode` (`gym_oat.actions`: absolute, as recorded, or relative); the env config
+lives in `gym_oat.lerobot_config`."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ for _name, _env_id in oat_envs.ENV_IDS.items():
         _spec = gym.registry[_env_id]
         gym.register(
             id=_alias,
-            entry_point=_spec.entry_point,
+            entry_point="gym_oat.actions:make_env",
             kwargs=dict(_spec.kwargs),
             max_episode_steps=_spec.max_episode_steps,
         )

@@ -32,6 +32,7 @@ class OatEnvConfig(EnvConfig):
     camera_height: int = 96
     camera_width: int = 128
     episode_length: int | None = None  # control steps; None = the task's own time limit
+    action_mode: str = "absolute"  # or "relative" (gym_oat.actions): how the policy acts
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -68,6 +69,7 @@ class OatEnvConfig(EnvConfig):
     def gym_kwargs(self) -> dict:
         extra = {} if self.episode_length is None else {"max_episode_steps": self.episode_length}
         return extra | {
+            "action_mode": self.action_mode,
             "robot": self.robot,
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,

@@ -1,0 +1,78 @@
+"""Make a recorded dataset safe to normalise: floor the per-feature std in meta/stats.json.
+
+LeRobot normalises every state and action feature by (x - mean) / (std + 1e-8). A feature that
+never moves in the demos has std 0: in our envs `cube_b.z` (the bottom cube rests on the table
+in every stack demo) and, nearly, the tilt quaternion components of resting objects. In
+evaluation the same feature moves by a contact's 1e-4 m the moment the policy touches the cube,
+which normalisation turns into a 1e4-sigma input and the policy's output into noise, just when
+it has to stack and let go. Flooring the std at `STD_FLOOR` (1 cm, 0.01 in quaternion units,
+both far below what matters to a grasp) keeps such inputs bounded; features that vary keep
+their stats.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+STD_FLOOR = 1e-2
+FEATURES = ("observation.state", "observation.environment_state")
+
+
+def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
+    """Floor the std of the state features in `root`/meta/stats.json; returns the names changed."""
+    path = Path(root) / "meta" / "stats.json"
+    stats = json.loads(path.read_text())
+    info = json.loads((Path(root) / "meta" / "info.json").read_text())
+    changed = []
+    for key in FEATURES:
+        if key not in stats:
+            continue
+        names = info["features"][key]["names"]
+        std = stats[key]["std"]
+        for i, s in enumerate(std):
+            if s < floor:
+                std[i] = floor
+                changed.append(names[i] if names else f"{key}[{i}]")
+    path.write_text(json.dumps(stats, indent=4))
+    return changed
+
+
+def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:
+    """A copy of the dataset at `src` whose actions are relative (`gym_oat.actions`): the
+    wrist position minus the ee position of the frame's own observation.state. Written with
+    LeRobot's own create -> add_frame -> save_episode -> finalize; stats recomputed."""
+    import numpy as np
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from gym_oat.actions import ee_position_index, to_relative
+
+    source = LeRobotDataset(repo_id, root=src)
+    meta = source.meta
+    index = ee_position_index(meta.features["observation.state"]["names"])
+    defaults = {"timestamp", "frame_index", "episode_index", "index", "task_index"}
+    features = {k: v for k, v in meta.features.items() if k not in defaults}
+    out = LeRobotDataset.create(
+        repo_id,
+        fps=meta.fps,
+        features=features,
+        root=dst,
+        robot_type=meta.robot_type,
+        use_videos=False,
+    )
+    data = source.hf_dataset.with_format("numpy")
+    columns = {k: np.asarray(data[k]) for k in features}
+    episode = np.asarray(data["episode_index"])
+    task_index = np.asarray(data["task_index"])
+    tasks = meta.tasks
+    for e in np.unique(episode):
+        rows = np.flatnonzero(episode == e)
+        actions = to_relative(columns["action"][rows], columns["observation.state"][rows], index)
+        for j, i in enumerate(rows):
+            frame = {k: np.asarray(columns[k][i]).reshape(features[k]["shape"]) for k in features}
+            frame["action"] = actions[j]
+            frame["task"] = tasks.index[int(task_index[i])]
+            out.add_frame(frame)
+        out.save_episode()
+    out.finalize()
+    return Path(dst)

@@ -1,0 +1,352 @@
+"""One imitation-learning run, end to end, offline on the CPU, with LeRobot's own tools:
+
+    collect (N demos) ─▶ lerobot-edit-dataset remove_feature (state-only copy)
+        ─▶ prepare (optional data fixes, see benchmarks/il/prepare.py) ─▶ lerobot-train
+        ─▶ lerobot-eval in gym_oat/<Task>-v0 (obs_type=state, seeds disjoint from the demos')
+        ─▶ benchmarks/results/il/<name>.json
+
+    uv run python -m benchmarks.il.run --task stack --demos 50    (make il TASK=stack DEMOS=50)
+
+The demos are recorded once per (task, source) into `--work` and reused by later runs
+(`--dataset.episodes` picks the first N), so a data-efficiency sweep records only once. The
+training seeds are the seeds `collect` logged for the episodes it kept; the eval seeds start at
+`--eval-seed` and must not overlap them (refused otherwise, unless `--fit-check`, which
+evaluates on the training seeds on purpose to see whether the policy can fit its data at all).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from benchmarks.il.prepare import STD_FLOOR, floor_std, relative_copy
+
+REPO = Path(__file__).resolve().parents[2]
+RESULTS = REPO / "benchmarks" / "results" / "il"
+BIN = Path(sys.executable).parent
+TASK_IDS = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "TakeKnife-v0"}
+SOURCES = ("synthetic",)  # the operators `collect` can record without a person
+# Dropped from the training copy: the cameras (a state-based policy never sees them) and the
+# human signal (never a policy input; every extra column costs per-sample decode time).
+DROPPED = (
+    "observation.images.front",
+    "observation.images.wrist",
+    "human.landmarks_2d",
+    "human.landmarks_3d",
+    "human.wrist_pose",
+    "human.valid",
+)
+EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attempts
+
+# The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
+POLICY_ARGS = {
+    "act": {
+        "dim_model": 256,
+        "n_heads": 8,
+        "dim_feedforward": 1024,
+        "n_encoder_layers": 2,
+        "n_decoder_layers": 1,
+        "chunk_size": 20,
+        "n_action_steps": 10,
+        "optimizer_lr": 1e-4,
+        "pretrained_backbone_weights": None,
+    },
+    "diffusion": {
+        "horizon": 16,
+        "n_action_steps": 8,
+        "n_obs_steps": 2,
+        "down_dims": [128, 256, 512],
+        "num_inference_steps": 10,
+        "optimizer_lr": 1e-4,
+    },
+}
+
+
+def _arg(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, list):
+        return "[" + ",".join(str(v) for v in value) + "]"
+    return str(value)
+
+
+def _run(cmd: list[str], log: Path, env: dict) -> float:
+    """Run `cmd`, output to `log`; returns the wall time [s]. Exits with the log's tail on error."""
+    t0 = time.perf_counter()
+    with log.open("w") as f:
+        f.write(" ".join(cmd) + "\n")
+        f.flush()
+        r = subprocess.run(cmd, cwd=REPO, env=env, stdout=f, stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        tail = "\n".join(log.read_text().splitlines()[-15:])
+        raise SystemExit(
+            f"il: {Path(cmd[0]).name} failed (exit {r.returncode}), see {log}:\n{tail}"
+        )
+    return wall
+
+
+def kept_seeds(root: Path) -> list[int]:
+    """Seeds of the episodes `collect` kept, in dataset episode order."""
+    log = root / "oat_episodes.jsonl"
+    rows = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    return [r["seed"] for r in rows if r["kept"]]
+
+
+def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
+    """A state-only dataset of at least `demos` episodes under `work` (recorded once, reused)."""
+    raw = work / f"{task}_{source}_raw"
+    state = work / f"{task}_{source}_state"
+    if (state / "meta" / "info.json").is_file():
+        have = json.loads((state / "meta" / "info.json").read_text())["total_episodes"]
+        if have >= demos:
+            return state
+        shutil.rmtree(state)
+    if (raw / "meta" / "info.json").is_file():
+        have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
+        if have < demos:  # append the missing episodes (collect continues the seeds)
+            _collect(task, source, demos - have, raw, env, resume=True, log=work)
+    else:
+        _collect(task, source, demos, raw, env, resume=False, log=work)
+    have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
+    if have < demos:
+        raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
+    # LeRobot's own tool makes the state-only copy (the policy never sees the cameras).
+    cmd = [
+        str(BIN / "lerobot-edit-dataset"),
+        f"--repo_id=local/{raw.name}",
+        f"--root={raw}",
+        f"--new_repo_id=local/{state.name}",
+        f"--new_root={state}",
+        "--operation.type=remove_feature",
+        f"--operation.feature_names=[{','.join(DROPPED)}]",
+    ]
+    _run(cmd, work / f"{state.name}.log", env)
+    shutil.copy(raw / "oat_episodes.jsonl", state / "oat_episodes.jsonl")
+    return state
+
+
+def _collect(
+    task: str, source: str, n: int, root: Path, env: dict, resume: bool, log: Path
+) -> None:
+    cmd = [str(BIN / "collect"), "--task", task, "--source", source, "--episodes", str(n)]
+    cmd += ["--root", str(root), "--view", "none", "--quiet"]
+    if resume:
+        cmd.append("--resume")
+    _run(cmd, log / f"{root.name}.collect.log", env)
+
+
+def final_loss(train_log: Path) -> float | None:
+    losses = re.findall(r"loss:([0-9.]+)", train_log.read_text())
+    return float(losses[-1]) if losses else None
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--task", choices=sorted(TASK_IDS), default="stack")
+    p.add_argument("--robot", default="ur5e_2f85")
+    p.add_argument("--source", choices=SOURCES, default="synthetic", help="who demonstrates")
+    p.add_argument("--demos", type=int, default=50, help="demonstrations to train on")
+    p.add_argument(
+        "--actions",
+        choices=("absolute", "relative"),
+        default="relative",
+        help="train on the recorded absolute wrist positions or on offsets from the current "
+        "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative)",
+    )
+    p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
+    p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument(
+        "--policy-arg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a policy setting (repeatable), e.g. chunk_size=30",
+    )
+    p.add_argument(
+        "--eval-arg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="policy setting for evaluation only, e.g. temporal_ensemble_coeff=0.01",
+    )
+    p.add_argument(
+        "--from-run",
+        default=None,
+        metavar="NAME",
+        help="skip training: evaluate the policy of the earlier run NAME (under --work/runs)",
+    )
+    p.add_argument("--eval-episodes", type=int, default=50)
+    p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed")
+    p.add_argument("--eval-batch", type=int, default=1, help="envs stepped together in eval")
+    p.add_argument(
+        "--fit-check",
+        action="store_true",
+        help="evaluate on the training seeds (a diagnostic: can the policy fit its data?)",
+    )
+    p.add_argument("--work", type=Path, default=REPO / "outputs" / "il", help="scratch folder")
+    p.add_argument("--name", default=None, help="result name (default from the settings)")
+    p.add_argument("--results", type=Path, default=RESULTS, help="folder for the JSON")
+    a = p.parse_args(argv)
+    if a.demos < 1 or a.steps < 1 or a.eval_episodes < 1:
+        raise SystemExit("il: --demos, --steps and --eval-episodes must be at least 1")
+    if a.robot != "ur5e_2f85":
+        raise SystemExit("il: collect records the synthetic operator for ur5e_2f85 only here")
+    overrides = dict(POLICY_ARGS[a.policy])
+    for kv in a.policy_arg:
+        if "=" not in kv:
+            raise SystemExit(f"il: --policy-arg wants KEY=VALUE, got {kv!r}")
+        k, v = kv.split("=", 1)
+        overrides[k] = v
+    eval_overrides = {}
+    for kv in a.eval_arg:
+        if "=" not in kv:
+            raise SystemExit(f"il: --eval-arg wants KEY=VALUE, got {kv!r}")
+        k, v = kv.split("=", 1)
+        eval_overrides[k] = v
+
+    env = {
+        **os.environ,
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+        "HF_HUB_OFFLINE": "1",
+        "HF_DATASETS_OFFLINE": "1",
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2"),
+    }
+    a.work.mkdir(parents=True, exist_ok=True)
+    name = a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}_{a.demos}demos_{a.steps}steps"
+    if a.fit_check:
+        name += "_fitcheck"
+    run_dir = a.work / "runs" / name
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+
+    dataset = record(a.task, a.source, a.demos, a.work, env)
+    if a.actions == "relative":
+        rel = dataset.with_name(dataset.name + "_rel")
+        if not (rel / "meta" / "info.json").is_file():
+            relative_copy(dataset, rel, f"local/{rel.name}")
+            shutil.copy(dataset / "oat_episodes.jsonl", rel / "oat_episodes.jsonl")
+        dataset = rel
+    floored = floor_std(dataset)  # idempotent
+    print(f"il: {dataset.name}: std floored at {STD_FLOOR} for {floored}", file=sys.stderr)
+    train_seeds = kept_seeds(dataset)[: a.demos]
+    episodes = list(range(a.demos))
+
+    # lerobot-eval seeds rollout i with `--seed` + i (batch by batch, in order).
+    first = train_seeds[0] if a.fit_check else a.eval_seed
+    n_eval = min(a.eval_episodes, len(train_seeds)) if a.fit_check else a.eval_episodes
+    eval_seeds = list(range(first, first + n_eval))
+    if a.fit_check:
+        if eval_seeds != train_seeds[:n_eval]:  # the seeds must be the demos' own
+            raise SystemExit("il: --fit-check: the training seeds are not consecutive")
+    elif set(eval_seeds) & set(train_seeds):
+        raise SystemExit(
+            f"il: eval seeds {first}..{first + n_eval - 1} overlap the training seeds; "
+            f"choose --eval-seed above {max(train_seeds)}"
+        )
+
+    train = [
+        str(BIN / "lerobot-train"),
+        f"--dataset.repo_id=local/{dataset.name}",
+        f"--dataset.root={dataset}",
+        f"--dataset.episodes=[{','.join(map(str, episodes))}]",
+        f"--policy.type={a.policy}",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        *(f"--policy.{k}={_arg(v)}" for k, v in overrides.items()),
+        f"--steps={a.steps}",
+        f"--batch_size={a.batch_size}",
+        "--num_workers=2",
+        f"--save_freq={a.steps}",
+        "--log_freq=100",
+        "--wandb.enable=false",
+        f"--output_dir={run_dir / 'train'}",
+    ]
+    if a.from_run is None:
+        train_wall = _run(train, run_dir / "train.log", env)
+        train_info = {
+            "train_wall_s": round(train_wall, 1),
+            "loss": final_loss(run_dir / "train.log"),
+        }
+        (run_dir / "train_info.json").write_text(json.dumps(train_info))
+        checkpoint = run_dir / "train" / "checkpoints" / "last" / "pretrained_model"
+    else:  # evaluate another run's policy (e.g. with other inference settings)
+        src = a.work / "runs" / a.from_run
+        checkpoint = src / "train" / "checkpoints" / "last" / "pretrained_model"
+        if not checkpoint.is_dir():
+            raise SystemExit(f"il: --from-run {a.from_run}: no checkpoint at {checkpoint}")
+        train_info = json.loads((src / "train_info.json").read_text())
+
+    evaluate = [
+        str(BIN / "lerobot-eval"),
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        *(f"--policy.{k}={v}" for k, v in eval_overrides.items()),
+        "--env.discover_packages_path=gym_oat",
+        "--env.type=oat",
+        f"--env.task={TASK_IDS[a.task]}",
+        f"--env.robot={a.robot}",
+        "--env.obs_type=state",
+        f"--env.action_mode={a.actions}",
+        f"--eval.n_episodes={n_eval}",
+        f"--eval.batch_size={a.eval_batch}",
+        f"--seed={first}",
+        f"--output_dir={run_dir / 'eval'}",
+    ]
+    eval_wall = _run(evaluate, run_dir / "eval.log", env)
+    info = json.loads((run_dir / "eval" / "eval_info.json").read_text())
+    successes = [bool(s) for t in info["per_task"] for s in t["metrics"]["successes"]]
+    # lerobot-eval seeds rollout i with `--seed` + i (batch by batch, in order).
+    if len(successes) != len(eval_seeds):
+        raise SystemExit(f"il: lerobot-eval ran {len(successes)} episodes, not {len(eval_seeds)}")
+
+    result = {
+        "task": a.task,
+        "robot": a.robot,
+        "policy": a.policy,
+        "obs": "state",
+        "actions": a.actions,
+        "source": a.source,
+        "demos": a.demos,
+        "train_seeds": train_seeds,
+        "eval_seeds": eval_seeds,
+        "eval_on": "training seeds (fit check)" if a.fit_check else "held-out seeds",
+        "train_steps": a.steps,
+        "batch_size": a.batch_size,
+        "train_wall_s": train_info["train_wall_s"],
+        "final_loss": train_info["loss"],
+        "eval_episodes": len(eval_seeds),
+        "eval_wall_s": round(eval_wall, 1),
+        "pc_success": float(info["overall"]["pc_success"]),
+        "successes": successes,
+        "policy_args": {k: overrides[k] for k in sorted(overrides)},
+        "eval_policy_args": eval_overrides,
+        "date": time.strftime("%Y-%m-%d"),
+        "cpus": os.cpu_count(),
+        "command": "uv run python -m benchmarks.il.run " + " ".join(argv or sys.argv[1:]),
+    }
+    a.results.mkdir(parents=True, exist_ok=True)
+    out = a.results / f"{name}.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    wall = train_info["train_wall_s"]
+    print(
+        f"il: {a.task} {a.policy} {a.demos} demos, {a.steps} steps ({wall:.0f} s): "
+        f"{result['pc_success']:.0f} % of {len(eval_seeds)} episodes -> {out}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+"""The imitation-learning recipe at toy size, run as a user runs it: `python -m benchmarks.il.run`
+records 2 demos with `collect`, drops the cameras with `lerobot-edit-dataset`, trains ACT for a
+few steps with `lerobot-train`, evaluates 2 episodes with `lerobot-eval`, and writes the JSON."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "OMP_NUM_THREADS": "1"}
+KEYS = {
+    "task",
+    "robot",
+    "policy",
+    "obs",
+    "source",
+    "demos",
+    "train_seeds",
+    "eval_seeds",
+    "train_steps",
+    "train_wall_s",
+    "pc_success",
+}
+
+
+def _il(*args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "benchmarks.il.run", *args]
+    return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory) -> tuple[Path, Path, dict]:
+    work = tmp_path_factory.mktemp("il")
+    results = work / "results"
+    r = _il(
+        *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
+        *("--eval-episodes", "2", "--eval-seed", "1"),  # 1 is a training seed: refused
+        *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
+        *("--work", str(work), "--results", str(results), "--name", "toy"),
+    )
+    return work, results, {"returncode": r.returncode, "stderr": r.stderr}
+
+
+def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
+    work, results, r = toy_run
+    assert r["returncode"] != 0
+    assert "overlap the training seeds" in r["stderr"].splitlines()[-1]
+    assert not results.exists() or not list(results.glob("*.json"))
+    # The demos survive the refused run: they are reused by the next one.
+    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    assert info["total_episodes"] >= 2
+
+
+def test_toy_run_writes_the_result(toy_run):
+    work, results, _ = toy_run
+    r = _il(
+        *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
+        *("--eval-episodes", "2"),
+        *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
+        *("--work", str(work), "--results", str(results), "--name", "toy"),
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads((results / "toy.json").read_text())
+    assert set(out) >= KEYS
+    assert out["task"] == "stack" and out["obs"] == "state" and out["policy"] == "act"
+    assert out["demos"] == 2 and out["train_steps"] == 4
+    # The training seeds are the ones collect logged for the kept episodes.
+    log = work / "stack_synthetic_raw" / "oat_episodes.jsonl"
+    kept = [json.loads(x)["seed"] for x in log.read_text().splitlines() if json.loads(x)["kept"]]
+    assert out["train_seeds"] == kept[:2]
+    assert len(out["eval_seeds"]) == 2 and not set(out["eval_seeds"]) & set(out["train_seeds"])
+    assert 0.0 <= out["pc_success"] <= 100.0 and len(out["successes"]) == 2
+    assert out["pc_success"] == 100.0 * sum(out["successes"]) / 2
+    # The policy trained on a state-only copy: no camera features left.
+    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    assert not any(k.startswith("observation.images") for k in info["features"])
+    assert {"observation.state", "observation.environment_state"} <= set(info["features"])
+    # lerobot-eval wrote its own record of the same episodes.
+    ev = json.loads((work / "runs" / "toy" / "eval" / "eval_info.json").read_text())
+    assert ev["overall"]["n_episodes"] == 2
+    assert ev["overall"]["pc_success"] == out["pc_success"]
+    # The std floor reached the stats lerobot-train normalises with.
+    stats = json.loads((work / "stack_synthetic_state" / "meta" / "stats.json").read_text())
+    assert min(stats["observation.environment_state"]["std"]) >= 1e-2
+
+
+def test_bad_arguments_give_one_line(tmp_path):
+    r = _il("--demos", "0", "--work", str(tmp_path))
+    assert r.returncode != 0
+    assert r.stderr.strip().splitlines()[-1].startswith("il: ")

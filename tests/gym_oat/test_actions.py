@@ -1,0 +1,48 @@
+"""gym_oat's action modes: a relative action is the absolute one minus the current ee position."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
+import oat_envs
+from gym_oat.actions import ee_position_index, to_relative
+
+
+def test_relative_actions_replay_the_absolute_rollout():
+    """The expert's absolute actions, converted with `to_relative` from the observation they
+    were taken in, drive the relative-mode env through the same states (same physics)."""
+    absolute = gym.make("gym_oat/Stack-v0", action_mode="absolute")
+    relative = gym.make("gym_oat/Stack-v0", action_mode="relative")
+    index = ee_position_index(absolute.unwrapped.agent_pos_names)
+    expert = oat_envs.make_expert(absolute)
+    obs_a, _ = absolute.reset(seed=3)
+    obs_r, _ = relative.reset(seed=3)
+    for _ in range(60):
+        a = expert(obs_a)
+        rel = to_relative(a, obs_a["agent_pos"], index)
+        assert np.abs(rel[:3]).max() < 0.1  # an offset, not a position in the workspace
+        obs_a, *_ = absolute.step(a)
+        obs_r, *_ = relative.step(rel)
+        # float32 rounding of the offset is the only difference between the two actions
+        np.testing.assert_allclose(obs_r["agent_pos"], obs_a["agent_pos"], atol=1e-4)
+    assert np.linalg.norm(obs_a["agent_pos"][index] - absolute.unwrapped.ee_pose()[0]) < 1e-9
+
+
+def test_a_zero_offset_holds_the_arm():
+    env = gym.make("gym_oat/Stack-v0", action_mode="relative")
+    obs, _ = env.reset(seed=0)
+    index = ee_position_index(env.unwrapped.agent_pos_names)
+    start = obs["agent_pos"][index].copy()
+    _, rot = env.unwrapped.ee_pose()
+    action = np.concatenate([np.zeros(3), rot[:, 0], rot[:, 1], [0.0]]).astype(np.float32)
+    for _ in range(30):
+        obs, *_ = env.step(action)
+    assert np.linalg.norm(obs["agent_pos"][index] - start) < 5e-3
+
+
+def test_unknown_action_mode_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="absolute"):
+        gym.make("gym_oat/Stack-v0", action_mode="delta")
