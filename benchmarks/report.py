@@ -5,7 +5,8 @@
 Sections: env throughput and expert success; MediaPipe latency; OAT stage latency against
 scipy references; whole-loop rates; wrist accuracy (Table II analogue); the synthetic operator
 through the pipeline; task-completion time by interface (Fig. 10 analogue); the stored
-imitation-learning result (`benchmarks/results/il_result.md`, from `benchmarks/run_il.sh`).
+imitation-learning runs (`benchmarks/results/il/*.json`, from `benchmarks/il/run.py`; training
+takes too long to rerun here).
 `--quick` uses fewer samples (a smoke run, not for publishing).
 """
 
@@ -104,9 +105,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
         parts.append(fn().strip() + "\n")
         print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    il = HERE / "results" / "il_result.md"
-    if il.is_file():
-        parts.append(il.read_text().strip() + "\n")
+    from benchmarks.il import table
+
+    parts.append(table.markdown().strip() + "\n")
     a.out.write_text("\n".join(parts))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0

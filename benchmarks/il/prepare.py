@@ -1,13 +1,11 @@
-"""Make a recorded dataset safe to normalise: floor the per-feature std in meta/stats.json.
+"""Data preparation for training: a std floor for normalisation, and relative-action copies.
 
-LeRobot normalises every state and action feature by (x - mean) / (std + 1e-8). A feature that
-never moves in the demos has std 0: in our envs `cube_b.z` (the bottom cube rests on the table
-in every stack demo) and, nearly, the tilt quaternion components of resting objects. In
-evaluation the same feature moves by a contact's 1e-4 m the moment the policy touches the cube,
-which normalisation turns into a 1e4-sigma input and the policy's output into noise, just when
-it has to stack and let go. Flooring the std at `STD_FLOOR` (1 cm, 0.01 in quaternion units,
-both far below what matters to a grasp) keeps such inputs bounded; features that vary keep
-their stats.
+LeRobot normalises every state and action feature by (x - mean) / (std + 1e-8). A feature
+that barely moves in the demos gets a tiny std: in stack, `cube_b.z` (the bottom cube rests on
+the table) has a std of 0.4-0.8 mm, yet a policy pressing on it moves it by up to 14 mm, an
+18-sigma input at the moment it has to let go. Flooring the std at `STD_FLOOR` (1 cm, 0.01
+in quaternion units, both far below what matters to a grasp) keeps such inputs bounded;
+features that vary keep their stats.
 """
 
 from __future__ import annotations

@@ -221,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
         "HF_HUB_OFFLINE": "1",
         "HF_DATASETS_OFFLINE": "1",
-        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2"),
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
     }
     a.work.mkdir(parents=True, exist_ok=True)
     name = a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}_{a.demos}demos_{a.steps}steps"
