@@ -108,6 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.il import table
 
     parts.append(table.markdown().strip() + "\n")
+    il = HERE / "results" / "il_result.md"  # the earlier image-based run (benchmarks/run_il.sh)
+    if il.is_file():
+        parts.append(il.read_text().strip() + "\n")
     a.out.write_text("\n".join(parts))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0

@@ -189,6 +189,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--eval-episodes", type=int, default=50)
     p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed")
+    p.add_argument(
+        "--eval-steps",
+        type=int,
+        default=None,
+        help="episode length in eval [control steps] (default: the task's own time limit)",
+    )
     p.add_argument("--eval-batch", type=int, default=1, help="envs stepped together in eval")
     p.add_argument(
         "--fit-check",
@@ -302,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         f"--env.action_mode={a.actions}",
         f"--eval.n_episodes={n_eval}",
         f"--eval.batch_size={a.eval_batch}",
+        *([f"--env.episode_length={a.eval_steps}"] if a.eval_steps else []),
         f"--seed={first}",
         f"--output_dir={run_dir / 'eval'}",
     ]
@@ -328,6 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         "train_wall_s": train_info["train_wall_s"],
         "final_loss": train_info["loss"],
         "eval_episodes": len(eval_seeds),
+        "eval_steps": a.eval_steps or "task time limit",
         "eval_wall_s": round(eval_wall, 1),
         "pc_success": float(info["overall"]["pc_success"]),
         "successes": successes,

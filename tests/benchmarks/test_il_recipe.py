@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -61,7 +62,7 @@ def test_toy_run_writes_the_result(toy_run):
     work, results, _ = toy_run
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
-        *("--eval-episodes", "2"),
+        *("--eval-episodes", "2", "--eval-steps", "30"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -85,9 +86,24 @@ def test_toy_run_writes_the_result(toy_run):
     ev = json.loads((work / "runs" / "toy" / "eval" / "eval_info.json").read_text())
     assert ev["overall"]["n_episodes"] == 2
     assert ev["overall"]["pc_success"] == out["pc_success"]
-    # The std floor reached the stats lerobot-train normalises with.
-    stats = json.loads((work / "stack_synthetic_state" / "meta" / "stats.json").read_text())
+    # It trained on the relative copy (the default): same frames, the wrist position minus the
+    # ee position of the frame's own state; and the std floor reached its stats.
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    rel_root = work / "stack_synthetic_state_rel"
+    absolute = LeRobotDataset("local/a", root=work / "stack_synthetic_state").hf_dataset
+    relative = LeRobotDataset("local/r", root=rel_root).hf_dataset
+    assert len(relative) == len(absolute)
+    state = np.stack(absolute.with_format("numpy")["observation.state"])
+    a_abs = np.stack(absolute.with_format("numpy")["action"])
+    a_rel = np.stack(relative.with_format("numpy")["action"])
+    names = info["features"]["observation.state"]["names"]
+    ee = state[:, [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]]
+    np.testing.assert_allclose(a_rel[:, :3], a_abs[:, :3] - ee, atol=1e-6)
+    np.testing.assert_array_equal(a_rel[:, 3:], a_abs[:, 3:])
+    stats = json.loads((rel_root / "meta" / "stats.json").read_text())
     assert min(stats["observation.environment_state"]["std"]) >= 1e-2
+    assert out["actions"] == "relative"
 
 
 def test_bad_arguments_give_one_line(tmp_path):
