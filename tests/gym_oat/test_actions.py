@@ -46,3 +46,17 @@ def test_a_zero_offset_holds_the_arm():
 def test_unknown_action_mode_lists_the_valid_ones():
     with pytest.raises(ValueError, match="absolute"):
         gym.make("gym_oat/Stack-v0", action_mode="delta")
+
+
+def test_lerobot_env_config_passes_the_action_mode():
+    """`lerobot-eval --env.action_mode=relative` reaches the env that lerobot builds."""
+    from gym_oat.actions import RelativePosition
+    from gym_oat.lerobot_config import OatEnvConfig
+
+    cfg = OatEnvConfig(task="Stack-v0", obs_type="state", action_mode="relative")
+    env = gym.make(cfg.gym_id, **cfg.gym_kwargs)
+    wrapped = env
+    while not isinstance(wrapped, RelativePosition) and hasattr(wrapped, "env"):
+        wrapped = wrapped.env
+    assert isinstance(wrapped, RelativePosition)
+    assert env.unwrapped.task_description == wrapped.task_description
