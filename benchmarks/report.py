@@ -5,7 +5,8 @@
 Sections: env throughput and expert success; MediaPipe latency; OAT stage latency against
 scipy references; whole-loop rates; wrist accuracy (Table II analogue); the synthetic operator
 through the pipeline; task-completion time by interface (Fig. 10 analogue); the stored
-imitation-learning result (`benchmarks/results/il_result.md`, from `benchmarks/run_il.sh`).
+imitation-learning runs (`benchmarks/results/il/*.json`, from `benchmarks/il/run.py`; training
+takes too long to rerun here).
 `--quick` uses fewer samples (a smoke run, not for publishing).
 """
 
@@ -115,8 +116,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
         parts.append(fn().strip() + "\n")
         print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    from benchmarks.il import table
+
+    parts.append(table.markdown().strip() + "\n")
     # results of runs that need more than this machine's default set-up or time, kept as files:
-    # ACT training, dex-retargeting side by side (its own venv), the new hands' expert table
+    # the earlier image-based ACT run (benchmarks/run_il.sh), dex-retargeting side by side (its
+    # own venv), the new hands' expert table
     for name in ("il_result.md", "dex_retargeting.md", "hands_experts.md"):
         f = HERE / "results" / name
         if f.is_file():

@@ -1,0 +1,112 @@
+"""The imitation-learning recipe at toy size, run as a user runs it: `python -m benchmarks.il.run`
+records 2 demos with `collect`, drops the cameras with `lerobot-edit-dataset`, trains ACT for a
+few steps with `lerobot-train`, evaluates 2 episodes with `lerobot-eval`, and writes the JSON."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "OMP_NUM_THREADS": "1"}
+KEYS = {
+    "task",
+    "robot",
+    "policy",
+    "obs",
+    "source",
+    "demos",
+    "train_seeds",
+    "eval_seeds",
+    "train_steps",
+    "train_wall_s",
+    "pc_success",
+}
+
+
+def _il(*args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "benchmarks.il.run", *args]
+    return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory) -> tuple[Path, Path, dict]:
+    work = tmp_path_factory.mktemp("il")
+    results = work / "results"
+    r = _il(
+        *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
+        *("--eval-episodes", "2", "--eval-seed", "1"),  # 1 is a training seed: refused
+        *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
+        *("--work", str(work), "--results", str(results), "--name", "toy"),
+    )
+    return work, results, {"returncode": r.returncode, "stderr": r.stderr}
+
+
+def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
+    work, results, r = toy_run
+    assert r["returncode"] != 0
+    assert "overlap the training seeds" in r["stderr"].splitlines()[-1]
+    assert not results.exists() or not list(results.glob("*.json"))
+    # The demos survive the refused run: they are reused by the next one.
+    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    assert info["total_episodes"] >= 2
+
+
+def test_toy_run_writes_the_result(toy_run):
+    work, results, _ = toy_run
+    r = _il(
+        *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
+        *("--eval-episodes", "2", "--eval-steps", "30"),
+        *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
+        *("--work", str(work), "--results", str(results), "--name", "toy"),
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads((results / "toy.json").read_text())
+    assert set(out) >= KEYS
+    assert out["task"] == "stack" and out["obs"] == "state" and out["policy"] == "act"
+    assert out["demos"] == 2 and out["train_steps"] == 4
+    # The training seeds are the ones collect logged for the kept episodes.
+    log = work / "stack_synthetic_raw" / "oat_episodes.jsonl"
+    kept = [json.loads(x)["seed"] for x in log.read_text().splitlines() if json.loads(x)["kept"]]
+    assert out["train_seeds"] == kept[:2]
+    assert len(out["eval_seeds"]) == 2 and not set(out["eval_seeds"]) & set(out["train_seeds"])
+    assert 0.0 <= out["pc_success"] <= 100.0 and len(out["successes"]) == 2
+    assert out["pc_success"] == 100.0 * sum(out["successes"]) / 2
+    # The policy trained on a state-only copy: no camera features left.
+    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    assert not any(k.startswith("observation.images") for k in info["features"])
+    assert {"observation.state", "observation.environment_state"} <= set(info["features"])
+    # lerobot-eval wrote its own record of the same episodes.
+    ev = json.loads((work / "runs" / "toy" / "eval" / "eval_info.json").read_text())
+    assert ev["overall"]["n_episodes"] == 2
+    assert ev["overall"]["pc_success"] == out["pc_success"]
+    # It trained on the relative copy (the default): same frames, the wrist position minus the
+    # ee position of the frame's own state; and the std floor reached its stats.
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    rel_root = work / "stack_synthetic_state_rel"
+    absolute = LeRobotDataset("local/a", root=work / "stack_synthetic_state").hf_dataset
+    relative = LeRobotDataset("local/r", root=rel_root).hf_dataset
+    assert len(relative) == len(absolute)
+    state = np.stack(absolute.with_format("numpy")["observation.state"])
+    a_abs = np.stack(absolute.with_format("numpy")["action"])
+    a_rel = np.stack(relative.with_format("numpy")["action"])
+    names = info["features"]["observation.state"]["names"]
+    ee = state[:, [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]]
+    np.testing.assert_allclose(a_rel[:, :3], a_abs[:, :3] - ee, atol=1e-6)
+    np.testing.assert_array_equal(a_rel[:, 3:], a_abs[:, 3:])
+    stats = json.loads((rel_root / "meta" / "stats.json").read_text())
+    assert min(stats["observation.environment_state"]["std"]) >= 1e-2
+    assert out["actions"] == "relative"
+
+
+def test_bad_arguments_give_one_line(tmp_path):
+    r = _il("--demos", "0", "--work", str(tmp_path))
+    assert r.returncode != 0
+    assert r.stderr.strip().splitlines()[-1].startswith("il: ")
