@@ -59,21 +59,3 @@ def xdo(display: str) -> Callable[..., str]:
         ).stdout
 
     return run
-
-
-def first_window(xdo: Callable[..., str], proc: subprocess.Popen | None = None, timeout=300):
-    """The id of the first top-level window on the display (the live view), once it exists.
-
-    (`xdotool search --name` does not match the live view's UTF-8 title: search by class.)
-    """
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        assert proc is None or proc.poll() is None, f"exited before its window: {proc.returncode}"
-        try:
-            found = xdo("search", "--classname", ".").split()
-        except subprocess.CalledProcessError:  # exit 1: no window yet
-            found = []
-        if found:
-            return found[0]
-        time.sleep(0.5)
-    raise AssertionError(f"no window after {timeout} s")

@@ -7,7 +7,7 @@ import threading
 import time
 
 import pytest
-from conftest import first_window
+from x_display import first_window
 
 from collect.bench import main as bench_main
 from collect.bench import make_interface, run_trial

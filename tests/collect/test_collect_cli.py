@@ -219,8 +219,10 @@ def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
     assert r.returncode == 0, r.stderr[-3000:]
     r = _collect("--task", "stack", "--source", f"replay:{stream}", "--episodes", "2",
                  "--root", str(again))  # fmt: skip
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert "hand source ended" in r.stderr  # episode 2 runs out of frames
+    # Episode 2 runs out of frames: 1 of the 2 asked for is kept, so the exit status is 1
+    # (README: 0 only when all --episodes were kept).
+    assert r.returncode == 1, r.stderr[-3000:]
+    assert "hand source ended" in r.stderr and "kept 1/2" in r.stderr
     a = LeRobotDataset("local/oat_stack_ur5e_2f85", root=live, video_backend="pyav")
     b = LeRobotDataset("local/oat_stack_ur5e_2f85", root=again, video_backend="pyav")
     assert a.num_episodes == b.num_episodes == 1

@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from conftest import first_window
 from mink.lie import SO3
+from x_display import first_window
 
 from collect.interfaces import KEY_POS_STEP, KEY_ROT_STEP
 from collect.session import make_env

@@ -7,7 +7,7 @@ import threading
 import time
 
 import numpy as np
-from conftest import first_window
+from x_display import first_window
 
 from collect.cli import LOOP_KEYS
 from collect.interfaces import KEY_POS_STEP, DeltaController
