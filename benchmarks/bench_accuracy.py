@@ -108,43 +108,43 @@ def calibrated_window(
     return np.array(f_err), np.array(p_err)
 
 
+SANITY = "sanity check"
+RESULT = "result"
+
+
 def markdown_section(images: int = 200, seed: int = 0) -> str:
     """Run the benchmark and return its markdown section (a heading, the table, notes)."""
     samples = make_samples(images, seed)
     rows: list[tuple[str, ...]] = []
 
-    def row(name: str, key: str | None, p_err: np.ndarray, f_err: float | str) -> None:
-        f_txt = f_err if isinstance(f_err, str) else f"{100 * f_err:.2f} %"
+    def row(name: str, kind: str, key: str | None, p_err: np.ndarray, f_err: float) -> None:
+        f_txt = f"{100 * f_err:.2f} %"
         paper = PAPER.get(key, ("-", "-")) if key else ("-", "-")
-        rows.append(
-            (name, f"{np.mean(p_err):.3e}", f"{np.median(p_err):.3e}", f_txt, paper[0], paper[1])
-        )
+        rows.append((name, kind, f"{np.mean(p_err):.3e}", f"{np.median(p_err):.3e}", f_txt, *paper))
 
-    row("Precise calibration", "precise", wrist_errors(samples, CAMERA, False), 0.0)
+    # Exact labels: these rows agree with the paper by construction (see the notes) and only
+    # check that the code does what the mathematics says.
+    row("Exact labels, precise calibration", SANITY, "precise",
+        wrist_errors(samples, CAMERA, False), 0.0)  # fmt: skip
     for pct in (5, 10, 20):
         intr = CAMERA.scaled(1.0 + pct / 100)
-        row(f"{pct} % calibration error", str(pct), wrist_errors(samples, intr, False), pct / 100)
+        row(f"Exact labels, {pct} % focal error (the input)", SANITY, str(pct),
+            wrist_errors(samples, intr, False), pct / 100)  # fmt: skip
     g_err = abs(GUESS.fx - TRUE_FOCAL) / TRUE_FOCAL
-    row(
-        "Without calibration optimisation (300 px guess)",
-        "none",
-        wrist_errors(samples, GUESS, False),
-        g_err,
-    )
+    row("Exact labels, 300 px guess (62.3 % focal error, the input)", SANITY, "none",
+        wrist_errors(samples, GUESS, False), g_err)  # fmt: skip
     f1, p1 = calibrated_single(samples, False)
-    row("With calibration optimisation (one image)", "calib", p1, float(np.median(f1)))
-    # detector-like noise: what one should expect from real detections
-    row("Noisy labels, precise calibration", None, wrist_errors(samples, CAMERA, True), 0.0)
-    row(
-        "Noisy labels, without calibration (300 px)",
-        None,
-        wrist_errors(samples, GUESS, True),
-        g_err,
-    )
+    row("Exact labels, calibration from one image", SANITY, None, p1, float(np.median(f1)))
+    # Detector-like noise: the results. The paper's calibrated row is one real image at a
+    # time, so it is compared with our one noisy image at a time, nothing else.
+    row("Noisy labels, precise calibration", RESULT, None,
+        wrist_errors(samples, CAMERA, True), 0.0)  # fmt: skip
+    row("Noisy labels, 300 px guess", RESULT, None, wrist_errors(samples, GUESS, True), g_err)
     f1n, p1n = calibrated_single(samples, True)
-    row("Noisy labels, calibration from one image", None, p1n, float(np.median(f1n)))
+    row("Noisy labels, calibration from one image", RESULT, "calib", p1n, float(np.median(f1n)))
     f30, p30 = calibrated_window(samples, 30, True)
-    row("Noisy labels, calibration from a window of 30", None, p30, float(np.median(f30)))
+    row("Noisy labels, calibration from a window of 30 (no paper counterpart)", RESULT, None,
+        p30, float(np.median(f30)))  # fmt: skip
 
     lines = [
         "## Wrist position accuracy and focal self-calibration (paper Table II)",
@@ -155,24 +155,31 @@ def markdown_section(images: int = 200, seed: int = 0) -> str:
         "|f - f_true| / f_true (median over images / windows for the calibrated rows).",
         "Paper columns: FreiHAND with its ground-truth labels.",
         "",
-        "| Setting | Wrist error, mean (m) | Wrist error, median (m) | Calibration error "
+        "| Setting | Kind | Wrist error, mean (m) | Wrist error, median (m) | Calibration error "
         "| Paper: wrist error (m) | Paper: calibration error |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [f"| {' | '.join(r)} |" for r in rows]
     lines += [
         "",
-        "Notes. With exact labels the Eq. 2 solve is exact to round-off (the paper reports "
-        "9.5e-7 m, presumably its solver tolerance) and the error grows linearly with the focal "
-        "error (a focal scaled by 1+e scales the depth by 1+e). On exact synthetic labels one "
-        "image determines the focal exactly; the paper's 14.8 % on FreiHAND's labels may come "
-        "from label inconsistencies or its optimiser, which this benchmark cannot separate. With "
-        "noisy labels one image is a weak calibration (f is seen only through perspective, "
-        "second order in the hand's depth extent; see `oat_teleop/calibrate.py`): the median is "
-        "near the paper's figure and the mean is dominated by images whose focal runs away. A "
-        "window of frames with varied hand orientations pins it down. Our 300 px row is worse "
-        "than the paper's because our hands are farther (0.4-0.8 m): the error is the focal "
-        "error times the depth.",
+        f"Notes. *{SANITY}*: the row agrees with the paper (or not) by construction, not as a "
+        "finding. With exact labels the Eq. 2 solve is exact to round-off (the paper's 9.5e-7 m "
+        "is presumably its solver tolerance); the focal-error rows take the calibration error "
+        "as their input, and a focal scaled by 1+e scales the depth by 1+e, so their wrist "
+        "error is e times the hands' depth: the 3 / 6 / 12 cm match with the paper follows from "
+        "the 0.4-0.8 m depths this benchmark chose (mean 0.6 m), and the 300 px row from the "
+        "true focal chosen to make the guess 62.3 % off. On exact labels one image determines "
+        "the focal exactly. "
+        f"*{RESULT}*: detector-like noise on the labels. The paper's calibrated row (FreiHAND, "
+        "one real image at a time) is compared only with ours on one noisy image at a time; "
+        "our noise model is i.i.d. (1 px, 3 mm), not FreiHAND's label errors, so that row "
+        "is a like-for-like protocol, not like-for-like data: its figure moves with the noise "
+        "level we chose, and closeness to the paper's says nothing about FreiHAND's errors. "
+        "One image is a weak "
+        "calibration (f is seen only through perspective, second order in the hand's depth "
+        "extent; see `oat_teleop/calibrate.py`): the mean is dominated by images whose focal "
+        "runs away. A window of frames with varied hand orientations pins it down; the paper "
+        "has no such row.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -6,7 +6,8 @@ Each of our solvers runs against a general-purpose scipy reference that solves t
 objective from the same start in the same run (wrist: `least_squares` with the L2 loss and the
 beta2 term as extra residuals, compared with our estimator in L2 mode; retargeting:
 `least_squares` with bounds, residuals [sqrt(w) e_i, sqrt(beta) (q - q_prev)], FK and Jacobians
-from the same MuJoCo calls). The optima are checked to agree, and the table prints the speed ratio.
+from the same MuJoCo calls, evaluated once per point). Both stop at the same tolerances. The
+optima are checked to agree, and the table prints the speed ratio.
 Inputs: a synthetic hand moving and grasping at 30 fps with detector-like noise (0.5 px, 1.5 mm).
 Robot hands: `oat_envs.ROBOTS`.
 Timings are wall-clock on a shared machine: treat them as indicative.
@@ -81,7 +82,9 @@ def scipy_wrist(est: WristEstimator, frame: HandFrame, p_prev: np.ndarray | None
         uv = np.stack([k.fx * x[:, 0] / x[:, 2] + k.cx, k.fy * x[:, 1] / x[:, 2] + k.cy], 1)
         return np.concatenate([(uv - l2).reshape(-1), sb * (p - pp)])
 
-    return least_squares(res, x0, method="lm", xtol=1e-12, ftol=1e-12).x
+    # Our tolerance: a step shorter than `est.tolerance` [m]; scipy's xtol is relative to |p|.
+    xtol = est.tolerance / max(float(np.linalg.norm(x0)), 1e-3)
+    return least_squares(res, x0, method="lm", xtol=xtol).x
 
 
 def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
@@ -136,19 +139,33 @@ def scipy_retarget(rt: HandRetargeter, lm_hand: np.ndarray, q_prev: np.ndarray):
     lo = np.where(np.isfinite(rt.lower), rt.lower, -1e6)
     hi = np.where(np.isfinite(rt.upper), rt.upper, 1e6)
 
-    def fun(q: np.ndarray) -> np.ndarray:
-        e, _ = rt._residual(q, tvw, td)
-        return np.concatenate([e, sb * (q - q_prev)])
+    reg = sb * np.eye(rt.nq)
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
-    def jac(q: np.ndarray) -> np.ndarray:
-        _, j = rt._residual(q, tvw, td)
-        return np.vstack([j, sb * np.eye(rt.nq)])
+    def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # One FK + Jacobian per distinct q, as our solver does: scipy asks for fun and jac at
+        # the same point, and evaluating the kinematics twice would charge it double work.
+        key = q.tobytes()
+        if key not in cache:
+            cache.clear()
+            e, j = rt._residual(q, tvw, td)
+            cache[key] = (np.concatenate([e, sb * (q - q_prev)]), np.vstack([j, reg]))
+        return cache[key]
 
     x0 = np.clip(q_prev, lo, hi)
+    # Our stopping rule at the same tolerances: a step below `tolerance` (rad, per joint; scipy's
+    # xtol is relative to |q|, ~1 rad here) or a relative cost decrease below `cost_tolerance`.
+    cfg = rt.config
     sol = least_squares(
-        fun, x0, jac=jac, bounds=(lo, hi), method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-12
+        lambda q: evaluate(q)[0],
+        x0,
+        jac=lambda q: evaluate(q)[1],
+        bounds=(lo, hi),
+        method="trf",
+        xtol=cfg.tolerance,
+        ftol=cfg.cost_tolerance,
     )
-    r = fun(sol.x)
+    r = evaluate(sol.x)[0]
     return sol.x, float(r @ r)
 
 
@@ -219,7 +236,11 @@ def markdown_section(frames: int = 300) -> str:
         "Jacobians from the joint axes and anchors after `mj_kinematics` (equal to "
         "`mj_jacSite`, tested), stopping when the next Gauss-Newton step is below the "
         "tolerance; scipy = `least_squares(method='trf', bounds)` from the same warm start with "
-        "the same residuals, FK and Jacobians. Our retargeting time includes the robot's own "
+        "the same residuals, FK and Jacobians, at our tolerances (xtol = step tolerance 1e-4, "
+        "ftol = relative cost decrease 1e-4; wrist: xtol = 1e-6 m / |p|) and with one FK + "
+        "Jacobian evaluation per distinct point (cached between scipy's fun and jac calls, as "
+        "ours reuses its kinematics), so both do the same work per iteration. "
+        "Our retargeting time includes the robot's own "
         "q -> ctrl map (`hand_ctrl_from_q`, a cached pseudo-inverse product per call). Cost "
         "agreement is ours minus scipy's, relative (negative = ours lower). Target: this "
         "project's goal for the median on a 2-core CPU. The paper's figures are for its whole "
