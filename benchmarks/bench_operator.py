@@ -1,9 +1,12 @@
 """The synthetic operator through the full OAT pipeline into each task (issue 4).
 
-For every task, N seeds: the synthetic human (default error model) watches the scripted
-expert's plan, its HandFrames go through wrist estimation, retargeting, stabilisation and the
-clutch mapping into the env. Reports the success rate and the wrist-position error of the
-estimate against the operator's true wrist (camera frame), with the default intrinsics.
+For every task, N seeds: the simulated operator (`collect.operators.OperatorModel`: delayed,
+noisy view of the scene, reaction time, closed-loop correction) moves the synthetic human hand
+(default detector error model); its HandFrames go through wrist estimation, retargeting,
+stabilisation and the clutch mapping into the env. Two pipeline intrinsics: the paper's
+uncalibrated guess (300 px, the default, what a user without `--intrinsics` has) and the
+virtual camera's exact 500 px (only there is the wrist error against the operator's true wrist
+a measure of the estimator; with the guess it is dominated by the 40 % focal error).
 
     uv run python -m benchmarks.bench_operator --seeds 20
 """
@@ -20,12 +23,12 @@ import oat_envs
 TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names, "pick-place", ...
 
 
-def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
-    from collect.bench import run_trial
-    from collect.session import make_env, make_oat_interface
+def run_task(task: str, seeds: int, robot: str = "ur5e_2f85", exact: bool = False) -> dict:
+    from collect.bench import run_trial, wilson_ci
+    from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
 
     env = make_env(task, robot, ("front",), None, obs_type="state")
-    iface = make_oat_interface(env, "synthetic")
+    iface = make_oat_interface(env, "synthetic", intrinsics=VIRTUAL_CAMERA if exact else None)
     errors: list[float] = []
     results = []
     for s in range(seeds):
@@ -36,8 +39,10 @@ def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
     e = np.asarray(errors)
     return {
         "task": task,
+        "intrinsics": "exact 500 px" if exact else "guess 300 px",
         "seeds": seeds,
         "success_rate": len(ok) / seeds,
+        "success_ci95": wilson_ci(len(ok), seeds),
         "time_median_s": float(np.median(ok)) if ok else float("nan"),
         "wrist_err_median_m": float(np.median(e)) if e.size else float("nan"),
         "wrist_err_p95_m": float(np.percentile(e, 95)) if e.size else float("nan"),
@@ -46,12 +51,15 @@ def run_task(task: str, seeds: int, robot: str = "ur5e_2f85") -> dict:
 
 def markdown(rows: list[dict]) -> str:
     lines = [
-        "| task | seeds | success | median time [s] | wrist error median [cm] | p95 [cm] |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| task | pipeline intrinsics | seeds | success [95 % CI] | median time [s] "
+        "| wrist error median [cm] | p95 [cm] |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
+        lo, hi = r["success_ci95"]
         lines.append(
-            f"| {r['task']} | {r['seeds']} | {100 * r['success_rate']:.0f}% "
+            f"| {r['task']} | {r['intrinsics']} | {r['seeds']} | {100 * r['success_rate']:.0f}% "
+            f"[{100 * lo:.0f}-{100 * hi:.0f}] "
             f"| {r['time_median_s']:.1f} | {100 * r['wrist_err_median_m']:.1f} "
             f"| {100 * r['wrist_err_p95_m']:.1f} |"
         )
@@ -60,11 +68,17 @@ def markdown(rows: list[dict]) -> str:
 
 def section(seeds: int = 20) -> str:
     t0 = time.perf_counter()
-    rows = [run_task(t, seeds) for t in TASKS]
+    rows = [run_task(t, seeds, exact=x) for t in TASKS for x in (False, True)]
     cmd = f"uv run python -m benchmarks.bench_operator --seeds {seeds}"
     return (
         "### Synthetic operator through the full OAT pipeline (ur5e_2f85)\n\n"
-        f"`{cmd}` ({time.perf_counter() - t0:.0f} s)\n\n" + markdown(rows) + "\n"
+        f"`{cmd}` ({time.perf_counter() - t0:.0f} s); the operator model is the one of the "
+        "completion-time table below (its parameters are listed there).\n\n"
+        + markdown(rows)
+        + "\n\nWith the exact focal the wrist error is the estimator's own (the 5 % "
+        "hand-scale error at ~0.65 m dominates); with the guess it includes the 40 % focal "
+        "error, which scales depth, so the clutch's relative motion in depth is 0.6x and the "
+        "operator's closed loop makes up the rest.\n"
     )
 
 
@@ -73,4 +87,4 @@ if __name__ == "__main__":
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--tasks", default=",".join(TASKS))
     a = p.parse_args()
-    print(markdown([run_task(t, a.seeds) for t in a.tasks.split(",")]))
+    print(markdown([run_task(t, a.seeds, exact=x) for t in a.tasks.split(",") for x in (0, 1)]))

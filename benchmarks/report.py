@@ -54,6 +54,8 @@ def machine() -> str:
 
 
 def _completion_time(trials: int) -> str:
+    from collect.operators import model_markdown
+
     out = HERE / "results" / "completion_time.json"
     cmd = [sys.executable, "-m", "collect", "bench", "--trials", str(trials), "--out", str(out)]
     t0 = time.perf_counter()
@@ -62,11 +64,34 @@ def _completion_time(trials: int) -> str:
     return (
         "### Task completion time by interface (Fig. 10 analogue)\n\n"
         f"`uv run collect bench --trials {trials} --out benchmarks/results/completion_time.json`"
-        f" ({time.perf_counter() - t0:.0f} s)\n\n{table}\n\n"
+        f" ({time.perf_counter() - t0:.0f} s; seeds 0..{trials - 1}, the same scenes for "
+        "every interface; ur5e_2f85). Success: 95 % Wilson interval; time: median of the "
+        "successful trials with its 95 % bootstrap interval.\n\n"
+        f"{table}\n\n"
         "![completion time](results/completion_time.png)\n\n"
+        "**The operator model** (one for all three interfaces, `collect/operators.py`): it "
+        "sees the robot and the objects as on the live view, late and with errors, never the "
+        "env's exact state, the delta controller's target or the OAT pipeline's clutch anchor; "
+        "it plans the task on what it sees (the scripted plan run on the perceived scene), "
+        "reacts to each new phase after its reaction time, and corrects in closed loop on its "
+        "delayed view with an efference copy of what it commanded since. Only the hands "
+        "differ: keys, SpaceMouse deflection, or a hand through the real OAT pipeline (on the "
+        "uncalibrated 300 px focal guess; the operator's camera has 500 px).\n\n"
+        f"{model_markdown()}\n\n"
+        "**What it can tell:** how the interfaces compare for one and the same imperfect, "
+        "closed-loop operator: the cost of one key at a time at fixed steps, of a "
+        "rate-controlled device with a proportional zone, and of the OAT pipeline's estimation "
+        "errors and relative clutch mapping (with a wrong focal) under visual delay. "
+        "**What it cannot tell:** how people compare. People learn an interface over trials, "
+        "hesitate, press several keys at once, move in discrete sub-movements rather than "
+        "re-deciding every 33 ms, tire, and differ from each other; the perception and "
+        "reaction figures are round values from the visual-reaction literature (~0.2-0.3 s), "
+        "not measured on our live view, and the SpaceMouse speeds and key steps are robosuite's "
+        "settings rather than the paper's. The ranking depends on these constants; treat the "
+        "table as a consistency check of the interfaces, not as a user study.\n\n"
         "Paper (real robot, 10 trials by people): OAT and SpaceMouse both clearly faster than "
         "the keyboard; SpaceMouse slightly ahead on pick-and-place, OAT comparable on take-knife "
-        "and stack. The simulated operators are models (see the top-level README).\n"
+        "and stack.\n"
     )
 
 
@@ -139,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         ("loop", lambda: bench_loop.markdown_section(frames=n)),
         ("accuracy", lambda: bench_accuracy.markdown_section(images=n)),
         ("operator", lambda: bench_operator.section(seeds=seeds)),
-        ("completion", lambda: _completion_time(1 if a.quick else 3)),
+        ("completion", lambda: _completion_time(1 if a.quick else 10)),
     ]
     stamp = time.strftime("%Y-%m-%d")
     if a.only:

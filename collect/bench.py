@@ -1,14 +1,15 @@
 """`collect bench`: task-completion time per task x interface, like the paper's Fig. 10.
 
 Every cell runs N trials (seeds 0..N-1, the same for every interface) with one operator. The
-simulated operators are models, documented in `collect.interfaces` and the README: all follow
-the same scripted task plan, so differences come from the interface: the keyboard operator
-holds one key at a time at robosuite's step sizes, the SpaceMouse operator commands a
-saturated 6-D velocity, and the OAT operator is the synthetic human going through the full
-OAT pipeline with its detector error model.
+simulated operators are one model of a person (`collect.operators.OperatorModel`: delayed,
+noisy perception of the live view, reaction time, closed-loop correction), the same for every
+interface; only the hands differ: keys at robosuite's steps, a SpaceMouse deflection at the
+device's full-scale speeds, or a human hand through the real OAT pipeline.
 
 Writes one JSON list of rows {task, interface, robot, operator, trials, success_rate,
-time_median_s, time_q1_s, time_q3_s} and a PNG bar chart beside it.
+success_ci95, time_median_s, time_median_ci95_s, time_q1_s, time_q3_s, times_s,
+operator_model} and a PNG chart beside it. Intervals: Wilson for the success rate, a
+percentile bootstrap (2000 resamples) for the median time of the successful trials.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ ROW_KEYS = (
     "operator",
     "trials",
     "success_rate",
+    "success_ci95",
     "time_median_s",
+    "time_median_ci95_s",
     "time_q1_s",
     "time_q3_s",
 )
@@ -49,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         "with simulated operators (or a person at this machine: --operator human).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--trials", type=int, default=3, help="trials per task x interface")
+    p.add_argument("--trials", type=int, default=10, help="trials per task x interface")
     p.add_argument("--out", type=Path, default=Path("benchmarks/results/completion_time.json"))
     p.add_argument("--tasks", default=",".join(TASKS), help="comma-separated tasks")
     p.add_argument("--interfaces", default=",".join(INTERFACES), help="comma-separated")
@@ -64,21 +67,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def make_interface(name: str, operator: str, env: Any, view: Any = None):
-    """The interface + operator for one benchmark cell."""
-    from collect.interfaces import DeltaController, SimKeyboard, SimSpaceMouse
+def make_interface(name: str, operator: str, env: Any, view: Any = None, model: Any = None):
+    """The interface + operator for one benchmark cell; simulated operators all follow `model`
+    (`collect.operators.OperatorModel`)."""
+    from collect.interfaces import DeltaController
+    from collect.operators import SimKeyboard, SimSpaceMouse
 
     layout = env.unwrapped.layout
     if name == "oat":
         from collect.session import make_oat_interface
 
-        return make_oat_interface(env, source="synthetic" if operator == "simulated" else "webcam")
+        if operator == "simulated":
+            # the pipeline gets the paper's uncalibrated guess, not the virtual camera's focal
+            return make_oat_interface(env, "synthetic", operator_model=model)
+        return make_oat_interface(env, source="webcam")
     if operator == "human":
         from collect.devices import KeyboardDevice, SpaceMouseDevice
 
         device = KeyboardDevice(view) if name == "keyboard" else SpaceMouseDevice()
     else:
-        device = SimKeyboard() if name == "keyboard" else SimSpaceMouse()
+        device = SimKeyboard(model) if name == "keyboard" else SimSpaceMouse(model)
     return DeltaController(name, device, layout)
 
 
@@ -138,8 +146,31 @@ def open_human_view() -> Any:
     return LiveView(title="OAT teleop — collect bench")
 
 
+def wilson_ci(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (float(max(0.0, centre - half)), float(min(1.0, centre + half)))
+
+
+def median_ci(times: list[float], resamples: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of the median (nan for fewer than 2 values)."""
+    if len(times) < 2:
+        return (float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    a = np.asarray(times, float)
+    meds = np.median(a[rng.integers(0, a.size, (resamples, a.size))], axis=1)
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    return (float(lo), float(hi))
+
+
 def run_bench(args: argparse.Namespace) -> list[dict]:
     from tqdm import tqdm
+
+    from collect.operators import OperatorModel
 
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     interfaces = [i.strip() for i in args.interfaces.split(",") if i.strip()]
@@ -156,7 +187,8 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
         env = make_env(task, args.robot, ("front",), None, obs_type="state")
         try:
             for name in interfaces:
-                interface = make_interface(name, args.operator, env, view)
+                model = OperatorModel()
+                interface = make_interface(name, args.operator, env, view, model=model)
                 times, successes = [], []
                 for k in range(args.trials):
                     ok, t = run_trial(env, interface, seed=args.seed + k, view=view)
@@ -176,10 +208,13 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
                         "operator": args.operator,
                         "trials": args.trials,
                         "success_rate": float(np.mean(successes)),
+                        "success_ci95": wilson_ci(sum(successes), len(successes)),
                         "time_median_s": float(q[1]),
+                        "time_median_ci95_s": median_ci(times),
                         "time_q1_s": float(q[0]),
                         "time_q3_s": float(q[2]),
                         "times_s": [float(x) for x in times],
+                        "operator_model": model.to_dict() if args.operator == "simulated" else None,
                     }
                 )
         finally:
@@ -191,6 +226,8 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
 
 
 def plot(rows: list[dict], path: Path) -> None:
+    """Median completion time with its 95 % interval per cell, every successful trial as a
+    dot, and the success rate (with its interval) under each bar."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -199,26 +236,41 @@ def plot(rows: list[dict], path: Path) -> None:
     tasks = list(dict.fromkeys(r["task"] for r in rows))
     interfaces = list(dict.fromkeys(r["interface"] for r in rows))
     colors = {"keyboard": "#d95f02", "spacemouse": "#7570b3", "oat": "#1b9e77"}
-    fig, ax = plt.subplots(figsize=(7, 3.6), dpi=120)
+    fig, ax = plt.subplots(figsize=(8, 4.4), dpi=120)
     width = 0.8 / max(len(interfaces), 1)
+    top = max([max(r["times_s"], default=0.0) for r in rows] + [1.0])
     for j, name in enumerate(interfaces):
         for i, task in enumerate(tasks):
             r = next((r for r in rows if r["task"] == task and r["interface"] == name), None)
-            if r is None or not np.isfinite(r["time_median_s"]):
+            if r is None:
                 continue
             x = i + (j - (len(interfaces) - 1) / 2) * width
-            err = [[r["time_median_s"] - r["time_q1_s"]], [r["time_q3_s"] - r["time_median_s"]]]
-            ax.bar(x, r["time_median_s"], width * 0.9, color=colors.get(name, "gray"),
-                   yerr=err, capsize=3, label=name if i == 0 else None)  # fmt: skip
-            ax.scatter([x] * len(r["times_s"]), r["times_s"], s=8, color="k", zorder=3)
-            ax.text(x, 0.2, f"{100 * r['success_rate']:.0f}%", ha="center", fontsize=7,
-                    color="white")  # fmt: skip
+            med = r["time_median_s"]
+            if np.isfinite(med):
+                lo, hi = r.get("time_median_ci95_s", (np.nan, np.nan))
+                err = [[med - lo], [hi - med]] if np.isfinite(lo) else None
+                ax.bar(x, med, width * 0.9, color=colors.get(name, "gray"), alpha=0.85,
+                       yerr=err, capsize=3, label=name if i == 0 else None)  # fmt: skip
+                jitter = np.linspace(-0.25, 0.25, len(r["times_s"])) * width
+                ax.scatter(x + jitter, r["times_s"], s=7, color="k", zorder=3)
+            s_lo, s_hi = r.get("success_ci95", (np.nan, np.nan))
+            ax.text(x, -0.06 * top, f"{100 * r['success_rate']:.0f}%", ha="center", va="top",
+                    fontsize=7)  # fmt: skip
+            ax.text(x, -0.11 * top, f"[{100 * s_lo:.0f}-{100 * s_hi:.0f}]", ha="center",
+                    va="top", fontsize=5.5, color="0.35")  # fmt: skip
     ax.set_xticks(range(len(tasks)), tasks)
-    ax.set_ylabel("completion time [s] (median, IQR)")
+    ax.tick_params(axis="x", pad=26)
+    ax.set_ylim(0, top * 1.08)
+    ax.set_ylabel("completion time [s]\n(median, 95 % CI; dots: trials)")
     robot = rows[0]["robot"] if rows else ""
-    ax.set_title(f"Task completion time by interface ({rows[0]['operator']} operators, {robot})")
-    ax.legend(frameon=False, fontsize=8)
+    n = rows[0]["trials"] if rows else 0
+    who = "simulated operator model" if rows and rows[0]["operator"] == "simulated" else "person"
+    ax.set_title(f"Task completion time by interface ({who}, {robot}, {n} trials per cell)",
+                 fontsize=10)  # fmt: skip
+    ax.legend(frameon=False, fontsize=8, ncol=len(interfaces), loc="upper left")
     ax.grid(axis="y", alpha=0.3)
+    fig.text(0.01, 0.01, "under each bar: success rate [95 % Wilson CI]", fontsize=6.5,
+             color="0.35")  # fmt: skip
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -226,13 +278,16 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def markdown(rows: list[dict]) -> str:
     lines = [
-        "| task | interface | success | median [s] | IQR [s] |",
+        "| task | interface | success [95 % CI] | median [s] [95 % CI] | IQR [s] |",
         "| --- | --- | --- | --- | --- |",
     ]
     for r in rows:
+        s_lo, s_hi = r["success_ci95"]
+        t_lo, t_hi = r["time_median_ci95_s"]
         lines.append(
             f"| {r['task']} | {r['interface']} | {100 * r['success_rate']:.0f}% of {r['trials']} "
-            f"| {r['time_median_s']:.1f} | {r['time_q1_s']:.1f}–{r['time_q3_s']:.1f} |"
+            f"[{100 * s_lo:.0f}-{100 * s_hi:.0f}] | {r['time_median_s']:.1f} "
+            f"[{t_lo:.1f}-{t_hi:.1f}] | {r['time_q1_s']:.1f}–{r['time_q3_s']:.1f} |"
         )
     return "\n".join(lines)
 

@@ -5,7 +5,8 @@ operator). Whoever runs the env feeds it, here: the OAT interface calls a `Close
 each frame and when the clutch engages, and reads its measurements; it never asks which
 source it drives.
 
-    env ─▶ ExpertIntent: the scripted expert's wrist target + grasp closure ─▶ operator.command
+    env ─▶ OperatorIntent: the simulated person (`collect.operators`): its delayed, noisy view
+           of the scene, the task plan on it, reaction time ─▶ operator.command
                          ─▶ next(operator) ─HandFrame─▶ the OAT pipeline (as from a camera)
 """
 
@@ -16,7 +17,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from collect.interfaces import ExpertPlan
+from collect.operators import OperatorModel, Planner
 from oat_teleop.types import WristPose
 
 
@@ -39,34 +40,38 @@ class ClosedLoop(Protocol):
         """The parameters to save beside the dataset."""
 
 
-class ExpertIntent:
-    """Drives the synthetic operator (`oat_teleop.sources.synthetic.SyntheticOperator`) from
-    the env's scripted expert: each step the expert's intended wrist pose and grasp closure,
-    and the robot pose the operator sees; the operator re-anchors its hand when the clutch
-    engages, as a person who sees the robot follow again would.
+class OperatorIntent:
+    """Drives the synthetic operator (`oat_teleop.sources.synthetic.SyntheticOperator`) as the
+    shared simulated person (`collect.operators`): each step the intent it plans on its
+    delayed, noisy view of the scene, and where it believes the robot is (the robot it sees,
+    moved on by how much its own intent moved since that frame: an efference copy). When the
+    clutch engages it anchors its hand on the robot *as it sees it*, never on the pipeline's
+    internal anchor.
 
     Attributes:
         wrist_errors: per frame of the episode, |estimated - true| wrist position [m] (camera
             frame): what the pipeline's wrist estimate got wrong, measured only.
     """
 
-    def __init__(self, operator: Any) -> None:
+    def __init__(self, operator: Any, model: OperatorModel | None = None) -> None:
         self.operator = operator
-        self.plan = ExpertPlan()
+        self.plan = Planner(model)
         self.wrist_errors: list[float] = []
 
     def reset(self, env: Any, obs: dict, seed: int | None) -> None:
         self.operator.reset(seed)
-        self.plan.reset(env)
+        self.plan.reset(env, seed)
         self.wrist_errors = []
 
     def before_frame(self, env: Any, obs: dict) -> None:
-        ee_pos, _ = env.unwrapped.ee_pose()
-        pos, rot, _ = self.plan.intent(obs)
-        self.operator.command(pos, rot, self.plan.closure, robot_pos=ee_pos)
+        pos, rot, closure = self.plan.step(env)
+        seen, _ = self.plan.perception.ee_pose()
+        believed = seen + (pos - self.plan.intent_seen()[0])
+        self.operator.command(pos, rot, closure, robot_pos=believed)
 
     def engaged(self, robot_anchor: tuple[NDArray, NDArray]) -> None:
-        self.operator.engage(*robot_anchor)
+        del robot_anchor  # the pipeline's internal anchor: not what a person sees
+        self.operator.engage(*self.plan.perception.ee_pose())
 
     def measure(self, wrist: WristPose | None) -> dict[str, float]:
         truth = self.operator.truth
@@ -77,4 +82,7 @@ class ExpertIntent:
         return {"wrist_error_m": error}
 
     def settings(self) -> dict:
-        return {"synthetic_operator": self.operator.settings()}
+        return {
+            "synthetic_operator": self.operator.settings(),
+            "operator_model": self.plan.model.to_dict(),
+        }

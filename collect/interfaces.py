@@ -4,9 +4,8 @@
     keyboard:   one key at a time ─Δpose, gripper toggle─▶ DeltaController ─▶ action
     SpaceMouse: 6-D velocity      ─Δpose, gripper toggle─▶ DeltaController ─▶ action
 
-Each interface has `reset(env, obs)` and `act(obs) -> Step`. The simulated operators
-(`SimKeyboard`, `SimSpaceMouse`, the synthetic OAT operator) all follow the same scripted task
-plan (the env's expert), so differences in completion time come from the interface alone.
+Each interface has `reset(env, obs)` and `act(obs) -> Step`. The simulated operators that
+drive them in `collect bench` are one model of a person, in `collect.operators`.
 """
 
 from __future__ import annotations
@@ -24,8 +23,13 @@ from oat_teleop.types import HandFrame, WristPose
 # robosuite's keyboard/SpaceMouse semantics expressed per 30 Hz control step.
 KEY_POS_STEP = 0.005  # m per step while a translation key is held (0.15 m/s)
 KEY_ROT_STEP = 0.02  # rad per step while a rotation key is held (0.6 rad/s)
-SPACEMOUSE_MAX_VEL = 0.25  # m/s at full deflection
-SPACEMOUSE_MAX_ANG_VEL = 1.2  # rad/s at full deflection
+# SpaceMouse full deflection, per axis, in the keyboard's units as robosuite relates them: its
+# driver scales a full deflection (1.0 after /350 counts) to 0.005 x 125 = 0.625 of the OSC
+# controller's output range where a held key gives 1.0 (0.05 x 75, clipped), and rotation to
+# 0.005 x 50 = 0.25 where a rotation key gives 0.1 x 1.5 = 0.15
+# (robosuite/devices/spacemouse.py, keyboard.py: _postprocess_device_outputs).
+SPACEMOUSE_MAX_VEL = 0.625 * KEY_POS_STEP * 30  # m/s per axis (0.094)
+SPACEMOUSE_MAX_ANG_VEL = 0.25 / 0.15 * KEY_ROT_STEP * 30  # rad/s per axis (1.0)
 
 
 class StreamEnded(RuntimeError):
@@ -129,104 +133,3 @@ class DeltaController:
         close = getattr(self.device, "close", None)
         if close is not None:
             close()
-
-
-# ---------------------------------------------------------------- simulated operators (models)
-
-
-def _rotvec_error(target: NDArray, current: NDArray) -> NDArray:
-    """Rotation vector taking `current` to `target`, in the base frame."""
-    return SO3.from_matrix(target @ current.T).log()
-
-
-class ExpertPlan:
-    """The shared task plan: the scripted expert's intended wrist pose and grasp state."""
-
-    def __init__(self) -> None:
-        self.expert = None
-        self.layout: ActionLayout | None = None
-        self.closure = 0.0
-
-    def reset(self, env: Any) -> None:
-        from oat_envs import make_expert
-
-        self.expert = make_expert(env)
-        self.layout = env.unwrapped.layout
-        grasp = env.unwrapped.robot.grasp
-        self._open = np.asarray(grasp.open_ctrl, float)
-        self._span = np.asarray(grasp.close_ctrl, float) - self._open
-
-    def intent(self, obs: dict) -> tuple[NDArray, NDArray, bool]:
-        """(wrist position, wrist rotation, grasp wanted); `closure` in [0, 1] is the plan's hand
-        command projected on the robot's open -> grasp direction."""
-        assert self.expert is not None and self.layout is not None
-        pos, rot, hand = self.layout.unpack(self.expert(obs))
-        c = float((hand - self._open) @ self._span / max(self._span @ self._span, 1e-12))
-        self.closure = float(np.clip(c, 0.0, 1.0))
-        return pos, rot, self.closure > 0.5
-
-
-class SimKeyboard:
-    """A keyboard operator model: one key held at a time, robosuite's fixed step sizes.
-
-    Each step it presses the key that most reduces the largest remaining error (translation
-    axes in metres compared with rotation axes in radians x 0.1 m/rad); it toggles the gripper
-    (one key press, which costs that step) when the plan's grasp state changes.
-    """
-
-    operated_by_person = False
-
-    def __init__(self, pos_tol: float = 0.002, rot_tol: float = 0.03) -> None:
-        self.plan = ExpertPlan()
-        self.pos_tol, self.rot_tol = pos_tol, rot_tol
-        self.closed = False
-
-    def reset(self, env: Any, obs: dict) -> None:
-        self.plan.reset(env)
-        self.closed = False
-
-    def read(self, obs: dict, target_pos: NDArray, target_rot: NDArray) -> DeltaCommand:
-        pos, rot, want_closed = self.plan.intent(obs)
-        zero = np.zeros(3)
-        if want_closed != self.closed:
-            self.closed = want_closed
-            return DeltaCommand(zero, zero, toggle_gripper=True)
-        dp = pos - target_pos
-        dr = _rotvec_error(rot, target_rot)
-        scores = np.concatenate([np.abs(dp) / KEY_POS_STEP, np.abs(dr) / KEY_ROT_STEP])
-        active = np.concatenate([np.abs(dp) > self.pos_tol, np.abs(dr) > self.rot_tol])
-        if not active.any():
-            return DeltaCommand(zero, zero)
-        k = int(np.argmax(np.where(active, scores, -1.0)))
-        dpos, drot = np.zeros(3), np.zeros(3)
-        if k < 3:
-            dpos[k] = np.sign(dp[k]) * min(KEY_POS_STEP, abs(dp[k]))
-        else:
-            drot[k - 3] = np.sign(dr[k - 3]) * min(KEY_ROT_STEP, abs(dr[k - 3]))
-        return DeltaCommand(dpos, drot)
-
-
-class SimSpaceMouse:
-    """A SpaceMouse operator model: a proportional 6-D velocity, saturated at the device's range."""
-
-    operated_by_person = False
-
-    def __init__(self, dt: float = 1 / 30, gain: float = 4.0) -> None:
-        self.plan = ExpertPlan()
-        self.dt, self.gain = dt, gain
-        self.closed = False
-
-    def reset(self, env: Any, obs: dict) -> None:
-        self.plan.reset(env)
-        self.dt = env.unwrapped.control_dt
-        self.closed = False
-
-    def read(self, obs: dict, target_pos: NDArray, target_rot: NDArray) -> DeltaCommand:
-        pos, rot, want_closed = self.plan.intent(obs)
-        toggle = want_closed != self.closed
-        self.closed = want_closed
-        v = self.gain * (pos - target_pos)
-        w = self.gain * _rotvec_error(rot, target_rot)
-        v *= min(1.0, SPACEMOUSE_MAX_VEL / max(np.linalg.norm(v), 1e-12))
-        w *= min(1.0, SPACEMOUSE_MAX_ANG_VEL / max(np.linalg.norm(w), 1e-12))
-        return DeltaCommand(v * self.dt, w * self.dt, toggle_gripper=toggle)

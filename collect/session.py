@@ -74,16 +74,27 @@ def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale:
 
 
 def make_synthetic_operator(
-    intrinsics: CameraIntrinsics, placement: str, scale: float, seed: int = 0, errors=None
+    intrinsics: CameraIntrinsics,
+    placement: str,
+    scale: float,
+    seed: int = 0,
+    errors=None,
+    operator_model=None,
 ):
+    """The synthetic hand, its correction set by the simulated person's `operator_model`."""
+    from collect.operators import OperatorModel
     from oat_teleop.mapping import base_R_camera_for
     from oat_teleop.sources.synthetic import SyntheticOperator
 
+    model = operator_model or OperatorModel()
     return SyntheticOperator(
         intrinsics,
         camera_R_base=base_R_camera_for(placement).T,
         position_scale=scale,
         errors=errors,
+        feedback_gain=model.correction_gain_per_s,
+        max_correction=model.max_correction_m,
+        still_speed=model.correct_below_intent_speed_m_s,
         seed=seed,
     )
 
@@ -97,10 +108,12 @@ def make_oat_interface(
     errors: Any = None,
     calibrate: bool = False,
     record_stream: Path | None = None,
+    operator_model: Any = None,
 ):
     """The OAT interface on `source`, a spec of `oat_teleop.sources.open_source`; "synthetic"
-    is the synthetic operator of the env's task."""
-    from collect.closed_loop import ExpertIntent
+    is the synthetic operator of the env's task, driven by the simulated person
+    `operator_model` (`collect.operators.OperatorModel`, default one)."""
+    from collect.closed_loop import OperatorIntent
     from collect.oat_interface import OATInterface
     from oat_teleop.sources import open_source, source_kind
 
@@ -114,12 +127,15 @@ def make_oat_interface(
 
     closed_loop = None
     if kind.closed_loop:
-        # A calibrated virtual camera, unless self-calibration is asked for: then the pipeline
-        # starts from the paper's uncalibrated guess, as it would with an unknown webcam.
+        # The operator's camera is VIRTUAL_CAMERA; the pipeline gets what a user of an unknown
+        # webcam has: `--intrinsics` if given, else the paper's uncalibrated guess (which
+        # `--calibrate` then refines), never the virtual camera's exact focal by default.
         guess = CameraIntrinsics.default_guess(VIRTUAL_CAMERA.width, VIRTUAL_CAMERA.height)
-        cam = intrinsics or (guess if calibrate else VIRTUAL_CAMERA)
-        operator = make_synthetic_operator(VIRTUAL_CAMERA, placement, scale, errors=errors)
-        closed_loop = ExpertIntent(operator)
+        cam = intrinsics or guess
+        operator = make_synthetic_operator(
+            VIRTUAL_CAMERA, placement, scale, errors=errors, operator_model=operator_model
+        )
+        closed_loop = OperatorIntent(operator, operator_model)
         src = open_source(source, operator=operator)
     else:
         src = open_source(source, intrinsics=intrinsics)

@@ -45,10 +45,9 @@ def pick_place_plan(seed: int) -> list[tuple[list[str], float]]:
     The keyboard integrates whole steps from the ee pose at reset, so the targets are exact
     up to half a step (2.5 mm, 0.01 rad).
     """
-    from oat_envs.tasks.expert import topdown_rotation
-
     from oat_envs import make_expert
     from oat_envs.tasks.base import quat_yaw
+    from oat_envs.tasks.expert import topdown_rotation
 
     env = make_env("pick-place", "ur5e_2f85", ("front",), None, obs_type="state")
     env.reset(seed=seed)

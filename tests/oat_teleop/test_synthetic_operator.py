@@ -87,21 +87,33 @@ def test_a_hand_that_leaves_the_image_is_not_detected():
 
 @pytest.mark.parametrize("task", ["stack", "pick-place", "take-knife"])
 def test_synthetic_operator_completes_each_task_through_the_pipeline(task):
-    """2 seeds per task here; `benchmarks/bench_operator.py --seeds 20` gives the rates."""
+    """2 seeds per task here, with the pipeline on the uncalibrated focal guess (the default);
+    `collect bench --trials 10` and `benchmarks/bench_operator.py --seeds 20` give the rates."""
     from collect.bench import run_trial
     from collect.session import make_env, make_oat_interface
 
     env = make_env(task, "ur5e_2f85", ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
-    errors: list[float] = []
-    results = []
-    for s in range(2):
-        results.append(run_trial(env, iface, seed=s))
-        errors.extend(iface.closed_loop.wrist_errors)
+    assert iface.intrinsics.fx == 300.0  # the guess, not the operator camera's 500 px
+    results = [run_trial(env, iface, seed=s) for s in range(2)]
     env.close()
     assert all(ok for ok, _ in results), f"{task}: {results}"
+
+
+def test_wrist_error_through_the_pipeline_with_the_exact_focal():
+    """The estimate against the operator's true wrist (measurement only), exact intrinsics."""
+    from collect.bench import run_trial
+    from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
+
+    env = make_env("take-knife", "ur5e_2f85", ("front",), None, obs_type="state")
+    iface = make_oat_interface(env, "synthetic", intrinsics=VIRTUAL_CAMERA)
+    errors: list[float] = []
+    for seed in range(3):  # the hand-scale error is drawn per episode: pool a few
+        run_trial(env, iface, seed=seed)
+        errors.extend(iface.closed_loop.wrist_errors)
+    env.close()
     e = np.asarray(errors)
-    assert e.size > 300
+    assert e.size > 450
     # Stated bound on the absolute wrist error at default errors (5 % hand-scale error at
     # ~0.6 m dominates): median below 4 cm.
     assert np.median(e) < 0.04, f"median wrist error {np.median(e):.3f} m"
