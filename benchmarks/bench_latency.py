@@ -91,7 +91,7 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
     rows = []
     for loss in ("l2", "huber"):
         est = WristEstimator(CAMERA, loss=loss)
-        times, ref_times, diffs, cpu = [], [], [], []
+        times, ref_times, diffs, cpu, ref_cpu = [], [], [], [], []
         for f in frames:
             p_prev = est._prev_position
             c0, t0 = time.process_time(), time.perf_counter()
@@ -100,24 +100,27 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
             cpu.append(time.process_time() - c0)
             if loss == "l2":  # the same objective for scipy, from the paper's 0.5 m start
                 x0 = p_prev if p_prev is not None else np.array([0.0, 0.0, 0.5])
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 p_ref = scipy_wrist(est, f, p_prev, x0)
                 ref_times.append(time.perf_counter() - t0)
+                ref_cpu.append(time.process_time() - c0)
                 diffs.append(float(np.linalg.norm(w.position - p_ref)))
         med, p95 = stats_ms(times)
         cmed = stats_ms(cpu)[0]
         if loss == "l2":
             rmed, rp95 = stats_ms(ref_times)
+            rcmed = stats_ms(ref_cpu)[0]
             agree = f"max |dp| {max(diffs):.1e} m"
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {cmed:.3f} | "
-                f"{rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target('wrist')} | "
+                f"{rmed:.3f} | {rp95:.3f} | {rcmed:.3f} | {rcmed / cmed:.1f}x | {agree} | "
+                f"{_target('wrist')} | "
                 f"{PAPER_WRIST_MS} |"
             )
         else:
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | "
-                f"{cmed:.3f} | - | - | - | - | {_target('wrist')} | {PAPER_WRIST_MS} |"
+                f"{cmed:.3f} | - | - | - | - | - | {_target('wrist')} | {PAPER_WRIST_MS} |"
             )
     return rows
 
@@ -175,7 +178,7 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
     rotations = [rot_est.estimate(f).rotation for f in frames]
     for robot, (ee, model, ctrl_map) in hand_models().items():
         rt = load_config(robot).build(model, ctrl_map)
-        times, ref_times, rel, cpu = [], [], [], []
+        times, ref_times, rel, cpu, ref_cpu = [], [], [], [], []
         for f, r in zip(frames, rotations, strict=True):
             q_prev = rt.q.copy()
             c0, t0 = time.process_time(), time.perf_counter()
@@ -183,14 +186,16 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
             times.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
             lm_hand = f.landmarks_3d @ r
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             _, cost_ref = scipy_retarget(rt, lm_hand, q_prev)
             ref_times.append(time.perf_counter() - t0)
+            ref_cpu.append(time.process_time() - c0)
             cost = rt.stats.last_cost
             rel.append((cost - cost_ref) / max(cost_ref, 1e-12))
         med, p95 = stats_ms(times)
         cmed = stats_ms(cpu)[0]
         rmed, rp95 = stats_ms(ref_times)
+        rcmed = stats_ms(ref_cpu)[0]
         rel = np.asarray(rel)
         agree = (
             f"cost within 1e-3 rel. in {100 * np.mean(rel < 1e-3):.0f} % of frames "
@@ -199,7 +204,8 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
         rows.append(
             f"| Retargeting (Eq. 1), {ee} ({robot}, {model.nq} joints) | {med:.3f} | {p95:.3f} "
             f"| {cmed:.3f} "
-            f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target(ee)} "
+            f"| {rmed:.3f} | {rp95:.3f} | {rcmed:.3f} | {rcmed / cmed:.1f}x | {agree} "
+            f"| {_target(ee)} "
             f"| {PAPER_RETARGET_MS} |"
         )
     return rows
@@ -220,14 +226,16 @@ def markdown_section(frames: int = 300) -> str:
         "treat the numbers as indicative).",
         "",
         "| Stage | Ours median (ms) | Ours p95 (ms) | Ours CPU-time median (ms) "
-        "| scipy median (ms) | scipy p95 (ms) | Speed-up | Optima agree | Target (ms) "
-        "| Paper (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| scipy median (ms) | scipy p95 (ms) | scipy CPU-time median (ms) "
+        "| Speed-up (CPU time) | Optima agree | Target (ms) | Paper (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *rows,
         "",
         "Notes. Wall-clock columns include waiting for a CPU under load; the CPU-time column "
-        "(this process only) is closer to an unloaded machine. Speed-up = scipy median / ours "
-        "median (wall-clock, same run). Wrist: ours = closed-form linear initialisation + "
+        "(this process only) is closer to an unloaded machine. Speed-up = scipy CPU-time median "
+        "/ ours CPU-time median, interleaved frame by frame in one run (wall-clock ratios swing "
+        "with the other jobs on a shared machine). "
+        "Wrist: ours = closed-form linear initialisation + "
         "Gauss-Newton (IRLS for the robust loss; plain-float loops, nine sums per pass) + "
         "palm-plane rotation; scipy = `least_squares(method='lm')` from the "
         "previous position (or the paper's 0.5 m start) on the same L2 objective. Retargeting: "

@@ -103,25 +103,37 @@ def _marked(name: str, body: str) -> str:
 
 
 def _replace_sections(out: Path, sections: list, stamp: str) -> int:
-    """Rerun `sections` and replace them, dated, in the page `out` (which must exist)."""
+    """Rerun `sections` and replace them, dated, in the page `out` (which must exist). The page
+    is read again just before writing, so sections rerun meanwhile by another run survive."""
     if not out.is_file():
         raise SystemExit(f"report: --only needs an existing {out}; run without --only first")
+
+    def markers(name: str) -> tuple[str, str]:
+        return f"<!-- section: {name} -->", f"<!-- /section: {name} -->"
+
     page = out.read_text()
-    for name, fn in sections:
-        start, end = f"<!-- section: {name} -->", f"<!-- /section: {name} -->"
-        i, j = page.find(start), page.find(end)
-        if i < 0 or j < i:
+    for name, _ in sections:
+        start, end = markers(name)
+        if page.find(start) < 0 or page.find(end) < page.find(start):
             raise SystemExit(
                 f"report: {out} has no '{start}' ... '{end}' markers; regenerate it whole "
                 "(make bench)"
             )
+    bodies = {}
+    for name, fn in sections:
         t0 = time.perf_counter()
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
-        body = fn().strip() + f"\n\n*(section regenerated alone on {stamp}: `--only {name}`)*"
-        page = page[:i] + _marked(name, body).rstrip("\n") + page[j + len(end) :]
+        bodies[name] = (
+            fn().strip() + f"\n\n*(section regenerated alone on {stamp}: `--only {name}`)*"
+        )
         print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    page = out.read_text()
+    for name, body in bodies.items():
+        start, end = markers(name)
+        i, j = page.find(start), page.find(end)
+        page = page[:i] + _marked(name, body).rstrip("\n") + page[j + len(end) :]
     out.write_text(page)
-    print(f"wrote {out} ({', '.join(n for n, _ in sections)})", file=sys.stderr)
+    print(f"wrote {out} ({', '.join(bodies)})", file=sys.stderr)
     return 0
 
 
