@@ -69,7 +69,7 @@ from collect.interfaces import (
     SPACEMOUSE_MAX_VEL,
     DeltaCommand,
 )
-from oat_teleop.types import ActionLayout
+from oat_envs.action import ActionLayout
 
 
 @dataclass(frozen=True)
@@ -271,7 +271,7 @@ class SimulatedDeltaOperator:
     Its prediction of the robot now = the robot it sees (`visual_delay_s` old) + the motion it
     has commanded since (an efference copy); it never reads the controller's target."""
 
-    kind = "delta"
+    operated_by_person = False  # an operator model, not a device in a person's hand
 
     def __init__(self, model: OperatorModel | None = None) -> None:
         self.planner = Planner(model)
