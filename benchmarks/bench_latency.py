@@ -6,7 +6,8 @@ Each of our solvers runs against a general-purpose scipy reference that solves t
 objective from the same start in the same run (wrist: `least_squares` with the L2 loss and the
 beta2 term as extra residuals, compared with our estimator in L2 mode; retargeting:
 `least_squares` with bounds, residuals [sqrt(w) e_i, sqrt(beta) (q - q_prev)], FK and Jacobians
-from the same MuJoCo calls). The optima are checked to agree, and the table prints the speed ratio.
+from the same MuJoCo calls, evaluated once per point). Both stop at the same tolerances. The
+optima are checked to agree, and the table prints the speed ratio.
 Inputs: a synthetic hand moving and grasping at 30 fps with detector-like noise (0.5 px, 1.5 mm).
 Robot hands: `oat_envs.ROBOTS`.
 Timings are wall-clock on a shared machine: treat them as indicative.
@@ -81,14 +82,16 @@ def scipy_wrist(est: WristEstimator, frame: HandFrame, p_prev: np.ndarray | None
         uv = np.stack([k.fx * x[:, 0] / x[:, 2] + k.cx, k.fy * x[:, 1] / x[:, 2] + k.cy], 1)
         return np.concatenate([(uv - l2).reshape(-1), sb * (p - pp)])
 
-    return least_squares(res, x0, method="lm", xtol=1e-12, ftol=1e-12).x
+    # Our tolerance: a step shorter than `est.tolerance` [m]; scipy's xtol is relative to |p|.
+    xtol = est.tolerance / max(float(np.linalg.norm(x0)), 1e-3)
+    return least_squares(res, x0, method="lm", xtol=xtol).x
 
 
 def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
     rows = []
     for loss in ("l2", "huber"):
         est = WristEstimator(CAMERA, loss=loss)
-        times, ref_times, diffs, cpu = [], [], [], []
+        times, ref_times, diffs, cpu, ref_cpu = [], [], [], [], []
         for f in frames:
             p_prev = est._prev_position
             c0, t0 = time.process_time(), time.perf_counter()
@@ -97,24 +100,27 @@ def wrist_rows(frames: Sequence[HandFrame]) -> list[str]:
             cpu.append(time.process_time() - c0)
             if loss == "l2":  # the same objective for scipy, from the paper's 0.5 m start
                 x0 = p_prev if p_prev is not None else np.array([0.0, 0.0, 0.5])
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 p_ref = scipy_wrist(est, f, p_prev, x0)
                 ref_times.append(time.perf_counter() - t0)
+                ref_cpu.append(time.process_time() - c0)
                 diffs.append(float(np.linalg.norm(w.position - p_ref)))
         med, p95 = stats_ms(times)
         cmed = stats_ms(cpu)[0]
         if loss == "l2":
             rmed, rp95 = stats_ms(ref_times)
+            rcmed = stats_ms(ref_cpu)[0]
             agree = f"max |dp| {max(diffs):.1e} m"
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), L2 loss | {med:.3f} | {p95:.3f} | {cmed:.3f} | "
-                f"{rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target('wrist')} | "
+                f"{rmed:.3f} | {rp95:.3f} | {rcmed:.3f} | {rcmed / cmed:.1f}x | {agree} | "
+                f"{_target('wrist')} | "
                 f"{PAPER_WRIST_MS} |"
             )
         else:
             rows.append(
                 f"| Wrist (Eq. 2 + rotation), Huber loss (default) | {med:.3f} | {p95:.3f} | "
-                f"{cmed:.3f} | - | - | - | - | {_target('wrist')} | {PAPER_WRIST_MS} |"
+                f"{cmed:.3f} | - | - | - | - | - | {_target('wrist')} | {PAPER_WRIST_MS} |"
             )
     return rows
 
@@ -136,19 +142,33 @@ def scipy_retarget(rt: HandRetargeter, lm_hand: np.ndarray, q_prev: np.ndarray):
     lo = np.where(np.isfinite(rt.lower), rt.lower, -1e6)
     hi = np.where(np.isfinite(rt.upper), rt.upper, 1e6)
 
-    def fun(q: np.ndarray) -> np.ndarray:
-        e, _ = rt._residual(q, tvw, td)
-        return np.concatenate([e, sb * (q - q_prev)])
+    reg = sb * np.eye(rt.nq)
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
-    def jac(q: np.ndarray) -> np.ndarray:
-        _, j = rt._residual(q, tvw, td)
-        return np.vstack([j, sb * np.eye(rt.nq)])
+    def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # One FK + Jacobian per distinct q, as our solver does: scipy asks for fun and jac at
+        # the same point, and evaluating the kinematics twice would charge it double work.
+        key = q.tobytes()
+        if key not in cache:
+            cache.clear()
+            e, j = rt._residual(q, tvw, td)
+            cache[key] = (np.concatenate([e, sb * (q - q_prev)]), np.vstack([j, reg]))
+        return cache[key]
 
     x0 = np.clip(q_prev, lo, hi)
+    # Our stopping rule at the same tolerances: a step below `tolerance` (rad, per joint; scipy's
+    # xtol is relative to |q|, ~1 rad here) or a relative cost decrease below `cost_tolerance`.
+    cfg = rt.config
     sol = least_squares(
-        fun, x0, jac=jac, bounds=(lo, hi), method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-12
+        lambda q: evaluate(q)[0],
+        x0,
+        jac=lambda q: evaluate(q)[1],
+        bounds=(lo, hi),
+        method="trf",
+        xtol=cfg.tolerance,
+        ftol=cfg.cost_tolerance,
     )
-    r = fun(sol.x)
+    r = evaluate(sol.x)[0]
     return sol.x, float(r @ r)
 
 
@@ -158,7 +178,7 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
     rotations = [rot_est.estimate(f).rotation for f in frames]
     for robot, (ee, model, ctrl_map) in hand_models().items():
         rt = load_config(robot).build(model, ctrl_map)
-        times, ref_times, rel, cpu = [], [], [], []
+        times, ref_times, rel, cpu, ref_cpu = [], [], [], [], []
         for f, r in zip(frames, rotations, strict=True):
             q_prev = rt.q.copy()
             c0, t0 = time.process_time(), time.perf_counter()
@@ -166,14 +186,16 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
             times.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
             lm_hand = f.landmarks_3d @ r
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             _, cost_ref = scipy_retarget(rt, lm_hand, q_prev)
             ref_times.append(time.perf_counter() - t0)
+            ref_cpu.append(time.process_time() - c0)
             cost = rt.stats.last_cost
             rel.append((cost - cost_ref) / max(cost_ref, 1e-12))
         med, p95 = stats_ms(times)
         cmed = stats_ms(cpu)[0]
         rmed, rp95 = stats_ms(ref_times)
+        rcmed = stats_ms(ref_cpu)[0]
         rel = np.asarray(rel)
         agree = (
             f"cost within 1e-3 rel. in {100 * np.mean(rel < 1e-3):.0f} % of frames "
@@ -182,7 +204,8 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
         rows.append(
             f"| Retargeting (Eq. 1), {ee} ({robot}, {model.nq} joints) | {med:.3f} | {p95:.3f} "
             f"| {cmed:.3f} "
-            f"| {rmed:.3f} | {rp95:.3f} | {rmed / med:.1f}x | {agree} | {_target(ee)} "
+            f"| {rmed:.3f} | {rp95:.3f} | {rcmed:.3f} | {rcmed / cmed:.1f}x | {agree} "
+            f"| {_target(ee)} "
             f"| {PAPER_RETARGET_MS} |"
         )
     return rows
@@ -203,14 +226,16 @@ def markdown_section(frames: int = 300) -> str:
         "treat the numbers as indicative).",
         "",
         "| Stage | Ours median (ms) | Ours p95 (ms) | Ours CPU-time median (ms) "
-        "| scipy median (ms) | scipy p95 (ms) | Speed-up | Optima agree | Target (ms) "
-        "| Paper (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| scipy median (ms) | scipy p95 (ms) | scipy CPU-time median (ms) "
+        "| Speed-up (CPU time) | Optima agree | Target (ms) | Paper (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *rows,
         "",
         "Notes. Wall-clock columns include waiting for a CPU under load; the CPU-time column "
-        "(this process only) is closer to an unloaded machine. Speed-up = scipy median / ours "
-        "median (wall-clock, same run). Wrist: ours = closed-form linear initialisation + "
+        "(this process only) is closer to an unloaded machine. Speed-up = scipy CPU-time median "
+        "/ ours CPU-time median, interleaved frame by frame in one run (wall-clock ratios swing "
+        "with the other jobs on a shared machine). "
+        "Wrist: ours = closed-form linear initialisation + "
         "Gauss-Newton (IRLS for the robust loss; plain-float loops, nine sums per pass) + "
         "palm-plane rotation; scipy = `least_squares(method='lm')` from the "
         "previous position (or the paper's 0.5 m start) on the same L2 objective. Retargeting: "
@@ -219,7 +244,11 @@ def markdown_section(frames: int = 300) -> str:
         "Jacobians from the joint axes and anchors after `mj_kinematics` (equal to "
         "`mj_jacSite`, tested), stopping when the next Gauss-Newton step is below the "
         "tolerance; scipy = `least_squares(method='trf', bounds)` from the same warm start with "
-        "the same residuals, FK and Jacobians. Our retargeting time includes the robot's own "
+        "the same residuals, FK and Jacobians, at our tolerances (xtol = step tolerance 1e-4, "
+        "ftol = relative cost decrease 1e-4; wrist: xtol = 1e-6 m / |p|) and with one FK + "
+        "Jacobian evaluation per distinct point (cached between scipy's fun and jac calls, as "
+        "ours reuses its kinematics), so both do the same work per iteration. "
+        "Our retargeting time includes the robot's own "
         "q -> ctrl map (`hand_ctrl_from_q`, a cached pseudo-inverse product per call). Cost "
         "agreement is ours minus scipy's, relative (negative = ours lower). Target: this "
         "project's goal for the median on a 2-core CPU. The paper's figures are for its whole "

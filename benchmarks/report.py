@@ -7,7 +7,9 @@ scipy references; whole-loop rates; wrist accuracy (Table II analogue); the synt
 through the pipeline; task-completion time by interface (Fig. 10 analogue); the stored
 imitation-learning runs (`benchmarks/results/il/*.json`, from `benchmarks/il/run.py`; training
 takes too long to rerun here).
-`--quick` uses fewer samples (a smoke run, not for publishing).
+`--quick` uses fewer samples (a smoke run, not for publishing). `--only latency,accuracy`
+reruns just those sections and replaces them in the existing page (each section sits between
+`<!-- section: NAME -->` markers), leaving the others as they were last generated.
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ def machine() -> str:
 
 
 def _completion_time(trials: int) -> str:
+    from collect.operators import model_markdown
+
     out = HERE / "results" / "completion_time.json"
     cmd = [sys.executable, "-m", "collect", "bench", "--trials", str(trials), "--out", str(out)]
     t0 = time.perf_counter()
@@ -60,19 +64,89 @@ def _completion_time(trials: int) -> str:
     return (
         "### Task completion time by interface (Fig. 10 analogue)\n\n"
         f"`uv run collect bench --trials {trials} --out benchmarks/results/completion_time.json`"
-        f" ({time.perf_counter() - t0:.0f} s)\n\n{table}\n\n"
+        f" ({time.perf_counter() - t0:.0f} s; seeds 0..{trials - 1}, the same scenes for "
+        "every interface; ur5e_2f85). Success: 95 % Wilson interval; time: median of the "
+        "successful trials with its 95 % bootstrap interval.\n\n"
+        f"{table}\n\n"
         "![completion time](results/completion_time.png)\n\n"
+        "**The operator model** (one for all three interfaces, `collect/operators.py`): it "
+        "sees the robot and the objects as on the live view, late and with errors, never the "
+        "env's exact state, the delta controller's target or the OAT pipeline's clutch anchor; "
+        "it plans the task on what it sees (the scripted plan run on the perceived scene), "
+        "reacts to each new phase after its reaction time, and corrects in closed loop on its "
+        "delayed view with an efference copy of what it commanded since. Only the hands "
+        "differ: keys, SpaceMouse deflection, or a hand through the real OAT pipeline (on the "
+        "uncalibrated 300 px focal guess; the operator's camera has 500 px).\n\n"
+        f"{model_markdown()}\n\n"
+        "**What it can tell:** how the interfaces compare for one and the same imperfect, "
+        "closed-loop operator: the cost of one key at a time at fixed steps, of a "
+        "rate-controlled device with a proportional zone, and of the OAT pipeline's estimation "
+        "errors and relative clutch mapping (with a wrong focal) under visual delay. "
+        "**What it cannot tell:** how people compare. People learn an interface over trials, "
+        "hesitate, press several keys at once, move in discrete sub-movements rather than "
+        "re-deciding every 33 ms, tire, and differ from each other; the perception and "
+        "reaction figures are round values from the visual-reaction literature (~0.2-0.3 s), "
+        "not measured on our live view, and the SpaceMouse speeds and key steps are robosuite's "
+        "settings rather than the paper's. The ranking depends on these constants; treat the "
+        "table as a consistency check of the interfaces, not as a user study.\n\n"
         "Paper (real robot, 10 trials by people): OAT and SpaceMouse both clearly faster than "
         "the keyboard; SpaceMouse slightly ahead on pick-and-place, OAT comparable on take-knife "
-        "and stack. The simulated operators are models (see the top-level README).\n"
+        "and stack.\n"
     )
+
+
+SECTIONS = ("env", "mediapipe", "latency", "loop", "accuracy", "operator", "completion")
+
+
+def _marked(name: str, body: str) -> str:
+    return f"<!-- section: {name} -->\n{body}\n<!-- /section: {name} -->\n"
+
+
+def _replace_sections(out: Path, sections: list, stamp: str) -> int:
+    """Rerun `sections` and replace them, dated, in the page `out` (which must exist). The page
+    is read again just before writing, so sections rerun meanwhile by another run survive."""
+    if not out.is_file():
+        raise SystemExit(f"report: --only needs an existing {out}; run without --only first")
+
+    def markers(name: str) -> tuple[str, str]:
+        return f"<!-- section: {name} -->", f"<!-- /section: {name} -->"
+
+    page = out.read_text()
+    for name, _ in sections:
+        start, end = markers(name)
+        if page.find(start) < 0 or page.find(end) < page.find(start):
+            raise SystemExit(
+                f"report: {out} has no '{start}' ... '{end}' markers; regenerate it whole "
+                "(make bench)"
+            )
+    bodies = {}
+    for name, fn in sections:
+        t0 = time.perf_counter()
+        print(f"[report] {name} ...", file=sys.stderr, flush=True)
+        bodies[name] = (
+            fn().strip() + f"\n\n*(section regenerated alone on {stamp}: `--only {name}`)*"
+        )
+        print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    page = out.read_text()
+    for name, body in bodies.items():
+        start, end = markers(name)
+        i, j = page.find(start), page.find(end)
+        page = page[:i] + _marked(name, body).rstrip("\n") + page[j + len(end) :]
+    out.write_text(page)
+    print(f"wrote {out} ({', '.join(bodies)})", file=sys.stderr)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer samples (smoke run)")
     p.add_argument("--out", type=Path, default=HERE / "README.md")
+    p.add_argument("--only", help=f"comma-separated sections to rerun, of: {','.join(SECTIONS)}")
     a = p.parse_args(argv)
+    only = [x.strip() for x in a.only.split(",") if x.strip()] if a.only else list(SECTIONS)
+    unknown = sorted(set(only) - set(SECTIONS))
+    if unknown:
+        raise SystemExit(f"report: unknown section(s) {unknown}; valid: {list(SECTIONS)}")
     from benchmarks import (
         bench_accuracy,
         bench_envs,
@@ -102,9 +176,11 @@ def main(argv: list[str] | None = None) -> int:
         ("loop", lambda: bench_loop.markdown_section(frames=n)),
         ("accuracy", lambda: bench_accuracy.markdown_section(images=n)),
         ("operator", lambda: bench_operator.section(seeds=seeds)),
-        ("completion", lambda: _completion_time(1 if a.quick else 3)),
+        ("completion", lambda: _completion_time(1 if a.quick else 10)),
     ]
     stamp = time.strftime("%Y-%m-%d")
+    if a.only:
+        return _replace_sections(a.out, [(n, fn) for n, fn in sections if n in only], stamp)
     parts = [
         "# Benchmarks\n",
         f"Regenerated by `make bench` (`uv run python -m benchmarks.report`) on {stamp}, "
@@ -114,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, fn in sections:
         t0 = time.perf_counter()
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
-        parts.append(fn().strip() + "\n")
+        parts.append(_marked(name, fn().strip()))
         print(f"[report] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     from benchmarks.il import table
 
