@@ -145,12 +145,16 @@ class OatEnv(gym.Env):
         self._table_geom = m.geom("table").id
         ik_spec = build_scene(self.robot, render_lod=False)
         # The table's top face as a plane, extended beyond the table (IK model only): every
-        # link from the second arm joint on, and the hand base, stays above it. Behind or
-        # beside the table an arm that dipped below z = 0 would come back under the table.
+        # link from the second arm joint on, and the hand (its fingers at the open pose), stays
+        # above it. Behind or beside the table an arm that dipped below z = 0 would come back
+        # under the table.
         ik_spec.worldbody.add_geom(
             name="table_plane", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0]
         )
-        ik_model = arm_only_model(ik_spec, r.arm_joint_names)
+        hand_q = np.asarray(r.hand_q_matrix) @ r.grasp.open_ctrl + r.hand_q_offset
+        ik_model = arm_only_model(
+            ik_spec, r.arm_joint_names, dict(zip(r.hand_joint_names, hand_q, strict=True))
+        )
         links_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[1]).id]
         ik_geoms = subtree_geoms(ik_model, links_root)
         self._obj_body = {n: m.body(n).id for n in task.object_names}

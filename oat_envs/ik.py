@@ -40,6 +40,10 @@ class IKConfig:
         converged_tolerance: (position [m], rotation [rad]) below which no further iteration
             runs in the step (the target is reached; the posture task has no effect on a
             6-dof arm).
+        max_turn_from_home: an arm joint whose range is wider than home +- this (the UR5e's
+            +-2 pi joints, the Jaco's unlimited ones) is kept within home +- this [rad]: with a
+            full turn of slack the IK can end at a pose a whole turn from home on some joint,
+            kinematically the same, but the simulated arm would have to unwind it.
     """
 
     iterations: int = 4
@@ -50,6 +54,7 @@ class IKConfig:
     min_table_distance: float = 0.002
     reach_tolerance: tuple[float, float] = (0.005, np.deg2rad(2.0))
     converged_tolerance: tuple[float, float] = (1e-5, np.deg2rad(0.005))
+    max_turn_from_home: float = np.pi
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
@@ -73,11 +78,39 @@ def _subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
     return out
 
 
-def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> mujoco.MjModel:
+def _freeze_hand_pose(spec: mujoco.MjSpec, bodies: list[mujoco.MjsBody], hand_q: dict) -> None:
+    """Set each body's spec pose to the one it has at joint angles `hand_q` (others 0), so
+    that deleting its joints leaves it there instead of at zero."""
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    for name, q in hand_q.items():
+        data.qpos[model.joint(name).qposadr[0]] = q
+    mujoco.mj_kinematics(model, data)
+    for b in bodies:
+        if b.frame is not None:
+            raise ValueError(f"body {b.name!r} is in a frame: its hand pose cannot be frozen")
+        i = model.body(b.name).id
+        p = model.body_parentid[i]
+        rot_p = data.xmat[p].reshape(3, 3)
+        quat = np.zeros(4)
+        conj = np.zeros(4)
+        mujoco.mju_negQuat(conj, data.xquat[p])
+        mujoco.mju_mulQuat(quat, conj, data.xquat[i])
+        b.pos = rot_p.T @ (data.xpos[i] - data.xpos[p])
+        b.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
+        b.quat = quat
+
+
+def arm_only_model(
+    spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...], hand_q: dict | None = None
+) -> mujoco.MjModel:
     """Compile `spec` with every joint but the arm's removed (with what refers to them).
 
-    The geoms of moving hand parts (fingers) are removed too: table avoidance applies to the
-    arm, the wrist and the rigid palm/gripper base; the fingers touch the table physically.
+    The hand becomes rigid at joint angles `hand_q` ({joint name: angle [rad or m]}, joints
+    not listed at 0): the env passes its open pose, so the fingers' geoms, kept, stand where
+    the fingers of an open hand are, and the table-plane limit keeps them above the table too
+    (open fingers reach lower than the palm; a hand pushed down on them would sink them into
+    the table top).
     """
     keep = set(arm_joint_names)
     finger_bodies = {}
@@ -85,9 +118,8 @@ def arm_only_model(spec: mujoco.MjSpec, arm_joint_names: tuple[str, ...]) -> muj
         if j.name not in keep and j.type != mujoco.mjtJoint.mjJNT_FREE:
             for b in _subtree(j.parent):
                 finger_bodies[b.name] = b
-    for b in finger_bodies.values():
-        for g in list(b.geoms):
-            spec.delete(g)
+    if hand_q:
+        _freeze_hand_pose(spec, list(finger_bodies.values()), hand_q)
     for eq in list(spec.equalities):
         spec.delete(eq)
     for act in list(spec.actuators):
@@ -198,6 +230,7 @@ class ArmIK:
                 f"the IK model must have only the arm's {len(arm_joint_names)} dofs, has "
                 f"{model.nv}; build it with arm_only_model()"
             )
+        self._limit_turns(np.asarray(arm_joint_names), self.config.max_turn_from_home)
         self.limits: list[mink.Limit] = [
             mink.ConfigurationLimit(model),
             mink.VelocityLimit(model, dict(zip(arm_joint_names, velocity_limits, strict=True))),
@@ -226,6 +259,17 @@ class ArmIK:
         self._eye_nv = np.eye(model.nv)
         self.iterations_run = 0  # QP solves since construction (benchmarks read it)
         self.failed_solves = 0  # QPs daqp found infeasible (the step then holds still)
+
+    def _limit_turns(self, arm_joint_names: NDArray, turn: float) -> None:
+        """Narrow the IK model's wider joint ranges to home +- `turn` (see IKConfig)."""
+        m = self.model
+        for name, home in zip(arm_joint_names, self.home_arm_q, strict=True):
+            j = m.joint(str(name)).id
+            lo, hi = home - turn, home + turn
+            if m.jnt_limited[j]:
+                lo, hi = max(lo, m.jnt_range[j, 0]), min(hi, m.jnt_range[j, 1])
+            m.jnt_limited[j] = 1
+            m.jnt_range[j] = (lo, hi)
 
     def reset(self, arm_q: NDArray) -> None:
         """Start from arm configuration `arm_q` (n_arm,) [rad]."""

@@ -217,3 +217,31 @@ def test_non_finite_action_is_a_clear_error_and_changes_nothing(bad: float) -> N
     obs, *_ = env.step(action)  # still usable
     assert np.all(np.isfinite(obs["agent_pos"]))
     env.close()
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_ik_hand_is_the_open_hand_and_its_fingers_are_kept_above_the_table(robot: str) -> None:
+    """The IK model's rigid hand stands where the simulated hand's bodies are at the open ctrl
+    (the full model's kinematics, its hand joints set), and the table limit covers its fingers."""
+    env = gym.make(oat_envs.ENV_IDS["Stack"], robot=robot)
+    u = env.unwrapped
+    r, m = u.robot, u.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = u._home_qpos
+    hand_q = np.asarray(r.hand_q_matrix) @ r.grasp.open_ctrl + r.hand_q_offset
+    for name, q in zip(r.hand_joint_names, hand_q, strict=True):
+        d.qpos[m.joint(name).qposadr[0]] = q
+    mujoco.mj_kinematics(m, d)
+    ik = u.ik
+    ik.fk(np.asarray(r.home_arm_q))
+    ik_d = ik.configuration.data
+    _, fingers = _robot_geoms(u)
+    finger_bodies = {m.body(m.geom_bodyid[g]).name for g in fingers}
+    for b in finger_bodies:
+        np.testing.assert_allclose(ik_d.xpos[ik.model.body(b).id], d.xpos[m.body(b).id], atol=1e-9)
+        np.testing.assert_allclose(
+            ik_d.xmat[ik.model.body(b).id], d.xmat[m.body(b).id], atol=1e-9, err_msg=b
+        )
+    limited = {ik.model.body(ik.model.geom_bodyid[g]).name for g in ik.table_limit.geoms}
+    assert finger_bodies <= limited
+    env.close()
