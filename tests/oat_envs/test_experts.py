@@ -33,23 +33,25 @@ EXPERT_CHECK = {"ur5e_2f85": (5, 0.8)}
 DEFAULT_CHECK = (3, 2 / 3)
 
 
-#: robots whose expert grasp is not tuned yet (strict: the mark fails once they succeed)
+#: (robot, task) pairs whose expert is known to fall short, and why (strict: the mark fails once
+#: the expert succeeds, so it cannot go stale)
 EXPERT_KNOWN = {
-    "ur5e_allegro": "the Allegro pinch slips or misses (2/4 on PickPlace while tuning)",
-    "ur5e_leap": "the LEAP grasp is a placeholder, not tuned yet",
+    ("ur5e_allegro", "Stack"): "the Allegro's release flings cube A off cube B (1/3)",
+    ("ur5e_allegro", "TakeKnife"): "the Allegro pinch misses the knife handle (1/3)",
 }
 
 
-@pytest.mark.parametrize(
-    "robot",
-    [
-        pytest.param(r, marks=pytest.mark.xfail(reason=EXPERT_KNOWN[r], strict=False))
-        if r in EXPERT_KNOWN
-        else r
-        for r in ROBOT_NAMES
-    ],
-)
-@pytest.mark.parametrize("task", TASK_NAMES)
+def _cases() -> list:
+    out = []
+    for task in TASK_NAMES:
+        for robot in ROBOT_NAMES:
+            why = EXPERT_KNOWN.get((robot, task))
+            marks = [pytest.mark.xfail(reason=why, strict=True)] if why else []
+            out.append(pytest.param(task, robot, marks=marks, id=f"{task}-{robot}"))
+    return out
+
+
+@pytest.mark.parametrize(("task", "robot"), _cases())
 def test_expert_solves_task(task: str, robot: str, env_cache) -> None:
     """Every robot in oat_envs.ROBOTS: the scripted expert solves every task."""
     env = env_cache(task, robot)
