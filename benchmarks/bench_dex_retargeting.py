@@ -135,8 +135,8 @@ def markdown_section(frames: int = 621) -> str:
         "Interleaved per frame in one run; each side's time is its retarget call alone (the",
         "frame conversions and the pipe are outside). Errors are means over the frames; each",
         "method in its own frame, model and scale (ours: the config's alpha; dex: its",
-        "scaling_factor). dex-retargeting's output is smoothed by its low-pass filter",
-        "(low_pass_alpha of its config), ours is not filtered at this stage.",
+        "scaling_factor). dex-retargeting's optimiser output is measured before its low-pass",
+        "filter (`get_qpos()`), as ours is not filtered at this stage.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -4,7 +4,8 @@
 Protocol (binary, stdin/stdout): the driver writes one (21, 3) float64 array of MediaPipe world
 landmarks (wrist-relative, camera axes) per frame; the worker answers (3,) float64: the seconds
 of `SeqRetargeting.retarget` alone, the mean fingertip-vector error [m] and the thumb-index
-distance error [m] of its output (robot FK by pinocchio on its own URDF). An all-NaN frame
+distance error [m] of its optimiser's output before its low-pass filter (`get_qpos()`; robot FK
+by pinocchio on its own URDF). An all-NaN frame
 ends the run.
 
 Input convention: dex-retargeting's own (its example SingleHandDetector): the landmarks turned
