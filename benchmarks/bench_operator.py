@@ -86,5 +86,11 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--tasks", default=",".join(TASKS))
+    p.add_argument("--robot", default="ur5e_2f85", help="a robot of oat_envs.ROBOTS")
     a = p.parse_args()
-    print(markdown([run_task(t, a.seeds, exact=x) for t in a.tasks.split(",") for x in (0, 1)]))
+    print(f"robot {a.robot}")
+    print(
+        markdown(
+            [run_task(t, a.seeds, a.robot, exact=x) for t in a.tasks.split(",") for x in (0, 1)]
+        )
+    )
