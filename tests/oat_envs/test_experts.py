@@ -36,8 +36,14 @@ DEFAULT_CHECK = (3, 2 / 3)
 #: (robot, task) pairs whose expert is known to fall short, and why (strict: the mark fails once
 #: the expert succeeds, so it cannot go stale)
 EXPERT_KNOWN = {
-    ("ur5e_allegro", "Stack"): "the Allegro's release flings cube A off cube B (1/3)",
-    ("ur5e_allegro", "TakeKnife"): "the Allegro pinch misses the knife handle (1/3)",
+    (
+        "ur5e_allegro",
+        "Stack",
+    ): "the Allegro's release flings cube A off cube B (1/20 in bench_envs)",
+    (
+        "ur5e_allegro",
+        "TakeKnife",
+    ): "the Allegro pinch misses the handle on seeds 100-101 (15/20 on 0-19)",
 }
 
 
