@@ -301,7 +301,9 @@ def speed_markdown(steps: int = 150, task: str = "Stack") -> str:
     return "\n".join(lines) + "\n"
 
 
-def expert_markdown(seeds: int = 20, robots: tuple[str, ...] | None = None) -> str:
+def expert_markdown(
+    seeds: int = 20, robots: tuple[str, ...] | None = None, tasks: tuple[str, ...] | None = None
+) -> str:
     """Markdown: scripted-expert success rate per task x robot over `seeds` seeds (no render),
     for `robots` (default: all of oat_envs.ROBOTS)."""
     robots = tuple(oat_envs.ROBOTS) if robots is None else robots
@@ -312,6 +314,8 @@ def expert_markdown(seeds: int = 20, robots: tuple[str, ...] | None = None) -> s
         "| --- |" + " ---: |" * len(robots),
     ]
     for task, env_id in oat_envs.ENV_IDS.items():
+        if tasks is not None and task not in tasks:
+            continue
         row = []
         for robot in robots:
             env = gym.make(env_id, robot=robot)
@@ -344,6 +348,7 @@ def main() -> None:
     ap.add_argument("--render", action="store_true", help="only the two-224x224-camera table")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the step table")
     ap.add_argument("--robots", nargs="+", choices=list(oat_envs.ROBOTS), help="default: all")
+    ap.add_argument("--tasks", nargs="+", choices=list(oat_envs.ENV_IDS), help="default: all")
     args = ap.parse_args()
     if args.step_only:
         print(step_markdown(args.rounds, args.steps))
@@ -361,7 +366,8 @@ def main() -> None:
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
         robots = None if args.robots is None else tuple(args.robots)
-        print(expert_markdown(args.expert_seeds, robots))
+        tasks = None if args.tasks is None else tuple(args.tasks)
+        print(expert_markdown(args.expert_seeds, robots, tasks))
 
 
 if __name__ == "__main__":

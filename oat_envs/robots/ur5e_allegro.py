@@ -55,8 +55,9 @@ KNIFE_PINCH = dict(
 )  # fmt: skip
 PINCH_CENTRE = (0.0941, 0.0348, 0.1106)
 PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
-# Letting go: the fingers straighten and the thumb swings back to its rest (nothing stays wedged)
-RELEASE = PREGRASP
+# Letting go: only the thumb goes back to its pre-grasp; the fingers keep the pinch (opening them
+# too while the cube sits on cube B flings it off the stack: 1/20 Stack with RELEASE = PREGRASP)
+RELEASE = PINCH | {j: PREGRASP[j] for j in ("thj0", "thj1", "thj2", "thj3")}
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 
