@@ -38,10 +38,6 @@ DEFAULT_CHECK = (3, 2 / 3)
 EXPERT_KNOWN = {
     (
         "ur5e_allegro",
-        "Stack",
-    ): "the Allegro's release flings cube A off cube B (1/20 in bench_envs)",
-    (
-        "ur5e_allegro",
         "TakeKnife",
     ): "the Allegro pinch misses the handle on seeds 100-101 (15/20 on 0-19)",
 }
