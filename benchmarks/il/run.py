@@ -144,7 +144,7 @@ def _collect(
 
 
 def final_loss(train_log: Path) -> float | None:
-    losses = re.findall(r"loss:([0-9.]+)", train_log.read_text())
+    losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", train_log.read_text())
     return float(losses[-1]) if losses else None
 
 
