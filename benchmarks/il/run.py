@@ -229,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
         "HF_DATASETS_OFFLINE": "1",
         "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
     }
+    # With PYTHONDONTWRITEBYTECODE set (this machine sets it), every lerobot-train/-eval
+    # process and each of their data-loader and env workers compiles torch, pandas and lerobot
+    # from source: ~30 s of CPU per process. Let the first one write the bytecode.
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     a.work.mkdir(parents=True, exist_ok=True)
     name = a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}_{a.demos}demos_{a.steps}steps"
     if a.fit_check:
