@@ -16,6 +16,29 @@ RESULTS = Path(__file__).resolve().parents[1] / "results" / "il"
 TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 10
 
 
+NOTES = """
+Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice -n 5`,
+`OMP_NUM_THREADS=1`): ACT (`dim_model` 128, `dim_feedforward` 512, 2 encoder layers, chunk 20,
+10 action steps, lr 1e-4, batch 64) on the first 50 of 78 synthetic-operator stack demos,
+1200 steps each (~5 epochs, far short of convergence):
+
+- `uv run python -m benchmarks.il.run --task stack --demos 50 --steps 1200 --actions relative
+  --policy-arg dim_model=128 --policy-arg dim_feedforward=512 --eval-episodes 50
+  --eval-batch 10 --name rB`: trained in 47 min, last logged loss 0.355 (L1 0.30 of the
+  normalised action).
+- the same with `--actions absolute --eval-batch 5 --name rA2`: trained in 49 min, last logged
+  loss 0.284 (L1 0.23; losses are not comparable across action modes, each is normalised by
+its own action std).
+
+rB's 50-episode evaluation was still starting its 10 env workers 15 min after training
+ended (each worker compiled torch and lerobot from source: `PYTHONDONTWRITEBYTECODE` is set on
+this machine; the recipe now unsets it for its subprocesses); rA2's was stopped to give it the
+CPU. A row appears above when a run's JSON exists; no success rate is claimed before that.
+Per-step cost on this load: ~2 s (model update 2.2 s, data 0.05-1.4 s); with
+`OMP_NUM_THREADS=2` 16 s.
+"""
+
+
 def _seeds(seeds: list[int]) -> str:
     if seeds and seeds == list(range(seeds[0], seeds[0] + len(seeds))):
         return f"{seeds[0]}..{seeds[-1]}"
@@ -38,7 +61,7 @@ def markdown(results: Path = RESULTS) -> str:
         "result).\n"
     )
     if not runs:
-        return head + "\nNo run recorded yet.\n"
+        return head + "\nNo evaluated run recorded yet (see the notes below).\n" + NOTES
     lines = [
         "| task | policy | source | demos | train steps | train [min] | loss | eval on | "
         "eval seeds | success | target |",
@@ -54,7 +77,7 @@ def markdown(results: Path = RESULTS) -> str:
             f"**{r['pc_success']:.0f} %** of {len(r['eval_seeds'])} | "
             f"{'-' if fit or target is None else f'>= {target} %'} |"
         )
-    return head + "\n" + "\n".join(lines) + "\n"
+    return head + "\n" + "\n".join(lines) + "\n" + NOTES
 
 
 if __name__ == "__main__":
