@@ -30,10 +30,12 @@ Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice 
   loss 0.284 (L1 0.23; losses are not comparable across action modes, each is normalised by
 its own action std).
 
-rB's 50-episode evaluation was still starting its 10 env workers 15 min after training
-ended (each worker compiled torch and lerobot from source: `PYTHONDONTWRITEBYTECODE` is set on
-this machine; the recipe now unsets it for its subprocesses); rA2's was stopped to give it the
-CPU. A row appears above when a run's JSON exists; no success rate is claimed before that.
+`--from-run rB --eval-episodes 10 --eval-steps 450 --eval-batch 1 --name rB_quick10` (a quick
+held-out check of rB's policy, 217 s): 0 of 10. In the rollout videos the arm descends onto
+cube A and leaves without it for cube B: the probe's failure, not fixed by relative actions and
+the std floor at this training length. rA2's evaluation was stopped for CPU. Every `lerobot-*`
+worker had compiled torch and lerobot from source (`PYTHONDONTWRITEBYTECODE` is set on this
+machine; the recipe now unsets it for its subprocesses).
 Per-step cost on this load: ~2 s (model update 2.2 s, data 0.05-1.4 s); with
 `OMP_NUM_THREADS=2` 16 s.
 """
@@ -63,15 +65,15 @@ def markdown(results: Path = RESULTS) -> str:
     if not runs:
         return head + "\nNo evaluated run recorded yet (see the notes below).\n" + NOTES
     lines = [
-        "| task | policy | source | demos | train steps | train [min] | loss | eval on | "
+        "| task | policy | actions | source | demos | train steps | train [min] | loss | eval on | "
         "eval seeds | success | target |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in sorted(runs, key=lambda r: (r["task"], r["policy"], r["demos"], r["train_steps"])):
         fit = r.get("eval_on", "").startswith("training")
         target = TARGETS.get(r["task"])
         lines.append(
-            f"| {r['task']} | {r['policy']} | {r['source']} | {r['demos']} | {r['train_steps']} | "
+            f"| {r['task']} | {r['policy']} | {r.get('actions', 'absolute')} | {r['source']} | {r['demos']} | {r['train_steps']} | "
             f"{r['train_wall_s'] / 60:.0f} | {r.get('final_loss') or 'n/a'} | "
             f"{'fit check' if fit else 'held-out'} | {_seeds(r['eval_seeds'])} | "
             f"**{r['pc_success']:.0f} %** of {len(r['eval_seeds'])} | "
