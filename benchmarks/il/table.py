@@ -73,7 +73,8 @@ def markdown(results: Path = RESULTS) -> str:
         fit = r.get("eval_on", "").startswith("training")
         target = TARGETS.get(r["task"])
         lines.append(
-            f"| {r['task']} | {r['policy']} | {r.get('actions', 'absolute')} | {r['source']} | {r['demos']} | {r['train_steps']} | "
+            f"| {r['task']} | {r['policy']} | {r.get('actions', 'absolute')} | {r['source']} | "
+            f"{r['demos']} | {r['train_steps']} | "
             f"{r['train_wall_s'] / 60:.0f} | {r.get('final_loss') or 'n/a'} | "
             f"{'fit check' if fit else 'held-out'} | {_seeds(r['eval_seeds'])} | "
             f"**{r['pc_success']:.0f} %** of {len(r['eval_seeds'])} | "
