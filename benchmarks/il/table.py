@@ -24,10 +24,10 @@ Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice 
 
 - `uv run python -m benchmarks.il.run --task stack --demos 50 --steps 1200 --actions relative
   --policy-arg dim_model=128 --policy-arg dim_feedforward=512 --eval-episodes 50
-  --eval-batch 10 --name rB`: trained in 47 min, last logged loss 0.355 (L1 0.30 of the
+  --eval-batch 10 --name rB`: trained in 49 min (wall), last logged loss 0.355 (L1 0.30 of the
   normalised action).
-- the same with `--actions absolute --eval-batch 5 --name rA2`: trained in 49 min, last logged
-  loss 0.284 (L1 0.23; losses are not comparable across action modes, each is normalised by
+- the same with `--actions absolute --eval-batch 5 --name rA2`: trained in 51 min (wall), last
+  logged loss 0.284 (L1 0.23; losses are not comparable across action modes, each is normalised by
 its own action std).
 
 `--from-run rB --eval-episodes 10 --eval-steps 450 --eval-batch 1 --name rB_quick10` (a quick
