@@ -14,8 +14,10 @@ Actions outside `action_space` are clipped to it, entry by entry (the wrist posi
 workspace box POSITION_LOW..POSITION_HIGH, the rotation entries to [-1, 1], the hand to its
 ctrlrange); the clipped rotation columns are then orthonormalised (Gram-Schmidt). A non-finite
 entry (NaN, inf), a wrong shape or a degenerate rotation (a zero or a parallel column) raises
-ValueError naming it. The IK keeps every arm link and the hand base above the table plane
-(z = 0, extended beyond the table), so no action sequence drives the arm under the table.
+ValueError naming it. The IK keeps every arm link and the hand base (and, for the
+Allegro and LEAP, the fingers at their open pose) above the table plane (z = 0, extended
+beyond the table), so no action sequence drives the arm under the table, and each limited arm
+joint within home +- pi (`IKConfig.max_turn_from_home`).
 """
 
 from __future__ import annotations
@@ -145,15 +147,19 @@ class OatEnv(gym.Env):
         self._table_geom = m.geom("table").id
         ik_spec = build_scene(self.robot, render_lod=False)
         # The table's top face as a plane, extended beyond the table (IK model only): every
-        # link from the second arm joint on, and the hand (its fingers at the open pose), stays
-        # above it. Behind or beside the table an arm that dipped below z = 0 would come back
-        # under the table.
+        # link from the second arm joint on, and the hand base (the fingers too where the robot
+        # asks, frozen at the open pose), stays above it. Behind or beside the table an arm that
+        # dipped below z = 0 would come back under the table.
         ik_spec.worldbody.add_geom(
             name="table_plane", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0]
         )
         hand_q = np.asarray(r.hand_q_matrix) @ r.grasp.open_ctrl + r.hand_q_offset
         ik_model = arm_only_model(
-            ik_spec, r.arm_joint_names, dict(zip(r.hand_joint_names, hand_q, strict=True))
+            ik_spec,
+            r.arm_joint_names,
+            dict(zip(r.hand_joint_names, hand_q, strict=True))
+            if r.ik_fingers_above_table
+            else None,
         )
         links_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[1]).id]
         ik_geoms = subtree_geoms(ik_model, links_root)

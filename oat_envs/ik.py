@@ -6,7 +6,9 @@ starting from the previous commanded configuration, so the command is smooth and
 of tracking errors; it stops early once the target is reached (`converged_tolerance`), which
 is most steps of a slow or held motion. Only the arm dofs move: IK runs on its own arm-only
 model (`arm_only_model`: the robot + table with every non-arm joint removed, so the hand is
-rigid at its zero pose and no object is present).
+rigid at its zero pose or, with its fingers kept, the open one; no object is present).
+Limited arm joints with more than a turn of range are kept within home +- pi
+(`IKConfig.max_turn_from_home`).
 
 The QP is mink's (`mink.build_ik` with the same tasks and limits gives the same step, tested)
 but assembled here for speed: the arm's joints are hinges, so the configuration and velocity
@@ -41,9 +43,10 @@ class IKConfig:
             runs in the step (the target is reached; the posture task has no effect on a
             6-dof arm).
         max_turn_from_home: an arm joint whose range is wider than home +- this (the UR5e's
-            +-2 pi joints, the Jaco's unlimited ones) is kept within home +- this [rad]: with a
-            full turn of slack the IK can end at a pose a whole turn from home on some joint,
-            kinematically the same, but the simulated arm would have to unwind it.
+            +-2 pi joints) is kept within home +- this [rad]: with a full turn of slack the IK
+            can end at a pose a whole turn from home on some joint, kinematically the same, but
+            the simulated arm would have to unwind it. Unlimited joints (the Jaco's continuous
+            ones) are left free: narrowing them slowed the Jaco's way home past 3 s.
     """
 
     iterations: int = 4
@@ -106,11 +109,13 @@ def arm_only_model(
 ) -> mujoco.MjModel:
     """Compile `spec` with every joint but the arm's removed (with what refers to them).
 
-    The hand becomes rigid at joint angles `hand_q` ({joint name: angle [rad or m]}, joints
-    not listed at 0): the env passes its open pose, so the fingers' geoms, kept, stand where
-    the fingers of an open hand are, and the table-plane limit keeps them above the table too
-    (open fingers reach lower than the palm; a hand pushed down on them would sink them into
-    the table top).
+    With `hand_q` ({joint name: angle [rad or m]}, joints not listed at 0) the hand becomes
+    rigid at that pose and its fingers' geoms are kept: the env passes the open pose for hands
+    whose long open fingers reach below the palm (`RobotSpec.ik_fingers_above_table`), so the
+    table-plane limit keeps them above the table too (a hand pushed down on them would sink
+    them into the table top). Without it the fingers' geoms are removed (the hand at its zero
+    pose): table avoidance applies to the arm, the wrist and the rigid palm/gripper base, and
+    the fingers touch the table physically.
     """
     keep = set(arm_joint_names)
     finger_bodies = {}
@@ -118,8 +123,12 @@ def arm_only_model(
         if j.name not in keep and j.type != mujoco.mjtJoint.mjJNT_FREE:
             for b in _subtree(j.parent):
                 finger_bodies[b.name] = b
-    if hand_q:
+    if hand_q is not None:
         _freeze_hand_pose(spec, list(finger_bodies.values()), hand_q)
+    else:
+        for b in finger_bodies.values():
+            for g in list(b.geoms):
+                spec.delete(g)
     for eq in list(spec.equalities):
         spec.delete(eq)
     for act in list(spec.actuators):
@@ -265,11 +274,11 @@ class ArmIK:
         m = self.model
         for name, home in zip(arm_joint_names, self.home_arm_q, strict=True):
             j = m.joint(str(name)).id
-            lo, hi = home - turn, home + turn
             if m.jnt_limited[j]:
-                lo, hi = max(lo, m.jnt_range[j, 0]), min(hi, m.jnt_range[j, 1])
-            m.jnt_limited[j] = 1
-            m.jnt_range[j] = (lo, hi)
+                m.jnt_range[j] = (
+                    max(home - turn, m.jnt_range[j, 0]),
+                    min(home + turn, m.jnt_range[j, 1]),
+                )
 
     def reset(self, arm_q: NDArray) -> None:
         """Start from arm configuration `arm_q` (n_arm,) [rad]."""

@@ -140,6 +140,9 @@ class RobotSpec:
         (0.0, 0.0, 0.20),
     )
     """(eye, target) of the wrist camera in the ee frame [m]."""
+    ik_fingers_above_table: bool = False
+    """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
+    arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
 
     def __post_init__(self) -> None:
         if self.end_effector not in END_EFFECTORS:

@@ -184,6 +184,7 @@ def four_finger_spec(
         arm_joint_velocity_limits=UR5E_VEL_LIMITS,
         description=description,
         wrist_camera=((-0.10, 0.0, 0.0), tuple(g["tcp_offset"])),
+        ik_fingers_above_table=True,
     )
 
 

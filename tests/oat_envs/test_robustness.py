@@ -2,10 +2,12 @@
 
 For every robot in `oat_envs.ROBOTS`: after far targets, corners of the action box, rotation
 flips and random box actions, commanding the home pose reaches it within 3 s; during the whole
-rollout the IK never commands an arm link or the hand base below the table surface (z = 0,
+rollout the IK never commands an arm link or the hand base (or, for the Allegro and LEAP,
+the fingers at their open pose, as the IK model holds them) below the table surface (z = 0,
 also beyond the table), the simulated ones stay within LINK_TOLERANCE of it, and nothing of
-the robot goes through the table. Heights come from each geom's exact lowest
-point (`lowest_point`, checked against MuJoCo's own distance query below), not from the IK.
+the robot goes through the table.
+Heights come from each geom's exact lowest point (`lowest_point`, checked against MuJoCo's
+own distance query below), not from the IK.
 """
 
 from __future__ import annotations
@@ -219,7 +221,9 @@ def test_non_finite_action_is_a_clear_error_and_changes_nothing(bad: float) -> N
     env.close()
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize(
+    "robot", [r for r in ROBOT_NAMES if oat_envs.ROBOTS.get_spec(r).ik_fingers_above_table]
+)
 def test_ik_hand_is_the_open_hand_and_its_fingers_are_kept_above_the_table(robot: str) -> None:
     """The IK model's rigid hand stands where the simulated hand's bodies are at the open ctrl
     (the full model's kinematics, its hand joints set), and the table limit covers its fingers."""
