@@ -108,6 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--cameras", default="front,wrist", help="comma-separated simulation cameras to record"
     )
     p.add_argument("--camera-size", default=None, help="HxW of the recorded cameras (env default)")
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        help="end an episode after this many env steps (default: the env's time limit)",
+    )
     p.add_argument("--resume", action="store_true", help="append to an existing dataset at --root")
     p.add_argument(
         "--keep-failed",
@@ -165,6 +171,25 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="save a PNG of the live view 2 s into the first episode (for docs and bug reports)",
     )
+    p.add_argument(
+        "--operator",
+        default=None,
+        help="station / operator id, saved with every episode (oat_episodes.jsonl) so that "
+        "`collect merge` keeps each episode's provenance",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="collect with N parallel workers on Ray (synthetic operator only; needs the "
+        "`distributed` extra): the kept episodes are the same as one process would keep",
+    )
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="with --workers: a running Ray cluster (e.g. ray://head:10001 or auto) instead of "
+        "a local Ray instance; --root must be on storage every node sees",
+    )
     p.add_argument("--push-to-hub", action="store_true", help="push the dataset when done")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -205,6 +230,8 @@ def validate_args(args: argparse.Namespace) -> None:
         bad(f"--episodes must be at least 1, got {args.episodes}")
     if args.max_attempts is not None and args.max_attempts < 1:
         bad(f"--max-attempts must be at least 1, got {args.max_attempts}")
+    if args.max_steps is not None and args.max_steps < 1:
+        bad(f"--max-steps must be at least 1, got {args.max_steps}")
     if args.scale <= 0:
         bad(f"--scale must be positive, got {args.scale}")
     if args.success_hold < 0:
@@ -230,8 +257,10 @@ def validate_args(args: argparse.Namespace) -> None:
         bad(f"--source {args.source}: no such folder {arg!r}")
 
 
-def run(args: argparse.Namespace) -> list[EpisodeResult]:
-    """Record; returns one result per attempted episode."""
+def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[EpisodeResult]:
+    """Record; returns one result per attempted episode. With `seeds`, attempt exactly those
+    seeds in that order (stopping early only once --episodes are kept): what a Ray worker
+    (collect/distributed.py) runs on its part of the seed list."""
     from collect.interfaces import StreamEnded
     from collect.loop import DISCARD, SAVE, StepView, run_episode
     from collect.recorder import DatasetSpec, EpisodeRecorder, check_root
@@ -244,7 +273,9 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
     check_root(root, args.resume)  # fail before anything is started
 
     cameras = tuple(c.strip() for c in args.cameras.split(",") if c.strip())
-    env = make_env(args.task, args.robot, cameras, _parse_size(args.camera_size))
+    env = make_env(
+        args.task, args.robot, cameras, _parse_size(args.camera_size), max_steps=args.max_steps
+    )
     results: list[EpisodeResult] = []
     recorder = view = interface = None
     stop = _StopRequest()
@@ -259,6 +290,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             "fps": args.fps,
             "success_hold_s": args.success_hold,
             "argv": sys.argv[1:],
+            "operator": args.operator,
             **interface.settings(),
             "versions": _versions(),
         }
@@ -268,6 +300,8 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
         first_index = len(_logged(episodes_log))  # --resume continues the log's numbering
         hold_steps = max(1, round(args.success_hold * args.fps))
         max_attempts = args.max_attempts or 3 * args.episodes
+        if seeds is not None:
+            max_attempts = min(max_attempts, len(seeds))
         bar = _progress(args, total=args.episodes)
         kept = 0
         attempt = 0
@@ -299,7 +333,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             return events
 
         while kept < args.episodes and attempt < max_attempts:
-            seed = first_seed + attempt
+            seed = first_seed + attempt if seeds is None else seeds[attempt]
             attempt += 1
             out = run_episode(
                 env,
@@ -327,7 +361,7 @@ def run(args: argparse.Namespace) -> list[EpisodeResult]:
             res = EpisodeResult(first_index + attempt - 1, seed, ok, keep, steps, duration, reason)
             results.append(res)
             with episodes_log.open("a") as f:
-                f.write(json.dumps(res.__dict__) + "\n")
+                f.write(json.dumps({**res.__dict__, "operator": args.operator}) + "\n")
             log.info(
                 "episode %d (seed %d): %s after %.1f s, %s",
                 res.index,
@@ -483,11 +517,19 @@ def main(argv: list[str] | None = None) -> int:
         from collect.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv[:1] == ["merge"]:
+        from collect.merge import main as merge_main
+
+        return merge_main(argv[1:])
     if argv[:1] == ["repair"]:
         from collect.repair import main as repair_main
 
         return repair_main(argv[1:])
     args = build_parser().parse_args(argv)
+    if args.workers is not None or args.ray_address is not None:
+        from collect.distributed import main as distributed_main
+
+        return distributed_main(args, argv)
     try:
         results = run(args)
     except OSError as e:

@@ -42,8 +42,10 @@ def make_env(
     cameras: tuple[str, ...],
     size: tuple[int, int] | None,
     obs_type: str = "pixels_agent_pos",
+    max_steps: int | None = None,
 ):
-    """The env of a task (its name or command-line name, `oat_envs.TASKS`) for `robot`."""
+    """The env of a task (its name or command-line name, `oat_envs.TASKS`) for `robot`;
+    `max_steps` overrides the task's time limit (env steps)."""
     import gymnasium as gym
 
     import oat_envs
@@ -56,6 +58,8 @@ def make_env(
     }
     if size is not None:
         kwargs["camera_height"], kwargs["camera_width"] = size
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
     return gym.make(oat_envs.TASKS.resolve(task).env_id, **kwargs)
 
 

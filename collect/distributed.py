@@ -1,0 +1,331 @@
+"""`collect --workers N` / `--ray-address ADDR`: synthetic demonstrations in parallel on Ray.
+
+What a run records does not depend on N: it is what one `collect` process would record.
+
+* Episodes are identified by their seed. A run attempts seeds in order from --seed (default 0)
+  and keeps the first --episodes successful ones, the same set one process keeps. It goes in
+  rounds: a round attempts exactly as many next seeds as episodes are still missing (split into
+  contiguous chunks, one Ray task each), so no seed past the last one needed is ever recorded;
+  the next round makes up for the failures. --max-attempts bounds the seeds attempted.
+* Each chunk is a normal collect run (`collect.cli.run` with an explicit seed list) writing its
+  own dataset, a shard, under ROOT.shards/. A shard is durable: collect finalizes it after every
+  kept episode.
+* A worker that dies (killed, OOM, a node lost) has its task retried by Ray on any worker; the
+  retry repairs the shard (`collect repair`), keeps the episodes it finished and attempts only
+  the chunk's seeds not yet in its log.
+* At the end the shards, in seed order, are merged into ROOT by LeRobot's own
+  `aggregate_datasets` (collect/merge.py), and their logs into ROOT/oat_episodes.jsonl, so
+  ROOT holds the kept episodes in seed order: the tabular data equal, value for value, to a
+  one-process run with the same seeds. The shards are removed after a successful merge.
+
+A person cannot operate N stations at once: --workers works with the synthetic operator only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from collect.repair import EPISODES_LOG
+
+TASK_RETRIES = 3
+"""How often Ray re-runs a chunk whose worker died before the run gives up (keeping shards)."""
+
+
+def _fail(msg: str) -> int:
+    print(f"collect: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def check_args(args: argparse.Namespace) -> str | None:
+    """The reason this run cannot be distributed, or None."""
+    workers = args.workers if args.workers is not None else 1
+    if workers < 1:
+        return f"--workers must be at least 1, got {workers}"
+    person = args.interface != "oat" or args.source.startswith("webcam")
+    if person:
+        what = f"--interface {args.interface}" if args.interface != "oat" else args.source
+        return (
+            f"{what} is operated by a person, who can run one station, not --workers "
+            f"{workers}: record at each desk with --operator NAME and combine the datasets "
+            "with `collect merge OUT ROOT...`"
+        )
+    if args.source not in ("synthetic", "auto"):
+        return (
+            f"--workers needs the synthetic operator, not --source {args.source} (a recorded "
+            "stream is one operator's sequence and cannot be split by seed)"
+        )
+    if args.resume:
+        return "--workers does not --resume; record into a new --root and `collect merge` them"
+    return None
+
+
+def worker_argv(argv: list[str]) -> list[str]:
+    """The user's arguments minus what only the driver handles."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        name = a.split("=", 1)[0]
+        if name in ("--workers", "--ray-address", "--root", "--seed", "--episodes"):
+            skip = "=" not in a
+            continue
+        if name in ("--max-attempts", "--screenshot", "--record-stream", "--view"):
+            skip = "=" not in a
+            continue
+        if name in ("--push-to-hub", "--resume", "--quiet"):
+            continue
+        out.append(a)
+    return [*out, "--source", "synthetic", "--view", "none", "--quiet"]
+
+
+def collect_chunk(argv: list[str], seeds: list[int], shard: str, pid_file: str) -> dict:
+    """One Ray task: attempt `seeds` into the dataset `shard`, continuing it after a worker loss."""
+    from collect import cli
+    from collect.repair import RepairError, repair
+
+    Path(pid_file).write_text(str(os.getpid()))
+    cli._choose_gl_backend()
+    cli._silence_libraries()
+    root = Path(shard)
+    resumed = root.exists()
+    recovered = 0
+    if resumed:
+        try:
+            episodes = repair(root).episodes
+        except RepairError:  # killed before the dataset was first written
+            episodes = 0
+        if episodes == 0:  # nothing finished survived: the chunk starts over
+            kept_logged = sum(e["kept"] for e in _log(root))
+            if kept_logged == 0:
+                shutil.rmtree(root)
+        else:
+            recovered = _reconcile_log(root, seeds, episodes)
+    done = {e["seed"] for e in _log(root)}
+    todo = [s for s in seeds if s not in done]
+    if todo:
+        args = cli.build_parser().parse_args(argv)
+        args.root, args.resume = root, root.exists()
+        args.episodes = args.max_attempts = len(todo)
+        sys.argv = ["collect", *argv]  # what oat_settings.json records as the command
+        cli.run(args, seeds=todo)
+    entries = [e for e in _log(root) if e["seed"] in set(seeds)]
+    kept_before = sum(e["kept"] for e in _log(root) if e["seed"] in done)
+    return {
+        "shard": shard,
+        "entries": entries,
+        "resumed": resumed,
+        "kept_before": kept_before,
+        "recovered": recovered,
+    }
+
+
+def _log(root: Path) -> list[dict]:
+    path = root / EPISODES_LOG
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def _reconcile_log(root: Path, seeds: list[int], episodes: int) -> int:
+    """A kill between an episode's finalize and its log line leaves one episode the log does not
+    list: it is the chunk's next seed (seeds run in order). Log it rather than record it twice."""
+    entries = _log(root)
+    kept = sum(e["kept"] for e in entries)
+    if episodes != kept + 1:
+        return 0
+    done = {e["seed"] for e in entries}
+    seed = next(s for s in seeds if s not in done)
+    import pandas as pd
+
+    files = sorted((root / "meta" / "episodes").rglob("*.parquet"))
+    last = pd.concat([pd.read_parquet(f) for f in files]).iloc[-1]
+    entry = {
+        "index": len(entries),
+        "seed": seed,
+        "success": True,
+        "kept": True,
+        "frames": int(last["length"]),
+        "duration_s": None,
+        "reason": "success (logged after a worker loss)",
+        "extra": {},
+        "operator": None,
+    }
+    with (root / EPISODES_LOG).open("a") as f:
+        f.write(json.dumps(entry) + "\n")
+    return 1
+
+
+def chunks(seeds: list[int], workers: int) -> list[list[int]]:
+    """Contiguous chunks, two per worker (a fast worker takes another while a slow one ends)."""
+    size = max(1, math.ceil(len(seeds) / (2 * workers)))
+    return [seeds[i : i + size] for i in range(0, len(seeds), size)]
+
+
+def main(args: argparse.Namespace, user_argv: list[str]) -> int:
+    from collect.cli import validate_args
+    from collect.merge import MergeError, merge
+    from collect.recorder import check_root
+
+    reason = check_args(args)
+    if reason:
+        return _fail(reason)
+    validate_args(args)
+    if args.source == "auto":
+        print("collect: --workers: --source auto -> synthetic", file=sys.stderr)
+    # Under `uv run`, Ray would start its workers with `uv run` too, which syncs an environment
+    # without the `distributed` extra (no Ray in it); the driver's interpreter is the right one.
+    # (Read when Ray is imported.)
+    if not args.ray_address:
+        os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
+    try:
+        import ray
+    except ImportError:
+        return _fail(
+            "--workers needs Ray: install the extra with `uv sync --extra distributed` "
+            "(or `pip install 'oat-teleop[distributed]'`)"
+        )
+    name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
+    root = Path(args.root or Path("datasets") / name).absolute()
+    repo_id = args.repo_id or f"local/{name}"
+    try:
+        check_root(root, False)
+    except (ValueError, RuntimeError, OSError) as e:
+        return _fail(str(e))
+    shards = root.with_name(root.name + ".shards")
+    if shards.exists():
+        return _fail(
+            f"{shards} exists (an unfinished --workers run): merge what it holds with "
+            f"`collect merge OUT {shards}/*` or remove it"
+        )
+    shards.mkdir(parents=True)
+    workers = _start_ray(ray, args)
+    task = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(collect_chunk)
+    argv = worker_argv(user_argv)
+    first = args.seed or 0
+    max_attempts = args.max_attempts or 3 * args.episodes
+    bar = _bar(args)
+    t0 = time.perf_counter()
+    results: list[dict] = []
+    next_seed, kept = first, 0
+    try:
+        while kept < args.episodes and next_seed < first + max_attempts:
+            n = min(args.episodes - kept, first + max_attempts - next_seed)
+            round_seeds = list(range(next_seed, next_seed + n))
+            next_seed += n
+            refs = {}
+            for c in chunks(round_seeds, workers):
+                shard = shards / f"seeds-{c[0]:07d}-{c[-1]:07d}"
+                pid_file = str(shard) + ".pid"
+                refs[task.remote(argv, c, str(shard), pid_file)] = shard
+            pending = list(refs)
+            while pending:
+                _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
+                if bar is not None:
+                    bar.n = kept + sum(_kept(refs[r]) for r in refs)
+                    bar.refresh()
+            for r in refs:
+                res = ray.get(r)
+                results.append(res)
+                kept += sum(e["kept"] for e in res["entries"])
+                if res["resumed"]:
+                    print(
+                        f"collect: a worker died in chunk {Path(res['shard']).name}; its "
+                        f"{res['kept_before']} finished episode(s) kept, the rest of its seeds "
+                        "redone",
+                        file=sys.stderr,
+                    )
+    except (ray.exceptions.RayError, KeyboardInterrupt) as e:
+        print(
+            f"collect: error: the --workers run stopped ({type(e).__name__}: {e}); the "
+            f"finished episodes are in {shards}: `collect merge OUT {shards}/seeds-*`",
+            file=sys.stderr,
+        )
+        return 1
+    finally:
+        if bar is not None:
+            bar.close()
+        ray.shutdown()
+    elapsed = time.perf_counter() - t0
+    results.sort(key=lambda r: r["entries"][0]["seed"] if r["entries"] else 1 << 62)
+    with_eps = [r for r in results if any(e["kept"] for e in r["entries"])]
+    if not with_eps:
+        print(f"collect: no episode kept in {len(results)} chunks", file=sys.stderr)
+        return 1
+    try:
+        n = merge(
+            root,
+            [Path(r["shard"]) for r in with_eps],
+            repo_id=repo_id,
+            stations=[args.operator or Path(r["shard"]).name for r in with_eps],
+            log_entries=[r["entries"] for r in with_eps],
+        )
+    except MergeError as e:
+        return _fail(f"{e}; the shards are kept in {shards}")
+    _renumber_log(root, results)
+    shutil.rmtree(shards)
+    attempts = sum(len(r["entries"]) for r in results)
+    print(
+        f"collect: kept {n}/{attempts} episodes of {args.task} in {root} with {workers} "
+        f"workers in {elapsed:.1f} s ({3600 * n / elapsed:.0f} demos/hour)",
+        file=sys.stderr,
+    )
+    if args.push_to_hub:
+        from collect.merge import push
+
+        push(repo_id, root)
+    return 0 if n >= args.episodes else 1
+
+
+def _start_ray(ray, args: argparse.Namespace) -> int:
+    """Connect to --ray-address or start a local instance; returns the number of workers."""
+    if args.ray_address:
+        ray.init(address=args.ray_address, log_to_driver=False)
+        return args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    for attempt in (1, 2):  # a loaded machine can miss the raylet's fixed start-up timeouts
+        try:
+            ray.init(
+                num_cpus=args.workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                object_store_memory=80 * 2**20,
+            )
+            return args.workers
+        except Exception as e:
+            if attempt == 2:
+                raise RuntimeError(f"could not start a local Ray instance ({e})") from e
+            print(f"collect: Ray did not start ({e}); trying again", file=sys.stderr)
+            ray.shutdown()
+    raise AssertionError("unreachable")
+
+
+def _renumber_log(root: Path, results: list[dict]) -> None:
+    """ROOT/oat_episodes.jsonl: every attempt (kept or not) in seed order, as one process logs."""
+    kept_info = {e["seed"]: e for e in _log(root)}
+    entries = sorted((e for r in results for e in r["entries"]), key=lambda e: e["seed"])
+    with (root / EPISODES_LOG).open("w") as f:
+        for i, e in enumerate(entries):
+            f.write(json.dumps({**kept_info.get(e["seed"], e), "index": i}) + "\n")
+
+
+def _kept(shard: Path) -> int:
+    try:
+        return sum(e["kept"] for e in _log(shard))
+    except (OSError, ValueError):
+        return 0
+
+
+def _bar(args: argparse.Namespace):
+    if args.quiet:
+        return None
+    from tqdm import tqdm
+
+    desc = f"collect {args.task} x{args.workers or 'cluster'}"
+    return tqdm(total=args.episodes, desc=desc, unit="ep", dynamic_ncols=True)
