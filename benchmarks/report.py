@@ -197,8 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     parts.append(table.markdown().strip() + "\n")
     # results of runs that need more than this machine's default set-up or time, kept as files:
     # the earlier image-based ACT run (benchmarks/run_il.sh), dex-retargeting side by side (its
-    # own venv), the new hands' expert table
-    for name in ("il_result.md", "dex_retargeting.md", "hands_experts.md"):
+    # own venv), the new hands' expert table, the Ray scaling run (benchmarks/bench_scaling.py)
+    for name in ("il_result.md", "dex_retargeting.md", "hands_experts.md", "scaling.md"):
         f = HERE / "results" / name
         if f.is_file():
             parts.append(f.read_text().strip() + "\n")

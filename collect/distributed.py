@@ -205,8 +205,11 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
             f"{shards} exists (an unfinished --workers run): merge what it holds with "
             f"`collect merge OUT {shards}/*` or remove it"
         )
+    try:
+        workers = _start_ray(ray, args)
+    except RuntimeError as e:
+        return _fail(str(e))
     shards.mkdir(parents=True)
-    workers = _start_ray(ray, args)
     task = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(collect_chunk)
     argv = worker_argv(user_argv)
     first = args.seed or 0
@@ -289,7 +292,8 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
     if args.ray_address:
         ray.init(address=args.ray_address, log_to_driver=False)
         return args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-    for attempt in (1, 2):  # a loaded machine can miss the raylet's fixed start-up timeouts
+    tries = 4  # a loaded machine can miss the raylet's fixed start-up timeouts (15 s, 30 s)
+    for attempt in range(1, tries + 1):
         try:
             ray.init(
                 num_cpus=args.workers,
@@ -299,8 +303,11 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
             )
             return args.workers
         except Exception as e:
-            if attempt == 2:
-                raise RuntimeError(f"could not start a local Ray instance ({e})") from e
+            if attempt == tries:
+                raise RuntimeError(
+                    f"could not start a local Ray instance in {tries} tries ({e}); "
+                    "on a heavily loaded machine try again later"
+                ) from e
             print(f"collect: Ray did not start ({e}); trying again", file=sys.stderr)
             ray.shutdown()
     raise AssertionError("unreachable")

@@ -10,8 +10,9 @@ if ! command -v uv >/dev/null 2>&1; then
     export PATH="$HOME/.local/bin:$PATH"
 fi
 
-# The locked environment (Python 3.12 from .python-version; dev tools included).
-uv sync --locked --quiet
+# The locked environment (Python 3.12 from .python-version; dev tools included) with the
+# `distributed` extra (Ray), which `collect --workers` and its tests use.
+uv sync --locked --extra distributed --quiet
 
 # Software OpenGL for offscreen rendering: MuJoCo needs libEGL + Mesa.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then

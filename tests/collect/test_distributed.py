@@ -1,0 +1,155 @@
+"""`collect --workers 2` on a local Ray instance and `collect merge`, with real collect processes.
+
+The reference for every parallel run is one ordinary `collect` process with the same seeds:
+the merged dataset must hold the same episodes in seed order, equal byte for byte in every
+tabular column. Tiny episodes (--max-steps, one 32x32 camera, --keep-failed) keep it short.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("ray", reason="the `distributed` extra (uv sync --extra distributed)")
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1"}
+TINY = ["--task", "stack", "--source", "synthetic", "--cameras", "front", "--camera-size", "32x32"]
+TINY += ["--max-steps", "45", "--keep-failed", "--episodes", "6"]
+
+
+def _cmd(*args: str) -> list[str]:
+    return [sys.executable, "-m", "collect", "--view", "none", "--quiet", *args]
+
+
+def _collect(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    return subprocess.run(_cmd(*args), cwd=REPO, env=ENV, capture_output=True, text=True,
+                          timeout=timeout)  # fmt: skip
+
+
+def _table(root: Path) -> pd.DataFrame:
+    files = sorted((root / "data").rglob("*.parquet"))
+    return pd.concat([pd.read_parquet(f) for f in files]).reset_index(drop=True)
+
+
+def _assert_same_tabular_data(a: Path, b: Path) -> None:
+    ta, tb = _table(a), _table(b)
+    assert list(ta.columns) == list(tb.columns) and len(ta) == len(tb)
+    for col in ta.columns:
+        x, y = np.stack(ta[col].to_numpy()), np.stack(tb[col].to_numpy())
+        assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), f"column {col} differs"
+
+
+def _log(root: Path) -> list[dict]:
+    path = root / "oat_episodes.jsonl"
+    return [json.loads(s) for s in path.read_text().splitlines() if s.strip()]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """Seeds 0-5 recorded by one ordinary collect process (no Ray)."""
+    root = tmp_path_factory.mktemp("ray") / "one_process"
+    r = _collect(*TINY, "--root", str(root), "--operator", "alice")
+    assert r.returncode == 0, r.stderr[-3000:]
+    return root
+
+
+def test_two_workers_give_the_episodes_of_one_process(reference: Path, tmp_path: Path):
+    root = tmp_path / "two_workers"
+    r = _collect(*TINY, "--root", str(root), "--workers", "2")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "with 2 workers" in r.stderr
+    _assert_same_tabular_data(reference, root)
+    assert [e["seed"] for e in _log(root)] == list(range(6))
+    assert not root.with_name(root.name + ".shards").exists()  # merged, then removed
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/two_workers", root=root, video_backend="pyav")
+    assert ds.meta.total_episodes == 6 and ds.num_frames == len(_table(reference))
+    assert ds[len(ds) - 1]["observation.images.front"].shape == (3, 32, 32)
+
+
+def test_a_killed_worker_keeps_its_finished_episodes_and_its_seeds_are_redone(
+    reference: Path, tmp_path: Path
+):
+    root = tmp_path / "killed"
+    shards = root.with_name(root.name + ".shards")
+    cmd = _cmd(*TINY, "--root", str(root), "--workers", "2")
+    pipe = subprocess.PIPE
+    proc = subprocess.Popen(cmd, cwd=REPO, env=ENV, stdout=pipe, stderr=pipe, text=True)
+    killed = None
+    deadline = time.monotonic() + 600
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        # A chunk (2 seeds) with its first episode logged and the second one running.
+        for log in shards.glob("seeds-*/oat_episodes.jsonl"):
+            pid_file = Path(str(log.parent) + ".pid")
+            if len(log.read_text().splitlines()) == 1 and pid_file.is_file():
+                killed = int(pid_file.read_text())
+                os.kill(killed, signal.SIGKILL)
+                break
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=900)
+    assert killed is not None, err[-3000:]
+    assert proc.returncode == 0, err[-3000:]
+    m = re.search(r"a worker died in chunk (\S+); its (\d+) finished episode", err)
+    assert m and int(m.group(2)) == 1, err[-3000:]
+    _assert_same_tabular_data(reference, root)
+    assert [e["seed"] for e in _log(root)] == list(range(6))
+
+
+def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path, tmp_path: Path):
+    bob = tmp_path / "desk_bob"
+    r = _collect(*TINY, "--root", str(bob), "--operator", "bob", "--seed", "10")
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = tmp_path / "merged"
+    r = subprocess.run(_cmd("merge", str(out), str(reference), str(bob)), cwd=REPO, env=ENV,
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    merged, a, b = _table(out), _table(reference), _table(bob)
+    assert len(merged) == len(a) + len(b)
+    for col in ("action", "observation.state"):
+        want = np.concatenate([np.stack(a[col].to_numpy()), np.stack(b[col].to_numpy())])
+        np.testing.assert_array_equal(np.stack(merged[col].to_numpy()), want)
+    log = _log(out)
+    assert [e["operator"] for e in log] == ["alice"] * 6 + ["bob"] * 6
+    assert [e["seed"] for e in log] == [*range(6), *range(10, 16)]
+    assert {e["station"] for e in log} == {"one_process", "desk_bob"}
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    meta = LeRobotDatasetMetadata("local/merged", root=out)
+    assert list(meta.episodes["oat/operator"]) == ["alice"] * 6 + ["bob"] * 6
+    assert list(meta.episodes["oat/source_episode_index"]) == [*range(6), *range(6)]
+
+    # Another camera size, and another task: one line naming the difference, nothing written.
+    other = tmp_path / "small_camera"
+    r = _collect(*TINY[:-2], "--episodes", "1", "--camera-size", "24x32", "--root", str(other))
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = subprocess.run(_cmd("merge", str(tmp_path / "bad"), str(reference), str(other)),
+                       cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 2
+    assert "observation.images.front" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()
+    info = json.loads((bob / "oat_settings.json").read_text())
+    info["history"][-1]["task"] = "pick-place"
+    (bob / "oat_settings.json").write_text(json.dumps(info))
+    r = subprocess.run(_cmd("merge", str(tmp_path / "bad"), str(reference), str(bob)),
+                       cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 2 and "task 'pick-place'" in r.stderr, r.stderr
+
+
+def test_a_person_operated_interface_refuses_workers():
+    r = _collect("--task", "stack", "--interface", "keyboard", "--workers", "2")
+    assert r.returncode == 2
+    assert "operated by a person" in r.stderr and "collect merge" in r.stderr
+    r = _collect("--task", "stack", "--source", "webcam:0", "--workers", "2")
+    assert r.returncode == 2 and "operated by a person" in r.stderr
