@@ -32,6 +32,11 @@ def _cmd(*args: str) -> list[str]:
     return [sys.executable, "-m", "collect", "--view", "none", "--quiet", *args]
 
 
+def _merge(*args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "collect", "merge", *args]
+    return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)
+
+
 def _collect(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
     return subprocess.run(_cmd(*args), cwd=REPO, env=ENV, capture_output=True, text=True,
                           timeout=timeout)  # fmt: skip
@@ -112,8 +117,7 @@ def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path,
     r = _collect(*TINY, "--root", str(bob), "--operator", "bob", "--seed", "10")
     assert r.returncode == 0, r.stderr[-3000:]
     out = tmp_path / "merged"
-    r = subprocess.run(_cmd("merge", str(out), str(reference), str(bob)), cwd=REPO, env=ENV,
-                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    r = _merge(str(out), str(reference), str(bob))
     assert r.returncode == 0, r.stderr[-3000:]
     merged, a, b = _table(out), _table(reference), _table(bob)
     assert len(merged) == len(a) + len(b)
@@ -134,16 +138,14 @@ def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path,
     other = tmp_path / "small_camera"
     r = _collect(*TINY[:-2], "--episodes", "1", "--camera-size", "24x32", "--root", str(other))
     assert r.returncode == 0, r.stderr[-3000:]
-    r = subprocess.run(_cmd("merge", str(tmp_path / "bad"), str(reference), str(other)),
-                       cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)  # fmt: skip
+    r = _merge(str(tmp_path / "bad"), str(reference), str(other))
     assert r.returncode == 2
     assert "observation.images.front" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "bad").exists()
     info = json.loads((bob / "oat_settings.json").read_text())
     info["history"][-1]["task"] = "pick-place"
     (bob / "oat_settings.json").write_text(json.dumps(info))
-    r = subprocess.run(_cmd("merge", str(tmp_path / "bad"), str(reference), str(bob)),
-                       cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)  # fmt: skip
+    r = _merge(str(tmp_path / "bad"), str(reference), str(bob))
     assert r.returncode == 2 and "task 'pick-place'" in r.stderr, r.stderr
 
 
