@@ -48,15 +48,14 @@ def check_args(args: argparse.Namespace) -> str | None:
     workers = args.workers if args.workers is not None else 1
     if workers < 1:
         return f"--workers must be at least 1, got {workers}"
-    person = args.interface != "oat" or args.source.startswith("webcam")
-    if person:
+    if person_operated(args):
         what = f"--interface {args.interface}" if args.interface != "oat" else args.source
         return (
             f"{what} is operated by a person, who can run one station, not --workers "
             f"{workers}: record at each desk with --operator NAME and combine the datasets "
             "with `collect merge OUT ROOT...`"
         )
-    if args.source not in ("synthetic", "auto"):
+    if args.source != "auto" and not args.source.startswith("synthetic"):
         return (
             f"--workers needs the synthetic operator, not --source {args.source} (a recorded "
             "stream is one operator's sequence and cannot be split by seed)"
@@ -64,6 +63,23 @@ def check_args(args: argparse.Namespace) -> str | None:
     if args.resume:
         return "--workers does not --resume; record into a new --root and `collect merge` them"
     return None
+
+
+def person_operated(args: argparse.Namespace) -> bool:
+    """What the interface or the source declares (`operated_by_person`), without opening it."""
+    if args.interface != "oat":
+        from collect.devices import KeyboardDevice, SpaceMouseDevice
+
+        device = {"keyboard": KeyboardDevice, "spacemouse": SpaceMouseDevice}[args.interface]
+        return bool(device.operated_by_person)
+    if args.source == "auto":  # becomes the synthetic operator under --workers (said so)
+        return False
+    from oat_teleop.sources import source_kind
+
+    try:
+        return source_kind(args.source).operated_by_person
+    except ValueError:
+        return False  # an unknown source: validate_args names it
 
 
 def worker_argv(argv: list[str]) -> list[str]:
