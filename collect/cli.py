@@ -72,7 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
             "SpaceMouse, and record the episodes as a LeRobot dataset. With no webcam the "
             "synthetic operator (a simulated human hand in front of a virtual camera, going "
             "through the same OAT pipeline) does the demonstrations. "
-            "`collect bench --help` runs the task-completion-time benchmark."
+            "`collect bench --help` runs the task-completion-time benchmark; `collect merge "
+            "--help` merges datasets from several stations."
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
