@@ -38,13 +38,13 @@ def _info(root: Path) -> dict:
 
 
 def _settings(root: Path) -> dict:
-    """The last recording session's settings (oat_settings.json keeps a history)."""
+    """The last recording session's settings (oat_settings.json lists every session)."""
     try:
         data = json.loads((root / SETTINGS_FILE).read_text())
     except (OSError, ValueError):
         return {}
-    history = data.get("history", []) if isinstance(data, dict) else []
-    return history[-1] if history else {}
+    sessions = data.get("sessions", []) if isinstance(data, dict) else []
+    return sessions[-1] if sessions else {}
 
 
 def _log(root: Path) -> list[dict]:
@@ -136,8 +136,8 @@ def merge(
     with (out / EPISODES_LOG).open("w") as f:
         for e in merged:
             f.write(json.dumps(e) + "\n")
-    history = [{**_settings(r), "station": s} for r, s in zip(roots, stations, strict=True)]
-    (out / SETTINGS_FILE).write_text(json.dumps({"history": history, "merged_from": stations}))
+    sessions = [{**_settings(r), "station": s} for r, s in zip(roots, stations, strict=True)]
+    (out / SETTINGS_FILE).write_text(json.dumps({"sessions": sessions, "merged_from": stations}))
     return len(merged)
 
 

@@ -143,7 +143,7 @@ def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path,
     assert "observation.images.front" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "bad").exists()
     info = json.loads((bob / "oat_settings.json").read_text())
-    info["history"][-1]["task"] = "pick-place"
+    info["sessions"][-1]["task"] = "pick-place"
     (bob / "oat_settings.json").write_text(json.dumps(info))
     r = _merge(str(tmp_path / "bad"), str(reference), str(bob))
     assert r.returncode == 2 and "task 'pick-place'" in r.stderr, r.stderr
