@@ -306,7 +306,13 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
 def _start_ray(ray, args: argparse.Namespace) -> int:
     """Connect to --ray-address or start a local instance; returns the number of workers."""
     if args.ray_address:
-        ray.init(address=args.ray_address, log_to_driver=False)
+        try:
+            ray.init(address=args.ray_address, log_to_driver=False)
+        except Exception as e:  # ConnectionError, a bad address form, a version mismatch
+            raise RuntimeError(
+                f"--ray-address {args.ray_address}: could not connect ({type(e).__name__}: {e}); "
+                "is the cluster up (`ray status` on its head node)?"
+            ) from e
         return args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
     tries = 4  # a loaded machine can miss the raylet's fixed start-up timeouts (15 s, 30 s)
     for attempt in range(1, tries + 1):
