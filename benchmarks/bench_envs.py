@@ -314,6 +314,8 @@ def expert_markdown(
         "| --- |" + " ---: |" * len(robots),
     ]
     for task, env_id in oat_envs.ENV_IDS.items():
+        if oat_envs.TASKS[task].n_arms != 1:  # two arms: bench_bimanual.py
+            continue
         if tasks is not None and task not in tasks:
             continue
         row = []

@@ -20,7 +20,8 @@ import numpy as np
 
 import oat_envs
 
-TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names, "pick-place", ...
+# command-line names, "pick-place", ...; the two-arm tasks need a two-handed operator
+TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 
 def run_task(task: str, seeds: int, robot: str = "ur5e_2f85", exact: bool = False) -> dict:

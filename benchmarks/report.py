@@ -149,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"report: unknown section(s) {unknown}; valid: {list(SECTIONS)}")
     from benchmarks import (
         bench_accuracy,
+        bench_bimanual,
         bench_envs,
         bench_latency,
         bench_loop,
@@ -171,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
                 ]
             ),
         ),
+        ("bimanual", lambda: bench_bimanual.section(seeds=seeds, ik_steps=n)),
         ("mediapipe", lambda: bench_mediapipe.markdown_section(frames=n)),
         ("latency", lambda: bench_latency.markdown_section(frames=n)),
         ("loop", lambda: bench_loop.markdown_section(frames=n)),

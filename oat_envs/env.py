@@ -157,13 +157,7 @@ class OatEnv(gym.Env):
         )
         links_root = ik_model.jnt_bodyid[ik_model.joint(r.arm_joint_names[1]).id]
         ik_geoms = subtree_geoms(ik_model, links_root)
-        self._obj_body = {n: m.body(n).id for n in task.object_names}
-        self._obj_qadr = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
-        self._obj_dadr = {n: m.jnt_dofadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
-        self._obj_geoms = {
-            n: {g for g in range(m.ngeom) if m.geom_bodyid[g] == b}
-            for n, b in self._obj_body.items()
-        }
+        self._index_objects()
         self._home_qpos = m.qpos0.copy()
         self._home_qpos[self._arm_qadr] = r.home_arm_q
         self.ik = ArmIK(
@@ -184,6 +178,23 @@ class OatEnv(gym.Env):
             + [f"{j}.pos" for j in r.hand_joint_names]
             + ["ee.x", "ee.y", "ee.z", "ee.qw", "ee.qx", "ee.qy", "ee.qz"]
         )
+        self._build_spaces()
+
+    def _index_objects(self) -> None:
+        """Addresses of the task's free objects in the model (qpos, qvel, geoms)."""
+        m = self.model
+        self._obj_body = {n: m.body(n).id for n in self.task.object_names}
+        self._obj_qadr = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
+        self._obj_dadr = {n: m.jnt_dofadr[m.body_jntadr[b]] for n, b in self._obj_body.items()}
+        self._obj_geoms = {
+            n: {g for g in range(m.ngeom) if m.geom_bodyid[g] == b}
+            for n, b in self._obj_body.items()
+        }
+
+    def _build_spaces(self) -> None:
+        """The environment_state names, the action and observation spaces (after
+        `layout`, `agent_pos_names`, `obs_type` and the cameras are set)."""
+        task = self.task
         self.environment_state_names: list[str] = [
             f"{n}.{c}" for n in task.object_names for c in ("x", "y", "z", "qw", "qx", "qy", "qz")
         ] + task.extra_state_names()
@@ -202,11 +213,11 @@ class OatEnv(gym.Env):
                 -np.inf, np.inf, (len(self.environment_state_names),), dtype=np.float64
             ),
         }
-        if obs_type == "pixels_agent_pos":
+        if self.obs_type == "pixels_agent_pos":
             obs_spaces["pixels"] = gym.spaces.Dict(
                 {
                     c: gym.spaces.Box(0, 255, (self.camera_height, self.camera_width, 3), np.uint8)
-                    for c in cameras
+                    for c in self.cameras
                 }
             )
         self.observation_space = gym.spaces.Dict(obs_spaces)

@@ -48,9 +48,24 @@ def build_scene(
     geoms unchanged), which makes software rendering several times faster.
     """
     spec = robot.build_spec()
+    add_wrist_camera(spec, robot)
+    configure_scene(spec, f"oat_{robot.name}", max_render_size, render_lod)
+    return spec
+
+
+def configure_scene(
+    spec: mujoco.MjSpec,
+    name: str,
+    max_render_size: tuple[int, int] = (640, 640),
+    render_lod: bool = True,
+    front_eye: tuple[float, float, float] = (1.25, 0.0, 0.55),
+    front_target: tuple[float, float, float] = (0.45, 0.0, 0.05),
+) -> None:
+    """Make `spec` (the robot(s), rooted at the world) a scene: physics and rendering options,
+    the light, the table (top at z = 0) and the front camera (looking at the table centre)."""
     if render_lod:
         add_render_lods(spec, RENDER_LOD_MAX_FACES)
-    spec.modelname = f"oat_{robot.name}"
+    spec.modelname = name
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     # Rendering is software (llvmpipe): no shadows, no multisampling, a small offscreen buffer.
@@ -73,11 +88,15 @@ def build_scene(
         rgba=[0.62, 0.55, 0.45, 1.0],
         friction=[1.0, 0.005, 0.0001],
     )
-    eye = np.array([1.25, 0.0, 0.55])
+    eye = np.asarray(front_eye, dtype=float)
     world.add_camera(
-        name="front", pos=list(eye), quat=list(look_at_quat(eye, [0.45, 0.0, 0.05])), fovy=50.0
+        name="front", pos=list(eye), quat=list(look_at_quat(eye, front_target)), fovy=50.0
     )
-    # Wrist camera: on the hand (robot.wrist_camera), looking at the space between the fingers.
+
+
+def add_wrist_camera(spec: mujoco.MjSpec, robot: RobotSpec, name: str = "wrist") -> None:
+    """A camera `name` on the hand of `robot` (in `spec`, its own robot spec), at
+    `robot.wrist_camera`, looking at the space between the fingers."""
     ee_parent = spec.site(robot.ee_site).parent
     site = spec.site(robot.ee_site)
     r_site = np.zeros(9)
@@ -87,12 +106,11 @@ def build_scene(
     eye_b = site.pos + r_site @ eye_ee
     target_b = site.pos + r_site @ target_ee
     ee_parent.add_camera(
-        name="wrist",
+        name=name,
         pos=list(eye_b),
         quat=list(look_at_quat(eye_b, target_b, up=r_site @ np.array([-1.0, 0.0, 0.0]))),
         fovy=75.0,
     )
-    return spec
 
 
 def subtree_geoms(model: mujoco.MjModel, root_body: int) -> list[int]:

@@ -15,7 +15,10 @@ from dataclasses import dataclass
 import gymnasium as gym
 
 from oat_envs.tasks.base import PlacementSampler, Scene, Task
+from oat_envs.tasks.bimanual import BimanualExpert
 from oat_envs.tasks.expert import ScriptedExpert
+from oat_envs.tasks.handover import HandoverExpert, HandoverTask
+from oat_envs.tasks.lift_box import LiftBoxExpert, LiftBoxTask
 from oat_envs.tasks.pick_place import PickPlaceExpert, PickPlaceTask
 from oat_envs.tasks.stack import StackExpert, StackTask
 from oat_envs.tasks.take_knife import TakeKnifeExpert, TakeKnifeTask
@@ -26,7 +29,7 @@ class TaskEntry:
     """One registered task: its `Task` class and its scripted expert's class."""
 
     task: type[Task]
-    expert: type[ScriptedExpert]
+    expert: type[ScriptedExpert] | type[BimanualExpert]
 
     @property
     def name(self) -> str:
@@ -41,6 +44,18 @@ class TaskEntry:
     @property
     def env_id(self) -> str:
         return f"oat_envs/{self.task.name}-v0"
+
+    @property
+    def n_arms(self) -> int:
+        """How many arms the task needs (`Task.n_arms`): 1 -> `OatEnv`, 2 -> `BimanualEnv`."""
+        return self.task.n_arms
+
+    @property
+    def entry_point(self) -> str:
+        """The env class Gymnasium builds for the task."""
+        if self.n_arms == 1:
+            return "oat_envs.env:OatEnv"
+        return "oat_envs.bimanual_env:BimanualEnv"
 
     @property
     def horizon_s(self) -> float:
@@ -69,6 +84,10 @@ class TaskRegistry(Mapping[str, TaskEntry]):
     def __len__(self) -> int:
         return len(self._entries)
 
+    def with_arms(self, n_arms: int) -> dict[str, TaskEntry]:
+        """{name: entry} of the tasks for `n_arms` arms, in registry order."""
+        return {k: e for k, e in self._entries.items() if e.n_arms == n_arms}
+
     @property
     def slugs(self) -> dict[str, TaskEntry]:
         """{command-line name ("take-knife"): entry}, in registry order."""
@@ -91,6 +110,8 @@ TASKS = TaskRegistry(
         TaskEntry(PickPlaceTask, PickPlaceExpert),
         TaskEntry(TakeKnifeTask, TakeKnifeExpert),
         TaskEntry(StackTask, StackExpert),
+        TaskEntry(HandoverTask, HandoverExpert),
+        TaskEntry(LiftBoxTask, LiftBoxExpert),
     )
 )
 
@@ -102,7 +123,7 @@ def make_task(name: str) -> Task:
     return TASKS[name].task()
 
 
-def make_expert(env: gym.Env) -> ScriptedExpert:
+def make_expert(env: gym.Env) -> ScriptedExpert | BimanualExpert:
     """The scripted expert for `env`'s task (any robot): a callable obs -> action."""
     name = env.unwrapped.task.name
     if name not in TASKS:

@@ -122,6 +122,7 @@ class Task:
     name: str = ""
     description: str = ""
     horizon_s: float = 20.0
+    n_arms: int = 1  # 2: a two-arm task (`oat_envs.bimanual_env.BimanualEnv`)
     object_names: tuple[str, ...] = ()
     reward_term_names: tuple[str, ...] = ()
 

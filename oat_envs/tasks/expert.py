@@ -80,6 +80,31 @@ def closest_yaw(angle: float, reference: float, period: float) -> float:
     return float(reference + (angle - reference + period / 2) % period - period / 2)
 
 
+def move_command(
+    command: tuple[NDArray, NDArray, NDArray],
+    goal: tuple[NDArray, NDArray, NDArray],
+    dt: float,
+    hand_step: NDArray,
+) -> tuple[NDArray, NDArray, NDArray, bool]:
+    """One control step of a commanded (ee position, ee rotation, hand ctrl) towards `goal`
+    at bounded speed (MAX_SPEED, MAX_ANGULAR_SPEED, `hand_step` per step); the new command
+    and whether it now equals the goal."""
+    cmd_pos, cmd_rot, cmd_hand = command
+    pos_goal, rot_goal, hand_goal = goal
+    delta = pos_goal - cmd_pos
+    dist = float(np.linalg.norm(delta))
+    step = MAX_SPEED * dt
+    new_pos = pos_goal.copy() if dist <= step else cmd_pos + delta * (step / dist)
+    r_err = mink.SO3.from_matrix(cmd_rot.T @ rot_goal).log()
+    ang = float(np.linalg.norm(r_err))
+    ang_step = MAX_ANGULAR_SPEED * dt
+    frac = 1.0 if ang <= ang_step else ang_step / ang
+    new_rot = cmd_rot @ mink.SO3.exp(r_err * frac).as_matrix()
+    new_hand = cmd_hand + np.clip(hand_goal - cmd_hand, -hand_step, hand_step)
+    at_goal = dist <= step and frac == 1.0 and bool(np.allclose(new_hand, hand_goal))
+    return new_pos, new_rot, new_hand, at_goal
+
+
 @dataclass
 class Phase:
     """Move the tcp to `tcp` (3,) at hand yaw `yaw`, hand ctrl `hand`, then dwell `dwell` s."""
@@ -94,7 +119,40 @@ class Phase:
     timeout: float = np.inf  # s; move on once the phase has lasted this long (blocked motion)
 
 
-class ScriptedExpert:
+class PhasedExpert:
+    """The phase bookkeeping every scripted expert shares: the plan, the current phase, its
+    timers and the plan's memo (one arm: `ScriptedExpert`; several: `BimanualExpert`)."""
+
+    phases: list
+
+    def reset_plan(self) -> None:
+        self.phases = []
+        self.index = 0
+        self.timer = 0.0
+        self.elapsed = 0.0
+        self.memo: dict[str, Any] = {}
+
+    @property
+    def done(self) -> bool:
+        return bool(self.phases) and self.index >= len(self.phases)
+
+    @property
+    def phase_name(self) -> str:
+        return self.phases[self.index].name if self.index < len(self.phases) else "done"
+
+    def tick(self, arrived: bool, dwell: float, timeout: float) -> None:
+        """One control step of the current phase: once arrived, dwell `dwell` s and move on
+        (or move on after `timeout` s in the phase, a blocked motion)."""
+        self.elapsed += self.dt
+        if arrived or self.timer > 0.0:
+            self.timer += self.dt
+        if (self.timer >= dwell + self.dt - 1e-9 and arrived) or self.elapsed > timeout:
+            self.index += 1
+            self.timer = 0.0
+            self.elapsed = 0.0
+
+
+class ScriptedExpert(PhasedExpert):
     """Callable obs -> action; `reset()` before each episode (done lazily on a new episode)."""
 
     def __init__(self, env: gym.Env) -> None:
@@ -124,22 +182,10 @@ class ScriptedExpert:
 
     def reset(self) -> None:
         """Forget the plan; the next call plans from the current state."""
-        self.phases = []
-        self.index = 0
-        self.timer = 0.0
-        self.elapsed = 0.0
+        self.reset_plan()
         self.cmd_pos: NDArray | None = None
         self.cmd_rot: NDArray | None = None
         self.cmd_hand = self.open.copy()
-        self.memo: dict[str, Any] = {}
-
-    @property
-    def done(self) -> bool:
-        return bool(self.phases) and self.index >= len(self.phases)
-
-    @property
-    def phase_name(self) -> str:
-        return self.phases[self.index].name if self.index < len(self.phases) else "done"
 
     def __call__(self, obs: Any = None) -> NDArray:
         if self.cmd_pos is None:
@@ -193,31 +239,14 @@ class ScriptedExpert:
         tcp = ph.tcp() if callable(ph.tcp) else ph.tcp
         rot_goal = topdown_rotation(ph.yaw) @ self.r_grasp_ee
         pos_goal = self.tcp_to_ee(np.asarray(tcp, dtype=float), rot_goal)
-        # Bounded-speed motion of the commanded pose.
-        delta = pos_goal - self.cmd_pos
-        dist = float(np.linalg.norm(delta))
-        step = MAX_SPEED * self.dt
-        self.cmd_pos = pos_goal.copy() if dist <= step else self.cmd_pos + delta * (step / dist)
-        r_err = mink.SO3.from_matrix(self.cmd_rot.T @ rot_goal).log()
-        ang = float(np.linalg.norm(r_err))
-        ang_step = MAX_ANGULAR_SPEED * self.dt
-        frac = 1.0 if ang <= ang_step else ang_step / ang
-        self.cmd_rot = self.cmd_rot @ mink.SO3.exp(r_err * frac).as_matrix()
-        dh = np.clip(ph.hand - self.cmd_hand, -self.hand_step, self.hand_step)
-        self.cmd_hand = self.cmd_hand + dh
-        arrived = (
-            dist <= step
-            and frac == 1.0
-            and np.allclose(self.cmd_hand, ph.hand)
-            and np.linalg.norm(self.env.tcp_position() - tcp) <= ph.tol
+        self.cmd_pos, self.cmd_rot, self.cmd_hand, at_goal = move_command(
+            (self.cmd_pos, self.cmd_rot, self.cmd_hand),
+            (pos_goal, rot_goal, ph.hand),
+            self.dt,
+            self.hand_step,
         )
-        self.elapsed += self.dt
-        if arrived or self.timer > 0.0:
-            self.timer += self.dt
-        if (self.timer >= ph.dwell + self.dt - 1e-9 and arrived) or self.elapsed > ph.timeout:
-            self.index += 1
-            self.timer = 0.0
-            self.elapsed = 0.0
+        arrived = at_goal and np.linalg.norm(self.env.tcp_position() - tcp) <= ph.tol
+        self.tick(bool(arrived), ph.dwell, ph.timeout)
 
     def pick_phases(
         self, obj: str, grasp_z: float, yaw_period: float, lift: float, yaw_offset: float = 0.0

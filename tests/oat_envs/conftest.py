@@ -12,7 +12,7 @@ import pytest  # noqa: E402
 import oat_envs  # noqa: E402
 
 ROBOT_NAMES = tuple(oat_envs.ROBOTS)
-TASK_NAMES = tuple(oat_envs.ENV_IDS)
+TASK_NAMES = tuple(oat_envs.TASKS.with_arms(1))  # two-arm tasks: test_bimanual.py
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import oat_envs
 from oat_envs.scene import N_SUBSTEPS
 
 ROBOT_NAMES = tuple(oat_envs.ROBOTS)
-TASK_NAMES = tuple(oat_envs.ENV_IDS)
+TASK_NAMES = tuple(oat_envs.TASKS.with_arms(1))  # two-arm tasks: test_bimanual.py
 COMBOS = [(t, r) for t in TASK_NAMES for r in ROBOT_NAMES]
 
 
@@ -23,6 +23,8 @@ def test_registered_ids_and_horizons() -> None:
         "oat_envs/PickPlace-v0",
         "oat_envs/TakeKnife-v0",
         "oat_envs/Stack-v0",
+        "oat_envs/Handover-v0",
+        "oat_envs/LiftBox-v0",
     }
 
 

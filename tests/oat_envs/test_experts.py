@@ -10,7 +10,7 @@ import pytest
 import oat_envs
 from oat_envs.tasks.expert import MAX_ANGULAR_SPEED, MAX_SPEED
 
-TASK_NAMES = tuple(oat_envs.ENV_IDS)
+TASK_NAMES = tuple(oat_envs.TASKS.with_arms(1))  # two-arm tasks: test_bimanual.py
 ROBOT_NAMES = tuple(oat_envs.ROBOTS)
 
 

@@ -1,0 +1,116 @@
+"""Benchmark the two-arm tasks: scripted-expert success, arm-arm contacts, and the IK cost.
+
+    MUJOCO_GL=egl uv run python -m benchmarks.bench_bimanual [--seeds 20] [--ik-steps 300]
+
+Prints a markdown section (`section()` returns it, for benchmarks/README.md):
+
+- per two-arm task: expert success over seeds 0..N-1, mean time to success, the most
+  MuJoCo contacts between an arm0 geom and an arm1 geom in any step (must be 0), and the
+  smallest distance between the arms' IK geoms over the episodes;
+- the IK step cost: one `MultiArmIK.solve` of both arms (one QP with the inter-arm
+  collision limit) against two single-arm `ArmIK.solve`s (the same 4 iterations each, the
+  same targets, no inter-arm limit), interleaved in one run; the ratio is what the shared QP
+  and the arm-arm distance pairs cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+import oat_envs  # noqa: E402
+
+
+def expert_rows(seeds: int) -> list[str]:
+    rows = []
+    for name in oat_envs.TASKS.with_arms(2):
+        env = oat_envs.make(name)
+        u = env.unwrapped
+        ok, steps, worst_contacts, clearance = 0, [], 0, np.inf
+        for seed in range(seeds):
+            obs, _ = env.reset(seed=seed)
+            expert = oat_envs.make_expert(env)
+            for t in range(env.spec.max_episode_steps):
+                obs, _, _, _, info = env.step(expert(obs))
+                worst_contacts = max(worst_contacts, u.arm_contacts())
+                if t % 10 == 0:
+                    clearance = min(clearance, u.ik.arm_distance())
+                if info["is_success"]:
+                    ok += 1
+                    steps.append(t + 1)
+                    break
+        env.close()
+        mean_s = np.mean(steps) / 30 if steps else float("nan")
+        rows.append(
+            f"| {name} | {ok}/{seeds} | {mean_s:.1f} s | {worst_contacts} | "
+            f"{clearance * 1000:.0f} mm |"
+        )
+    return rows
+
+
+def ik_timing(steps: int) -> tuple[float, float]:
+    """(median ms of one two-arm MultiArmIK step, median ms of two single-arm ArmIK steps)
+    on the same random target sequences, interleaved."""
+    from oat_envs.tasks.expert import topdown_rotation
+
+    two = oat_envs.make("LiftBox").unwrapped
+    one = oat_envs.make("Stack").unwrapped
+    two.reset(seed=0)
+    one.reset(seed=0)
+    rng = np.random.default_rng(0)
+    arms = two.arms
+    t_two, t_one = [], []
+    q_one = [one.ik.arm_q, one.ik.arm_q]
+    for _ in range(steps):
+        targets = []
+        for a in arms:
+            local = np.array(
+                [rng.uniform(0.35, 0.6), rng.uniform(-0.15, 0.15), rng.uniform(0.2, 0.4)]
+            )
+            targets.append((a.base_to_world(local), topdown_rotation(rng.uniform(-np.pi, 0))))
+        t0 = time.perf_counter()
+        two.ik.solve(targets, two.control_dt)
+        t_two.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for i, (a, (p, r)) in enumerate(zip(arms, targets, strict=True)):
+            one.ik.reset(q_one[i])  # each single arm keeps its own state
+            one.ik.solve(p - np.asarray(a.base_pos), r, one.control_dt)
+            q_one[i] = one.ik.arm_q
+        t_one.append(time.perf_counter() - t0)
+    return 1000 * float(np.median(t_two)), 1000 * float(np.median(t_one))
+
+
+def section(seeds: int = 20, ik_steps: int = 300) -> str:
+    lines = [
+        f"### Two-arm tasks (bimanual_ur5e_2f85, {seeds} seeds, seeds 0..{seeds - 1})",
+        "",
+        "| task | expert success | mean time to success | arm0-arm1 contacts (max per step) "
+        "| smallest arm-arm IK distance |",
+        "| --- | ---: | ---: | ---: | ---: |",
+        *expert_rows(seeds),
+        "",
+    ]
+    two, one = ik_timing(ik_steps)
+    lines += [
+        f"IK per control step ({ik_steps} random target pairs, medians, interleaved): both arms "
+        f"in one QP with the inter-arm collision limit {two:.2f} ms; two single-arm solves "
+        f"{one:.2f} ms; ratio {two / one:.2f}.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--ik-steps", type=int, default=300)
+    a = ap.parse_args()
+    print(section(a.seeds, a.ik_steps))
+
+
+if __name__ == "__main__":
+    main()

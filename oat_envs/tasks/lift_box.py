@@ -1,0 +1,98 @@
+"""LiftBox (two arms): lift a long box level with both grippers, one at each end.
+
+The box is 44 cm long: one gripper can hold it only near one end, where it tips (the test
+`tests/oat_envs/test_bimanual.py` checks that one arm alone does not succeed). Success = the
+box's centre at least `LIFT_HEIGHT` above its resting height, tilted less than `MAX_TILT`,
+for `hold_steps` consecutive steps.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from oat_envs.tasks.base import PlacementSampler, Task, add_free_box, quat_yaw, yaw_quat
+from oat_envs.tasks.bimanual import ArmGoal, BimanualExpert, BimanualScene, DualPhase
+from oat_envs.tasks.handover import bar_point
+
+BOX_HALF = (0.03, 0.22, 0.04)  # m: the box lies along its own y axis
+BOX_MASS = 0.5  # kg
+GRASP_ALONG = 0.17  # m: the grasp points, at -/+ this along the box (arm0 / arm1 end)
+LIFT_HEIGHT = 0.10  # m
+MAX_TILT = np.deg2rad(8.0)  # rad
+
+
+def tilt(quat: NDArray) -> float:
+    """Angle [rad] between the body's z axis and world z, from a (w, x, y, z) quaternion."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return float(np.arccos(np.clip(mat[8], -1.0, 1.0)))
+
+
+class LiftBoxTask(Task):
+    name = "LiftBox"
+    description = "Lift the long box level with both grippers, one at each end."
+    horizon_s = 20.0
+    n_arms = 2
+    object_names = ("box",)
+    reward_term_names = ("reward_reach", "reward_lift")
+    hold_steps = 10
+
+    def __init__(self) -> None:
+        self.sampler = PlacementSampler((0.45, 0.55), (-0.05, 0.05), (-0.15, 0.15))
+        self._count = 0
+
+    def add_objects(self, spec: mujoco.MjSpec) -> None:
+        add_free_box(spec.worldbody, "box", BOX_HALF, (0.8, 0.55, 0.2, 1.0), BOX_MASS)
+
+    def place(self, scene: BimanualScene, rng: np.random.Generator) -> None:
+        xy, yaw = self.sampler.sample(rng)
+        scene.set_object_pose("box", [*xy, BOX_HALF[2]], yaw_quat(yaw))
+
+    def reset_counters(self) -> None:
+        self._count = 0
+
+    def evaluate(self, scene: BimanualScene) -> tuple[bool, dict[str, float]]:
+        p, q = scene.object_pose("box")
+        lifted = p[2] - BOX_HALF[2]
+        ok = lifted >= LIFT_HEIGHT and tilt(q) < MAX_TILT
+        self._count = self._count + 1 if ok else 0
+        d_reach = sum(
+            float(np.linalg.norm(scene.tcp_position(arm) - bar_point(p, q, along)))
+            for arm, along in ((0, -GRASP_ALONG), (1, GRASP_ALONG))
+        )
+        terms = {
+            "reward_reach": 0.1 * (1.0 - np.tanh(5.0 * d_reach)),
+            "reward_lift": 0.2
+            * float(np.clip(lifted / LIFT_HEIGHT, 0.0, 1.0))
+            * float(np.cos(min(tilt(q), np.pi / 2))),
+        }
+        return self._count >= self.hold_steps, terms
+
+
+class LiftBoxExpert(BimanualExpert):
+    """Both arms above their ends, down, close together, lift together at the same speed."""
+
+    def plan(self) -> list[DualPhase]:
+        pos, quat = self.env.object_pose("box")
+        yaw = quat_yaw(quat)
+        z = BOX_HALF[2]
+        goals = []
+        for arm, along in ((0, -GRASP_ALONG), (1, GRASP_ALONG)):
+            at = bar_point(pos, quat, along)
+            at[2] = z
+            goals.append((at, self.grasp_yaw(arm, yaw, np.pi)))
+
+        def both(dz: float, hands: list[NDArray], tol: float) -> tuple[ArmGoal, ...]:
+            return tuple(
+                ArmGoal(at + np.array([0.0, 0.0, dz]), y, h, tol)
+                for (at, y), h in zip(goals, hands, strict=True)
+            )
+
+        return [
+            DualPhase("above", both(0.12, self.open, 0.01)),
+            DualPhase("descend", both(0.0, self.open, 0.008), timeout=3.0),
+            DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
+            DualPhase("lift", both(LIFT_HEIGHT + 0.05, self.close, 0.03), dwell=1.0),
+        ]
