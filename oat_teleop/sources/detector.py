@@ -275,18 +275,9 @@ class HandDetector:
         Returns:
             the `HandFrame` of the configured hand, or None when it is not in view.
         """
-        import mediapipe as mp
-
         if self._closed:
             raise RuntimeError("HandDetector is closed")
-        rgb = as_rgb(image, color)
-        h, w = rgb.shape[:2]
-        dw = self.config.detect_width
-        if dw is not None and dw < w:
-            dh = max(16, int(round(h * dw / w)))
-            rgb = cv2.resize(rgb, (dw, dh), interpolation=cv2.INTER_AREA)
-        mp_image = mp.Image(image_format=mp.ImageFormat.SRGB, data=rgb)
-        ms = self._timestamp_ms(t) if self.config.mode != "image" else 0
+        mp_image, (w, h), ms = self._prepare(image, t, color)
         result = self._run(self.active_hands, mp_image, ms, t)
         frame, others = self._to_frame(result, t, (w, h))
         if self._adaptive:
@@ -303,43 +294,77 @@ class HandDetector:
                     self.active_hands, self._clean_frames = 1, 0
         return frame
 
-    def _to_frame(
-        self, result: object | None, t: float, size: tuple[int, int]
-    ) -> tuple[HandFrame | None, int]:
-        """MediaPipe result -> (the configured hand or None, number of other hands seen)."""
+    def _prepare(
+        self, image: NDArray, t: float, color: ColorOrder
+    ) -> tuple[object, tuple[int, int], int]:
+        """(MediaPipe image, (width, height) of the input [px], timestamp [ms])."""
+        import mediapipe as mp
+
+        rgb = as_rgb(image, color)
+        h, w = rgb.shape[:2]
+        dw = self.config.detect_width
+        if dw is not None and dw < w:
+            dh = max(16, int(round(h * dw / w)))
+            rgb = cv2.resize(rgb, (dw, dh), interpolation=cv2.INTER_AREA)
+        mp_image = mp.Image(image_format=mp.ImageFormat.SRGB, data=rgb)
+        ms = self._timestamp_ms(t) if self.config.mode != "image" else 0
+        return mp_image, (w, h), ms
+
+    def detect_all(
+        self, image: NDArray, t: float = 0.0, color: ColorOrder = "rgb"
+    ) -> list[HandFrame]:
+        """Every hand in one image (up to `num_hands`, either handedness, MediaPipe's order),
+        for two-handed teleoperation (`oat_teleop.hand_tracker` assigns them to arms).
+
+        Always runs the `num_hands` graph; do not mix with `detect` on one detector."""
+        if self._closed:
+            raise RuntimeError("HandDetector is closed")
+        mp_image, size, ms = self._prepare(image, t, color)
+        return self._frames(self._run(self.config.num_hands, mp_image, ms, t), t, size)
+
+    def _frames(self, result: object | None, t: float, size: tuple[int, int]) -> list[HandFrame]:
+        """MediaPipe result -> a `HandFrame` per valid hand (labels anatomical)."""
         w, h = size
-        best: HandFrame | None = None
-        others = 0
+        out: list[HandFrame] = []
         if result is None:
-            return None, 0
+            return out
         for cats, lms, wlms in zip(
             result.handedness, result.hand_landmarks, result.hand_world_landmarks, strict=True
         ):
             label = cats[0].category_name.lower()  # anatomical for un-mirrored images
             if label not in ("left", "right"):
                 continue
-            score = float(cats[0].score)
             uv = np.array([[p.x, p.y] for p in lms], dtype=np.float64)  # (21, 2) normalised
             xyz = np.array([[p.x, p.y, p.z] for p in wlms], dtype=np.float64)  # (21, 3) m
             if uv.shape != (21, 2) or xyz.shape != (21, 3):
+                continue
+            if not (np.all(np.isfinite(uv)) and np.all(np.isfinite(xyz))):
                 continue
             if self.config.mirrored:
                 label = "right" if label == "left" else "left"
                 uv[:, 0] = 1.0 - uv[:, 0]
                 xyz[:, 0] = -xyz[:, 0]
-            if self.config.hand != "any" and label != self.config.hand:
-                others += 1
-                continue
-            if best is not None and score <= best.score:
-                continue
-            if not (np.all(np.isfinite(uv)) and np.all(np.isfinite(xyz))):
-                continue
-            best = HandFrame(
-                t=float(t),
-                landmarks_2d=uv * np.array([w, h], dtype=np.float64),
-                landmarks_3d=xyz - xyz[WRIST],
-                handedness=label,  # type: ignore[arg-type]
-                score=score,
-                image_size=(w, h),
+            out.append(
+                HandFrame(
+                    t=float(t),
+                    landmarks_2d=uv * np.array([w, h], dtype=np.float64),
+                    landmarks_3d=xyz - xyz[WRIST],
+                    handedness=label,  # type: ignore[arg-type]
+                    score=float(cats[0].score),
+                    image_size=(w, h),
+                )
             )
+        return out
+
+    def _to_frame(
+        self, result: object | None, t: float, size: tuple[int, int]
+    ) -> tuple[HandFrame | None, int]:
+        """MediaPipe result -> (the configured hand or None, number of other hands seen)."""
+        best: HandFrame | None = None
+        others = 0
+        for f in self._frames(result, t, size):
+            if self.config.hand != "any" and f.handedness != self.config.hand:
+                others += 1
+            elif best is None or f.score > best.score:
+                best = f
         return best, others

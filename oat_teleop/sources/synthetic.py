@@ -87,6 +87,8 @@ class SyntheticOperator:
             contact or the IK's reach does not wind the hand off indefinitely). 0.05, 0.10 and
             0.15 m gave the same success over 40 seeds of pick-place + stack (77, 76, 76 of 80).
         still_speed: [m/s] the intended motion counts as at rest below this speed.
+        home_offset: (3,) [m, camera frame] where the relaxed hand sits relative to the image
+            centre at `home_depth` (two hands: one to each side).
         seed: the random stream of the error model.
     """
 
@@ -103,6 +105,7 @@ class SyntheticOperator:
         still_speed: float = 0.03,
         fps: float = 30.0,
         seed: int = 0,
+        home_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         r = np.asarray(camera_R_base, dtype=np.float64)
         if r.shape != (3, 3) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6):
@@ -123,6 +126,7 @@ class SyntheticOperator:
         self.image_size = (intrinsics.width, intrinsics.height)
         self.last_image = None  # a virtual camera has no pixels (the live view draws a canvas)
         self.seed = seed
+        self.home_offset = np.asarray(home_offset, dtype=np.float64).reshape(3)
         self.reset(seed)
 
     # ---------------------------------------------------------------- protocol
@@ -152,7 +156,7 @@ class SyntheticOperator:
         x /= np.linalg.norm(x)
         rot = np.stack([x, np.cross(z, x), z], axis=1)
         # The wrist sits ~9 cm behind the image centre so that the whole hand is in view.
-        pos = np.array([0.0, 0.0, self.home_depth]) - 0.09 * x
+        pos = np.array([0.0, 0.0, self.home_depth]) - 0.09 * x + self.home_offset
         return pos, rot
 
     def engage(self, robot_pos: NDArray, robot_rot: NDArray) -> None:
