@@ -25,6 +25,8 @@ from oat_envs.tasks.base import Scene, Task
 from oat_envs.tasks.expert import (
     ARRIVE_TOL,
     HAND_RATE,
+    HELD_DIST,
+    MAX_RETRIES,
     PhasedExpert,
     closest_yaw,
     move_command,
@@ -122,13 +124,41 @@ class BimanualExpert(PhasedExpert):
     def plan(self) -> list[DualPhase]:
         raise NotImplementedError
 
+    def needs_retry(self) -> bool:
+        """Whether the current attempt has failed (a missed or dropped grasp); the task's
+        expert says. On True (at most MAX_RETRIES times) the hands let go and back off, and
+        the plan starts again from the state they leave."""
+        return False
+
     def __call__(self, obs: Any = None) -> NDArray:
         if self.cmd is None:
             self.cmd = [(*self.env.ee_pose(i), self.open[i].copy()) for i in range(self.n_arms)]
             self.phases = self.plan()
         if self.index < len(self.phases):
             self._advance(self.phases[self.index])
+        elif self.memo.get("replan"):
+            self.phases, self.index = self.plan(), 0
+            self.memo["replan"] = False
+        if self.retries < MAX_RETRIES and not self.memo.get("replan") and self.needs_retry():
+            self.retry()
         return self.layout.pack_arms(self.cmd).astype(np.float32)
+
+    def retry(self) -> None:
+        """Open both hands and back off 6 cm up (0.6 s), then plan again (`needs_retry`)."""
+        self.memo = {"retries": self.retries + 1, "replan": True}
+        goals = []
+        for i, (pos, rot, _) in enumerate(self.cmd):
+            g = rot @ self.r_grasp_ee[i].T
+            tcp = pos + rot @ self.tcp_offset[i] + np.array([0.0, 0.0, 0.06])
+            goals.append(ArmGoal(tcp, float(np.arctan2(g[1, 1], g[0, 1])), self.open[i], 0.05))
+        self.phases = [DualPhase("let_go", tuple(goals), dwell=0.6, timeout=3.0)]
+        self.index = 0
+        self.timer = self.elapsed = 0.0
+
+    def holds(self, obj: str, arm: int, point: NDArray | None = None) -> bool:
+        """Whether `point` (default: `obj`'s centre) is within HELD_DIST of arm `arm`'s tcp."""
+        p = self.env.object_pose(obj)[0] if point is None else point
+        return bool(np.linalg.norm(p - self.env.tcp_position(arm)) <= HELD_DIST)
 
     # ------------------------------------------------------------------ helpers
 

@@ -140,6 +140,21 @@ class PhasedExpert:
     def phase_name(self) -> str:
         return self.phases[self.index].name if self.index < len(self.phases) else "done"
 
+    @property
+    def retries(self) -> int:
+        return int(self.memo.get("retries", 0))
+
+    def plan(self) -> list:
+        raise NotImplementedError
+
+    def retry(self) -> None:
+        """Plan again from the current state (the hand opens on the way back to the object),
+        counting the attempt: what a person does after a missed or dropped grasp."""
+        self.memo = {"retries": self.retries + 1}
+        self.phases = self.plan()
+        self.index = 0
+        self.timer = self.elapsed = 0.0
+
     def tick(self, arrived: bool, dwell: float, timeout: float) -> None:
         """One control step of the current phase: once arrived, dwell `dwell` s and move on
         (or move on after `timeout` s in the phase, a blocked motion)."""
@@ -196,18 +211,6 @@ class ScriptedExpert(PhasedExpert):
             self._advance(self.phases[self.index])
             self._check_held()
         return self.layout.pack(self.cmd_pos, self.cmd_rot, self.cmd_hand).astype(np.float32)
-
-    @property
-    def retries(self) -> int:
-        return int(self.memo.get("retries", 0))
-
-    def retry(self) -> None:
-        """Plan again from the current state (the hand opens on the way back to the object),
-        counting the attempt: what a person does after a missed or dropped grasp."""
-        self.memo = {"retries": self.retries + 1}
-        self.phases = self.plan()
-        self.index = 0
-        self.timer = self.elapsed = 0.0
 
     def _check_held(self) -> None:
         """While carrying, the object must move with the hand; if it never came up or fell

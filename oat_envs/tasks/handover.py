@@ -111,7 +111,7 @@ class HandoverExpert(BimanualExpert):
         pos, quat = env.object_pose("bar")
         bar_yaw = quat_yaw(quat)
         yaw0 = self.grasp_yaw(0, bar_yaw, np.pi)
-        z_grasp = BAR_HALF[2]
+        z_grasp = max(float(pos[2]), BAR_HALF[2])  # on the table, or where a retry left it
         end0 = bar_point(pos, quat, -GRASP_ALONG)
         o0, c0, r0 = self.open[0], self.close[0], self.release[0]
         o1, c1, r1 = self.open[1], self.close[1], self.release[1]
@@ -199,3 +199,13 @@ class HandoverExpert(BimanualExpert):
             DualPhase("arm1_release", (None, ArmGoal(arm1_place(0.005), y1, r1, 0.05)), dwell=0.4),
             DualPhase("arm1_retreat", (None, ArmGoal(arm1_place(0.15), y1, r1, tol=0.05))),
         ]
+
+    def needs_retry(self) -> bool:
+        """The bar is not in the hand that should carry it: arm0's from its lift to the
+        handover, arm1's from the handover to the pad."""
+        p, q = self.env.object_pose("bar")
+        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_descend"):
+            return not self.holds("bar", 0, bar_point(p, q, -GRASP_ALONG))
+        if self.phase_name in ("arm1_carry", "arm1_lower"):
+            return not self.holds("bar", 1, bar_point(p, q, GRASP_ALONG))
+        return False

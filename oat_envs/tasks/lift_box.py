@@ -16,11 +16,13 @@ from oat_envs.tasks.base import PlacementSampler, Task, add_free_box, quat_yaw, 
 from oat_envs.tasks.bimanual import ArmGoal, BimanualExpert, BimanualScene, DualPhase
 from oat_envs.tasks.handover import bar_point
 
-BOX_HALF = (0.03, 0.22, 0.04)  # m: the box lies along its own y axis
+BOX_HALF = (0.03, 0.22, 0.025)  # m: the box lies along its own y axis (low: it does not roll)
 BOX_MASS = 0.5  # kg
 GRASP_ALONG = 0.17  # m: the grasp points, at -/+ this along the box (arm0 / arm1 end)
 LIFT_HEIGHT = 0.10  # m
 MAX_TILT = np.deg2rad(8.0)  # rad
+LIFT_STEPS = 4  # the expert lifts in this many stages ...
+LIFT_STEP = (LIFT_HEIGHT + 0.05) / LIFT_STEPS  # ... of this height [m]
 
 
 def tilt(quat: NDArray) -> float:
@@ -90,9 +92,27 @@ class LiftBoxExpert(BimanualExpert):
                 for (at, y), h in zip(goals, hands, strict=True)
             )
 
+        self.memo["grasp_along"] = (-GRASP_ALONG, GRASP_ALONG)
         return [
             DualPhase("above", both(0.12, self.open, 0.01)),
             DualPhase("descend", both(0.0, self.open, 0.008), timeout=3.0),
             DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
-            DualPhase("lift", both(LIFT_HEIGHT + 0.05, self.close, 0.03), dwell=1.0),
+            # Up in steps, each waited for by both arms, so that the box stays level even
+            # when one arm lags (a person lifts a bit, levels, lifts on).
+            *(
+                DualPhase("lift", both(k * LIFT_STEP, self.close, 0.015), timeout=2.0)
+                for k in range(1, LIFT_STEPS)
+            ),
+            DualPhase("lift", both(LIFT_STEPS * LIFT_STEP, self.close, 0.03), dwell=1.0),
         ]
+
+    def needs_retry(self) -> bool:
+        """Lifting, a hand came off its end of the box or the box tipped."""
+        if self.phase_name != "lift":
+            return False
+        p, q = self.env.object_pose("box")
+        held = all(
+            self.holds("box", arm, bar_point(p, q, along))
+            for arm, along in enumerate(self.memo["grasp_along"])
+        )
+        return not held or tilt(q) > 2 * MAX_TILT
