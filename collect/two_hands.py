@@ -26,7 +26,8 @@ from oat_teleop.hand_tracker import HandTracker
 from oat_teleop.types import CameraIntrinsics, HandFrame
 
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
-HOME_SIDE = 0.12  # m: each synthetic hand's offset from the image centre at rest
+HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
+HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
 
 
 class TwoHandOAT:
@@ -92,6 +93,7 @@ class SyntheticTwoHands:
                     handedness=hand,  # type: ignore[arg-type]
                     seed=seed,
                     home_offset=tuple(side),
+                    home_depth=HOME_DEPTH,
                 )
             )
             pipelines.append(

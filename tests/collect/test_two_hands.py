@@ -1,0 +1,84 @@
+"""Two hands, two arms through the real OAT pipelines: each hand drives its own arm, each
+clutch is its own (a hand that leaves the view holds only its arm), and the hands' frames
+reach the right pipeline whatever order the detector reports them in."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import oat_envs
+from collect.session import VIRTUAL_CAMERA
+from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
+
+
+@pytest.fixture(scope="module")
+def operator():
+    env = oat_envs.make("Handover")
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    yield op
+    env.close()
+
+
+def test_each_hand_drives_its_own_arm_and_clutch(operator) -> None:
+    env = operator.env
+    u = env.unwrapped
+    obs, _ = env.reset(seed=3)
+    operator.reset(3)
+    left_op = operator.operators[HAND_OF_ARM.index("left")]
+    seen: list[list] = []
+    actions = []
+    errors = left_op.errors
+    for t in range(150):
+        if t == 20:  # the left hand leaves the view for 40 frames (1.3 s)
+            left_op.errors = dataclasses.replace(errors, drop_prob=1.0, drop_burst=1.0)
+        elif t == 60:
+            left_op.errors = errors
+        a = operator.act(obs)
+        actions.append(a)
+        seen.append([p.engaged for p in operator.oat.pipelines])
+        obs, *_ = env.step(a)
+    seen_arr = np.array(seen)
+    # Both clutches engage; while the left hand is gone only arm1's clutch opens ...
+    assert seen_arr[15].all()
+    assert seen_arr[55, 0] and not seen_arr[55, 1]
+    # ... and its arm holds still (no jump, no drift) while arm0 goes on moving.
+    a1 = u.layout.arm_slices()["arm1"]
+    a0 = u.layout.arm_slices()["arm0"]
+    held = np.array(actions)[40:60, a1]
+    assert np.abs(held - held[0]).max() < 1e-6
+    moving = np.array(actions)[20:60, a0][:, :3]
+    assert np.linalg.norm(moving[-1] - moving[0]) > 0.01
+    # The left hand is back: its clutch re-engages without a jump of arm1's command.
+    assert seen_arr[-1].all()
+    jump = np.linalg.norm(np.array(actions)[61:, a1][:, :3] - held[-1, :3], axis=1)
+    assert jump[0] < 0.02, jump[:5]
+
+
+def test_frames_go_to_the_pipeline_of_their_hand(operator) -> None:
+    """The detections arrive shuffled; every frame a pipeline gets is of its own hand."""
+    env = operator.env
+    u = env.unwrapped
+    obs, _ = env.reset(seed=4)
+    operator.reset(4)
+    got = {hand: 0 for hand in HAND_OF_ARM}
+    for _ in range(40):
+        intents = u.layout.unpack_arms(operator.expert(obs))
+        ee = [u.ee_pose(i) for i in range(2)]
+        detections = []
+        for op, (pos, rot, _), (p, _) in zip(operator.operators, intents, ee, strict=True):
+            op.command(pos, rot, 0.0, robot_pos=p)
+            f = next(op)
+            if f is not None:
+                detections.append(f)
+        truth = {f.handedness: f.landmarks_2d.copy() for f in detections}
+        operator.rng.shuffle(detections)
+        action, frames = operator.oat.step(detections, ee, u.layout)
+        for hand, frame in zip(HAND_OF_ARM, frames, strict=True):
+            if frame is not None:
+                assert np.array_equal(frame.landmarks_2d, truth[hand])
+                got[hand] += 1
+        obs, *_ = env.step(action)
+    assert min(got.values()) >= 30, got
