@@ -7,6 +7,7 @@ Prints a markdown section (`section()` returns it, for benchmarks/README.md):
 - per two-arm task: expert success over seeds 0..N-1, mean time to success, the most
   MuJoCo contacts between an arm0 geom and an arm1 geom in any step (must be 0), and the
   smallest distance between the arms' IK geoms over the episodes;
+- the two-handed synthetic operator's success through the OAT pipelines;
 - the IK step cost: one `MultiArmIK.solve` of both arms (one QP with the inter-arm
   collision limit) against two single-arm `ArmIK.solve`s (the same 4 iterations each, the
   same targets, no inter-arm limit), interleaved in one run; the ratio is what the shared QP
@@ -53,6 +54,23 @@ def expert_rows(seeds: int) -> list[str]:
     return rows
 
 
+def operator_rows(seeds: int) -> list[str]:
+    """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines."""
+    from collect.session import VIRTUAL_CAMERA
+    from collect.two_hands import SyntheticTwoHands, run_episode
+
+    rows = []
+    for name in oat_envs.TASKS.with_arms(2):
+        env = oat_envs.make(name)
+        op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+        results = [run_episode(op, seed) for seed in range(seeds)]
+        env.close()
+        steps = [n for ok, n in results if ok]
+        mean_s = np.mean(steps) / 30 if steps else float("nan")
+        rows.append(f"| {name} | {len(steps)}/{seeds} | {mean_s:.1f} s |")
+    return rows
+
+
 def ik_timing(steps: int) -> tuple[float, float]:
     """(median ms of one two-arm MultiArmIK step, median ms of two single-arm ArmIK steps)
     on the same random target sequences, interleaved."""
@@ -93,6 +111,15 @@ def section(seeds: int = 20, ik_steps: int = 300) -> str:
         "| smallest arm-arm IK distance |",
         "| --- | ---: | ---: | ---: | ---: |",
         *expert_rows(seeds),
+        "",
+    ]
+    lines += [
+        "Two-handed synthetic operator (two `SyntheticOperator`s, one camera, `HandTracker`, "
+        "one OAT pipeline and clutch per hand; `collect/two_hands.py`):",
+        "",
+        "| task | success | mean time to success |",
+        "| --- | ---: | ---: |",
+        *operator_rows(seeds),
         "",
     ]
     two, one = ik_timing(ik_steps)
