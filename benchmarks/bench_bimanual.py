@@ -71,9 +71,10 @@ def operator_rows(seeds: int) -> list[str]:
     return rows
 
 
-def ik_timing(steps: int) -> tuple[float, float]:
-    """(median ms of one two-arm MultiArmIK step, median ms of two single-arm ArmIK steps)
-    on the same random target sequences, interleaved."""
+def ik_timing(steps: int) -> tuple[float, float, float]:
+    """Median ms per control step, interleaved on the same random target pairs, of (the
+    two-arm MultiArmIK step, the same step without the inter-arm limit, two single-arm
+    ArmIK steps: the one-arm env's own faster QP with early stopping)."""
     from oat_envs.tasks.expert import topdown_rotation
 
     two = oat_envs.make("LiftBox").unwrapped
@@ -82,7 +83,9 @@ def ik_timing(steps: int) -> tuple[float, float]:
     one.reset(seed=0)
     rng = np.random.default_rng(0)
     arms = two.arms
-    t_two, t_one = [], []
+    with_limit = list(two.ik.limits)
+    without = [lim for lim in with_limit if lim is not two.ik.arm_limit]
+    times: list[list[float]] = [[], [], []]
     q_one = [one.ik.arm_q, one.ik.arm_q]
     for _ in range(steps):
         targets = []
@@ -91,16 +94,22 @@ def ik_timing(steps: int) -> tuple[float, float]:
                 [rng.uniform(0.35, 0.6), rng.uniform(-0.15, 0.15), rng.uniform(0.2, 0.4)]
             )
             targets.append((a.base_to_world(local), topdown_rotation(rng.uniform(-np.pi, 0))))
-        t0 = time.perf_counter()
-        two.ik.solve(targets, two.control_dt)
-        t_two.append(time.perf_counter() - t0)
+        q_two = two.ik.arm_qs
+        for k, limits in ((0, with_limit), (1, without)):
+            two.ik.reset(q_two)  # both variants start from the same configuration
+            two.ik.limits = limits
+            t0 = time.perf_counter()
+            two.ik.solve(targets, two.control_dt)
+            times[k].append(time.perf_counter() - t0)
+        two.ik.limits = with_limit
         t0 = time.perf_counter()
         for i, (a, (p, r)) in enumerate(zip(arms, targets, strict=True)):
             one.ik.reset(q_one[i])  # each single arm keeps its own state
             one.ik.solve(p - np.asarray(a.base_pos), r, one.control_dt)
             q_one[i] = one.ik.arm_q
-        t_one.append(time.perf_counter() - t0)
-    return 1000 * float(np.median(t_two)), 1000 * float(np.median(t_one))
+        times[2].append(time.perf_counter() - t0)
+    a, b, c = (1000 * float(np.median(t)) for t in times)
+    return a, b, c
 
 
 def section(seeds: int = 20, ik_steps: int = 300) -> str:
@@ -122,11 +131,17 @@ def section(seeds: int = 20, ik_steps: int = 300) -> str:
         *operator_rows(seeds),
         "",
     ]
-    two, one = ik_timing(ik_steps)
+    two, no_limit, one = ik_timing(ik_steps)
     lines += [
-        f"IK per control step ({ik_steps} random target pairs, medians, interleaved): both arms "
-        f"in one QP with the inter-arm collision limit {two:.2f} ms; two single-arm solves "
-        f"{one:.2f} ms; ratio {two / one:.2f}.",
+        f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one run):",
+        "",
+        "| IK step | ms | ratio |",
+        "| --- | ---: | ---: |",
+        f"| both arms, one QP, with the inter-arm collision limit | {two:.2f} | 1.00 |",
+        f"| the same QP without the inter-arm limit (same work otherwise) | {no_limit:.2f} | "
+        f"{no_limit / two:.2f} |",
+        f"| two single-arm `ArmIK` solves (the one-arm env's own QP, early stop; not the "
+        f"same solver) | {one:.2f} | {one / two:.2f} |",
     ]
     return "\n".join(lines) + "\n"
 

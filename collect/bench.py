@@ -27,7 +27,8 @@ import oat_envs
 from collect.loop import StepView, run_episode
 from collect.session import make_env
 
-TASKS = tuple(oat_envs.TASKS.slugs)  # command-line names: "pick-place", "take-knife", "stack"
+# command-line names of the one-arm tasks: "pick-place", "take-knife", "stack"
+TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 INTERFACES = ("keyboard", "spacemouse", "oat")
 ROW_KEYS = (

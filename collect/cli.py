@@ -199,6 +199,13 @@ def validate_args(args: argparse.Namespace) -> None:
     def bad(msg: str) -> None:
         raise SystemExit(f"collect: error: {msg}")
 
+    if oat_envs.TASKS.resolve(args.task).n_arms != 1:
+        one_arm = [e.slug for e in oat_envs.TASKS.with_arms(1).values()]
+        bad(
+            f"--task {args.task} needs two arms; recording two-handed demonstrations is not "
+            f"supported yet (the env {oat_envs.TASKS.resolve(args.task).env_id} and its expert "
+            f"are); record one of {one_arm}"
+        )
     if args.fps <= 0:
         bad(f"--fps must be a positive rate in Hz, got {args.fps}")
     if args.episodes < 1:

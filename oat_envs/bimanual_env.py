@@ -15,6 +15,7 @@ cameras `front`, `arm0_wrist`, `arm1_wrist`. `info` has the IK errors of each ar
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -136,25 +137,23 @@ class BimanualEnv(OatEnv):
 
     def _build_ik(self, config: IKConfig | None) -> MultiArmIK:
         joints = tuple(j for a in self.arms for j in a.arm_joint_names)
-        hand_q = {}  # each hand rigid at its open pose (as for one arm)
+        ik_spec = self._scene(480, 640, None, lod=False)
+        # The table top as a plane (IK model only), as for one arm (`OatEnv`).
+        ik_spec.worldbody.add_geom(
+            name="table_plane", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0]
+        )
+        # Each hand rigid at its open pose (as for one arm): its fingers' geoms stay, above
+        # the table plane and clear of the other arm.
+        hand_q = {}
         for a in self.arms:
             r = a.robot
             q_open = np.asarray(r.hand_q_matrix) @ r.grasp.open_ctrl + r.hand_q_offset
             hand_q |= dict(zip(a.hand_joint_names, q_open, strict=True))
-        ik_model = arm_only_model(self._scene(480, 640, None, lod=False), joints, hand_q)
-        # The fingers (bodies below a hand joint) stay in the IK model, open and rigid, so that
-        # the other arm keeps clear of them; the table avoidance leaves them out.
-        m = self.model
-        fingers = set()
-        for a in self.arms:
-            for j in a.hand_joint_names:
-                root = m.jnt_bodyid[m.joint(j).id]
-                fingers |= {m.body(m.geom_bodyid[g]).name for g in subtree_geoms(m, root)}
+        ik_model = arm_only_model(ik_spec, joints, hand_q)
         chains = []
         for a in self.arms:
-            # Table avoidance for the hand base and the last three arm links (the wrist);
-            # the other arms avoid everything from the upper arm on.
-            wrist_root = ik_model.jnt_bodyid[ik_model.joint(a.arm_joint_names[-3]).id]
+            # Every link from the second joint on and the (open, rigid) hand stay above the
+            # table plane and clear of the other arms.
             upper_root = ik_model.jnt_bodyid[ik_model.joint(a.arm_joint_names[1]).id]
             chains.append(
                 ArmChain(
@@ -162,15 +161,11 @@ class BimanualEnv(OatEnv):
                     joint_names=a.arm_joint_names,
                     home_q=tuple(a.robot.home_arm_q),
                     velocity_limits=tuple(a.robot.arm_joint_velocity_limits),
-                    wrist_geoms=tuple(
-                        g
-                        for g in subtree_geoms(ik_model, wrist_root)
-                        if ik_model.body(ik_model.geom_bodyid[g]).name not in fingers
-                    ),
+                    link_geoms=tuple(subtree_geoms(ik_model, upper_root)),
                     arm_geoms=tuple(subtree_geoms(ik_model, upper_root)),
                 )
             )
-        return MultiArmIK(ik_model, chains, [ik_model.geom("table").id], config)
+        return MultiArmIK(ik_model, chains, ik_model.geom("table_plane").id, config)
 
     # ------------------------------------------------------------------ state access
 
@@ -235,17 +230,20 @@ class BimanualEnv(OatEnv):
 
     def step(self, action: NDArray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one 30 Hz action: per arm [wrist pos (3), wrist rot6 (6), hand ctrl (n)]."""
-        commands = self.layout.unpack_arms(action)  # ValueError on a bad action
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_low.shape or not np.isfinite(a).all():
+            self.layout.unpack_arms(a)  # raises the layout's ValueError naming the bad entries
+        a = np.minimum(np.maximum(a, self._action_low), self._action_high)  # clip to the Box
+        commands = self.layout.unpack_arms(a)  # ValueError on a degenerate rotation
         m, d = self.model, self.data
         results = self.ik.solve([(p, r) for p, r, _ in commands], self.control_dt)
-        for arm, (_, _, hand), res, aa, ha in zip(
-            self.layout.arms, commands, results, self._arm_act, self._hand_act, strict=True
+        for (_, _, hand), res, aa, ha in zip(
+            commands, results, self._arm_act, self._hand_act, strict=True
         ):
             d.ctrl[aa] = res.arm_q
-            d.ctrl[ha] = np.clip(hand, arm.hand_low, arm.hand_high)
-        for _ in range(self.n_substeps):
-            mujoco.mj_step(m, d)
-        if not np.all(np.isfinite(d.qpos)):
+            d.ctrl[ha] = hand  # within its ctrl range: the action was clipped to the Box
+        mujoco.mj_step(m, d, self.n_substeps)
+        if not math.isfinite(d.qpos.sum()):  # NaN/inf propagate into the sum
             raise RuntimeError(
                 "simulation diverged (non-finite qpos); this is a bug: report the seed and actions"
             )

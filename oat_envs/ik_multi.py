@@ -2,10 +2,12 @@
 
 Beside `oat_envs.ik` (the single-arm `ArmIK`, whose model builder, config and result types
 this reuses): one `FrameTask` per arm's ee site and one `PostureTask`, stacked into the same
-QP with the configuration and velocity limits of every arm's joints, collision avoidance
-between each arm's wrist/hand and the table, and collision avoidance *between the arms*
-(`mink.CollisionAvoidanceLimit` on every pair of an arm0 geom and an arm1 geom). The model
-is the arm-only scene (`arm_only_model` with all arms' joints), so the hands are rigid.
+QP with the configuration and velocity limits of every arm's joints, every arm's links kept
+above the table plane (`ik.TablePlaneLimit`, as the single arm), and collision avoidance
+*between the arms* (`mink.CollisionAvoidanceLimit` on every pair of an arm0 geom and an arm1
+geom; mink's bound is looser than it says, see `TablePlaneLimit`, so the clearance is
+generous and `tests/oat_envs/test_bimanual.py` checks the simulated arms never touch). The
+model is the arm-only scene (`arm_only_model` with all arms' joints), so the hands are rigid.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from oat_envs.ik import IKConfig, IKResult
+from oat_envs.ik import IKConfig, IKResult, TablePlaneLimit
 
 ARM_CLEARANCE = 0.02  # m: the arms' collision geoms keep at least this from each other
 ARM_DETECTION = 0.08  # m: pairs closer than this enter the QP as constraints
@@ -33,7 +35,7 @@ class ArmChain:
         joint_names: its joints, base to wrist.
         home_q: (n,) its home configuration [rad] (the posture target).
         velocity_limits: (n,) [rad/s].
-        wrist_geoms: geoms kept clear of the table (wrist links + rigid hand base).
+        link_geoms: geoms kept above the table plane (links + rigid hand base).
         arm_geoms: the geoms kept clear of the other arms.
     """
 
@@ -41,7 +43,7 @@ class ArmChain:
     joint_names: tuple[str, ...]
     home_q: tuple[float, ...]
     velocity_limits: tuple[float, ...]
-    wrist_geoms: tuple[int, ...]
+    link_geoms: tuple[int, ...]
     arm_geoms: tuple[int, ...]
 
 
@@ -52,7 +54,7 @@ class MultiArmIK:
         self,
         model: mujoco.MjModel,
         arms: Sequence[ArmChain],
-        table_geoms: Sequence[int],
+        table_plane: int,
         config: IKConfig | None = None,
         arm_clearance: float = ARM_CLEARANCE,
     ) -> None:
@@ -89,23 +91,24 @@ class MultiArmIK:
         self.limits: list[mink.Limit] = [
             mink.ConfigurationLimit(model),
             mink.VelocityLimit(model, velocity),
-            mink.CollisionAvoidanceLimit(
+            TablePlaneLimit(
                 model,
-                geom_pairs=[(list(a.wrist_geoms), list(table_geoms)) for a in self.arms],
-                minimum_distance_from_collisions=c.min_table_distance,
-                collision_detection_distance=c.min_table_distance + 0.03,
-            ),
-            mink.CollisionAvoidanceLimit(
-                model,
-                geom_pairs=[
-                    (list(a.arm_geoms), list(b.arm_geoms))
-                    for i, a in enumerate(self.arms)
-                    for b in self.arms[i + 1 :]
-                ],
-                minimum_distance_from_collisions=arm_clearance,
-                collision_detection_distance=max(ARM_DETECTION, arm_clearance + 0.03),
+                [g for a in self.arms for g in a.link_geoms],
+                table_plane,
+                margin=c.min_table_distance,
             ),
         ]
+        self.arm_limit = mink.CollisionAvoidanceLimit(
+            model,
+            geom_pairs=[
+                (list(a.arm_geoms), list(b.arm_geoms))
+                for i, a in enumerate(self.arms)
+                for b in self.arms[i + 1 :]
+            ],
+            minimum_distance_from_collisions=arm_clearance,
+            collision_detection_distance=max(ARM_DETECTION, arm_clearance + 0.03),
+        )
+        self.limits.append(self.arm_limit)
         self.site_ids = [model.site(a.ee_site).id for a in self.arms]
         self._q = self._home.copy()
 
