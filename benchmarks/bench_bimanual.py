@@ -1,6 +1,7 @@
 """Benchmark the two-arm tasks: scripted-expert success, arm-arm contacts, and the IK cost.
 
     MUJOCO_GL=egl uv run python -m benchmarks.bench_bimanual [--seeds 20] [--ik-steps 300]
+        [--operator-seeds N]
 
 Prints a markdown section (`section()` returns it, for benchmarks/README.md):
 
@@ -112,7 +113,9 @@ def ik_timing(steps: int) -> tuple[float, float, float]:
     return a, b, c
 
 
-def section(seeds: int = 20, ik_steps: int = 300) -> str:
+def section(seeds: int = 20, ik_steps: int = 300, operator_seeds: int | None = None) -> str:
+    """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator."""
+    operator_seeds = seeds if operator_seeds is None else operator_seeds
     lines = [
         f"### Two-arm tasks (bimanual_ur5e_2f85, {seeds} seeds, seeds 0..{seeds - 1})",
         "",
@@ -122,15 +125,20 @@ def section(seeds: int = 20, ik_steps: int = 300) -> str:
         *expert_rows(seeds),
         "",
     ]
-    lines += [
-        "Two-handed synthetic operator (two `SyntheticOperator`s, one camera, `HandTracker`, "
-        "one OAT pipeline and clutch per hand; `collect/two_hands.py`):",
-        "",
-        "| task | success | mean time to success |",
-        "| --- | ---: | ---: |",
-        *operator_rows(seeds),
-        "",
-    ]
+    lines += (
+        []
+        if operator_seeds <= 0
+        else [
+            f"Two-handed synthetic operator ({operator_seeds} seeds: two `SyntheticOperator`s, "
+            "one camera, `HandTracker`, one OAT pipeline and clutch per hand; "
+            "`collect/two_hands.py`):",
+            "",
+            "| task | success | mean time to success |",
+            "| --- | ---: | ---: |",
+            *operator_rows(operator_seeds),
+            "",
+        ]
+    )
     two, no_limit, one = ik_timing(ik_steps)
     lines += [
         f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one run):",
@@ -150,8 +158,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--ik-steps", type=int, default=300)
+    ap.add_argument("--operator-seeds", type=int, default=None, help="default --seeds; 0 skips")
     a = ap.parse_args()
-    print(section(a.seeds, a.ik_steps))
+    print(section(a.seeds, a.ik_steps, a.operator_seeds))
 
 
 if __name__ == "__main__":

@@ -149,7 +149,7 @@ class HandoverExpert(BimanualExpert):
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
         return [
-            DualPhase("arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0), None)),
+            DualPhase("arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0), None), timeout=4.0),
             DualPhase("arm0_descend", (ArmGoal(at0, yaw0, o0, tol=0.008), None), timeout=3.0),
             DualPhase("arm0_close", (ArmGoal(at0, yaw0, c0, tol=0.05), None), dwell=0.6),
             DualPhase(
@@ -189,12 +189,16 @@ class HandoverExpert(BimanualExpert):
                 "arm1_carry",
                 (
                     ArmGoal(retreat0, yaw0, o0, tol=0.05),
-                    ArmGoal(arm1_place(0.10), y1, c1, tol=0.02),
+                    ArmGoal(arm1_place(0.10), y1, c1, tol=0.03),
                 ),
                 on_enter=remember(1),
+                timeout=5.0,
             ),
             DualPhase(
-                "arm1_lower", (None, ArmGoal(arm1_place(0.005), y1, c1, tol=0.012)), dwell=0.2
+                "arm1_lower",
+                (None, ArmGoal(arm1_place(0.005), y1, c1, tol=0.015)),
+                dwell=0.2,
+                timeout=3.0,
             ),
             DualPhase("arm1_release", (None, ArmGoal(arm1_place(0.005), y1, r1, 0.05)), dwell=0.4),
             DualPhase("arm1_retreat", (None, ArmGoal(arm1_place(0.15), y1, r1, tol=0.05))),

@@ -94,7 +94,7 @@ class LiftBoxExpert(BimanualExpert):
 
         self.memo["grasp_along"] = (-GRASP_ALONG, GRASP_ALONG)
         return [
-            DualPhase("above", both(0.12, self.open, 0.01)),
+            DualPhase("above", both(0.12, self.open, 0.01), timeout=4.0),
             DualPhase("descend", both(0.0, self.open, 0.008), timeout=3.0),
             DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
             # Up in steps, each waited for by both arms, so that the box stays level even
