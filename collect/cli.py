@@ -143,6 +143,44 @@ def build_parser() -> argparse.ArgumentParser:
         "recommendation) or in front of the operator (a laptop webcam)",
     )
     p.add_argument(
+        "--hand",
+        choices=("right", "left", "any"),
+        default="right",
+        help="the operator's hand to follow (any: the most confident). A left hand drives the "
+        "robot hand as its mirror image (thumb to thumb; wrist motion is not mirrored)",
+    )
+    p.add_argument(
+        "--wrist-refit",
+        action="store_true",
+        help="refit MediaPipe's 3D hand to its 2D landmarks before the wrist solve "
+        "(oat_teleop.refit; ~3x lower wrist error on the realistic synthetic detector)",
+    )
+    p.add_argument(
+        "--hand-length",
+        type=float,
+        default=None,
+        help="the operator's hand, wrist to middle fingertip [m] (for --wrist-refit, whose "
+        "depth scales with it; default: the hand model's adult average, 0.187 m)",
+    )
+    p.add_argument(
+        "--hand-model",
+        choices=("full", "lite"),
+        default="full",
+        help="MediaPipe's landmark model (lite: faster, see benchmarks/README.md)",
+    )
+    p.add_argument(
+        "--detector-thread",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="run the camera/video and MediaPipe in their own thread, overlapping the "
+        "simulation and recording (the loop runs at the slower stage's rate)",
+    )
+    p.add_argument(
+        "--mirrored",
+        action="store_true",
+        help="the camera delivers selfie-mirrored images (undone before the hand is read)",
+    )
+    p.add_argument(
         "--scale", type=float, default=2.5, help="robot metres per hand metre (clutch mapping)"
     )
     p.add_argument(
@@ -533,6 +571,10 @@ def main(argv: list[str] | None = None) -> int:
         from collect.repair import main as repair_main
 
         return repair_main(argv[1:])
+    if argv[:1] == ["calibrate-camera"]:
+        from collect.calibrate_camera import main as calibrate_main
+
+        return calibrate_main(argv[1:])
     args = build_parser().parse_args(argv)
     if args.workers is not None or args.ray_address is not None:
         from collect.distributed import main as distributed_main

@@ -63,7 +63,10 @@ def make_env(
     return gym.make(oat_envs.TASKS.resolve(task).env_id, **kwargs)
 
 
-def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale: float):
+def make_pipeline(
+    env: Any, intrinsics: CameraIntrinsics, placement: str, scale: float, **wrist: Any
+):
+    """The robot's OAT pipeline; `wrist` goes to the WristEstimator (refit, hand_scale)."""
     from oat_teleop.pipeline import build_pipeline
 
     robot = env.unwrapped.robot
@@ -74,6 +77,7 @@ def make_pipeline(env: Any, intrinsics: CameraIntrinsics, placement: str, scale:
         ctrl_from_q=robot.hand_ctrl_from_q,
         placement=placement,
         position_scale=scale,
+        **wrist,
     )
 
 
@@ -84,6 +88,7 @@ def make_synthetic_operator(
     seed: int = 0,
     errors=None,
     operator_model=None,
+    handedness: str = "right",
 ):
     """The synthetic hand, its correction set by the simulated person's `operator_model`."""
     from collect.operators import OperatorModel
@@ -95,6 +100,7 @@ def make_synthetic_operator(
         intrinsics,
         camera_R_base=base_R_camera_for(placement).T,
         position_scale=scale,
+        handedness=handedness,
         errors=errors,
         feedback_gain=model.correction_gain_per_s,
         max_correction=model.max_correction_m,
@@ -113,10 +119,20 @@ def make_oat_interface(
     calibrate: bool = False,
     record_stream: Path | None = None,
     operator_model: Any = None,
+    hand: str = "right",
+    mirrored: bool = False,
+    detector_thread: bool = True,
+    hand_model: str = "full",
+    wrist: dict | None = None,
 ):
     """The OAT interface on `source`, a spec of `oat_teleop.sources.open_source`; "synthetic"
     is the synthetic operator of the env's task, driven by the simulated person
-    `operator_model` (`collect.operators.OperatorModel`, default one)."""
+    `operator_model` (`collect.operators.OperatorModel`, default one). `hand`, `mirrored`
+    configure the detector (the synthetic operator uses `hand`, "any" = right);
+    `detector_thread` runs the camera/file and MediaPipe in their own thread (`PrefetchSource`);
+    `hand_model` is MediaPipe's "full" or "lite" landmark model; `wrist` are WristEstimator
+    options (`refit`, `hand_scale`)."""
+    wrist = wrist or {}
     from collect.closed_loop import OperatorIntent
     from collect.oat_interface import OATInterface
     from oat_teleop.sources import open_source, source_kind
@@ -127,7 +143,7 @@ def make_oat_interface(
     extra: dict[str, Any] = {"record_stream": record_stream, "spec": source}
     if calibrate:
         extra["calibrate_frames"] = CALIBRATION_FRAMES
-        extra["pipeline_factory"] = lambda k: make_pipeline(env, k, placement, scale)
+        extra["pipeline_factory"] = lambda k: make_pipeline(env, k, placement, scale, **wrist)
 
     closed_loop = None
     if kind.closed_loop:
@@ -136,13 +152,26 @@ def make_oat_interface(
         # `--calibrate` then refines), never the virtual camera's exact focal by default.
         guess = CameraIntrinsics.default_guess(VIRTUAL_CAMERA.width, VIRTUAL_CAMERA.height)
         cam = intrinsics or guess
+        if errors is None:
+            # The demonstrating operator sees through the mild detector model: under the
+            # realistic one (MediaPipe's measured 3D errors) it rarely completes a task
+            # (benchmarks/README.md), and `collect` is for recording demonstrations.
+            from oat_teleop.sources.synthetic import ErrorModel
+
+            errors = ErrorModel.mild()
         operator = make_synthetic_operator(
-            VIRTUAL_CAMERA, placement, scale, errors=errors, operator_model=operator_model
+            VIRTUAL_CAMERA,
+            placement,
+            scale,
+            errors=errors,
+            operator_model=operator_model,
+            handedness="left" if hand == "left" else "right",
         )
         closed_loop = OperatorIntent(operator, operator_model)
         src = open_source(source, operator=operator)
     else:
-        src = open_source(source, intrinsics=intrinsics)
+        opts = {} if kind.own_intrinsics else {"hand": hand, "mirrored": mirrored}
+        src = open_source(source, intrinsics=intrinsics, model=hand_model, **opts)
         size = src.image_size
         want = None if intrinsics is None else (intrinsics.width, intrinsics.height)
         if want is not None and size is not None and size != want:
@@ -152,6 +181,10 @@ def make_oat_interface(
                 f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
                 "drop --intrinsics (default guess)"
             )
+        if detector_thread and not kind.own_intrinsics:
+            from oat_teleop.sources import PrefetchSource
+
+            src = PrefetchSource(src, latest_only=kind.operated_by_person)
         cam = intrinsics or src.intrinsics
         if cam is None:
             src.close()
@@ -162,7 +195,7 @@ def make_oat_interface(
                 "image centre (pass --intrinsics FILE or --calibrate for metric depth)",
                 cam.fx,
             )
-    pipeline = make_pipeline(env, cam, placement, scale)
+    pipeline = make_pipeline(env, cam, placement, scale, **wrist)
     return OATInterface(
         src,
         pipeline,
@@ -171,6 +204,16 @@ def make_oat_interface(
         closed_loop=closed_loop,
         **extra,
     )
+
+
+def _wrist_options(args: Any) -> dict:
+    from oat_teleop.refit import MODEL_HAND_LENGTH_M
+
+    length = getattr(args, "hand_length", None)
+    if length is not None and not 0.10 <= length <= 0.30:
+        raise ValueError(f"--hand-length is in metres, 0.10-0.30 (adults ~0.19); got {length}")
+    scale = 1.0 if length is None else length / MODEL_HAND_LENGTH_M
+    return {"refit": bool(getattr(args, "wrist_refit", False)), "hand_scale": scale}
 
 
 def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
@@ -196,6 +239,11 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
             scale=args.scale,
             calibrate=args.calibrate,
             record_stream=args.record_stream,
+            hand=getattr(args, "hand", "right"),
+            mirrored=getattr(args, "mirrored", False),
+            detector_thread=getattr(args, "detector_thread", True),
+            hand_model=getattr(args, "hand_model", "full"),
+            wrist=_wrist_options(args),
         )
 
     source = args.source

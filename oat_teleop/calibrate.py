@@ -40,11 +40,15 @@ from oat_teleop.wrist import WristEstimator
 
 @dataclass(frozen=True)
 class CalibrationResult:
-    """intrinsics: the calibrated camera; positions (K, 3) [m]: wrist per frame (camera frame);
-    focal_std_px: 1-sigma focal uncertainty; condition_number: of the column-scaled Jacobian;
+    """intrinsics: the calibrated camera when the focal is `observable`, else the initial one,
+    kept (an unobservable focal is no answer: `summary()` says so); estimate: the optimiser's
+    camera either way (diagnostics only when not observable); positions (K, 3) [m]: wrist per
+    frame (camera frame) under `estimate`; focal_px: the estimate's focal; focal_std_px:
+    1-sigma focal uncertainty; condition_number: of the column-scaled Jacobian;
     focal_depth_correlation: mean |corr(f, z_k)| in the covariance; rms_px: reprojection error."""
 
-    intrinsics: CameraIntrinsics
+    estimate: CameraIntrinsics
+    initial: CameraIntrinsics
     positions: NDArray
     focal_px: float
     focal_std_px: float
@@ -65,9 +69,18 @@ class CalibrationResult:
         """f is pinned down to better than 10 % (1 sigma) and the solve succeeded."""
         return self.success and np.isfinite(self.focal_std_px) and self.relative_focal_std < 0.10
 
+    @property
+    def intrinsics(self) -> CameraIntrinsics:
+        """The calibrated camera if the focal is observable, else the initial one (kept)."""
+        return self.estimate if self.observable else self.initial
+
     def summary(self) -> str:
         pct = 100 * self.relative_focal_std
-        state = "observable" if self.observable else "POORLY OBSERVABLE"
+        state = (
+            "observable"
+            if self.observable
+            else f"POORLY OBSERVABLE: not used, keeping f = {self.initial.fx:.1f} px"
+        )
         return (
             f"f = {self.focal_px:.1f} px +- {self.focal_std_px:.1f} ({pct:.1f} %), "
             f"{self.num_frames} frames, rms {self.rms_px:.2f} px, "
@@ -276,7 +289,8 @@ class FocalCalibrator:
         cx, cy = (float(g[1]), float(g[2])) if pp else (k0.cx, k0.cy)
         aspect = k0.fy / k0.fx
         return CalibrationResult(
-            intrinsics=CameraIntrinsics(f, aspect * f, cx, cy, k0.width, k0.height),
+            estimate=CameraIntrinsics(f, aspect * f, cx, cy, k0.width, k0.height),
+            initial=k0,
             positions=p.copy(),
             focal_px=f,
             focal_std_px=f_std,

@@ -24,6 +24,9 @@ from numpy.typing import NDArray
 from oat_teleop.types import FINGERS, CameraIntrinsics, Handedness, HandFrame
 
 FINGER_NAMES = ("thumb", "index", "middle", "ring", "pinky")
+# The 15 finger bones: bone m goes from landmark BONE_PARENT[m] to landmark BONE_CHILD[m].
+BONE_PARENT = tuple(j for f in FINGER_NAMES for j in FINGERS[f][:-1])
+BONE_CHILD = tuple(j for f in FINGER_NAMES for j in FINGERS[f][1:])
 
 # Right hand, hand frame [m]: base joint of each finger chain (thumb: CMC = landmark 1,
 # others: MCP = landmarks 5, 9, 13, 17). All MCPs lie in the z = 0 palm plane and the middle

@@ -9,6 +9,13 @@ with rho a robust loss on each landmark's pixel distance (Huber or Cauchy; the p
 plain, unsquared distance, which Huber approaches for large residuals), beta2 [px^2 / m^2] the
 velocity penalty. Three unknowns: a closed-form linear initialisation (exact for noise-free data)
 and a few iteratively reweighted Gauss-Newton steps solve it (about 0.1-0.2 ms in plain Python).
+
+With `refit=True` the detector's 3D hand is first refitted to its own 2D landmarks
+(`oat_teleop.refit`, issue 13): MediaPipe's 3D rotation and shape are its main error, and the
+refitted hand, not MediaPipe's, goes into Eq. 2. It is not the default yet: on single images
+under the realistic error model it cuts the wrist error ~3x and on the real video it halves the
+wrist jitter, but in closed loop the synthetic operator's task success did not improve
+(benchmarks/README.md, "Synthetic operator").
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from oat_teleop.refit import HandRefit, HandShape, RefitResult
 from oat_teleop.types import PALM, CameraIntrinsics, Handedness, HandFrame, WristPose
 
 RobustLoss = Literal["huber", "cauchy", "l2"]
@@ -183,6 +191,17 @@ class WristEstimator:
         min_depth: [m] every landmark must be at least this far in front of the camera.
         use_linear_init: start from the closed-form solution (True) or, like the paper, from
             the previous position / `initial_depth` on the wrist's ray (False).
+        refit: (off by default, see the module docstring) first refit the detector's 3D hand
+            to its 2D landmarks (`oat_teleop.refit`: the operator's articulated hand, global
+            rotation and bone directions free, the detector's 3D as the prior), then Eq. 2 on
+            the refitted hand. False: Eq. 2 on the detector's 3D as given (the paper).
+        hand_scale: the operator's hand size for the refit, relative to the adult average
+            (`refit.MODEL_HAND_LENGTH_M`, 0.187 m from the wrist to the middle-finger tip): a
+            hand 5 % bigger than assumed is placed 5 % too close.
+        refit_rotation: also take the wrist rotation from the refit (else from the detector's
+            palm plane: in closed loop the refit's rotation, though closer to the truth on
+            average, jitters more frame to frame, and the synthetic operator's stack success
+            dropped with it).
     """
 
     def __init__(
@@ -196,6 +215,9 @@ class WristEstimator:
         tolerance: float = 1e-6,
         min_depth: float = 0.02,
         use_linear_init: bool = True,
+        refit: bool = False,
+        hand_scale: float = 1.0,
+        refit_rotation: bool = False,
     ) -> None:
         if not isinstance(intrinsics, CameraIntrinsics):
             raise ValueError(f"intrinsics must be a CameraIntrinsics, got {type(intrinsics)}")
@@ -215,8 +237,8 @@ class WristEstimator:
         self.tolerance = float(tolerance)
         self.min_depth = float(min_depth)
         self.use_linear_init = bool(use_linear_init)
-        self._f = np.array([[intrinsics.fx], [intrinsics.fy]])  # (2, 1)
-        self._c = np.array([[intrinsics.cx], [intrinsics.cy]])  # (2, 1)
+        self.refit_rotation = bool(refit_rotation)
+        self.refit = HandRefit(intrinsics, HandShape.from_model(hand_scale)) if refit else None
         self.reset()
 
     def reset(self) -> None:
@@ -225,7 +247,11 @@ class WristEstimator:
         self._prev_rotation: NDArray | None = None
         self.last_error: str | None = None
         self.last_solution: WristSolution | None = None
+        self.last_refit: RefitResult | None = None
+        self._prev_refit: RefitResult | None = None
+        self._prev_hand: str | None = None
         self.num_frames = 0
+        self.num_refit_failures = 0
         self.num_invalid = 0
 
     def settings(self) -> dict:
@@ -238,36 +264,11 @@ class WristEstimator:
             "max_iterations": self.max_iterations,
             "min_depth_m": self.min_depth,
             "use_linear_init": self.use_linear_init,
+            "refit": None if self.refit is None else self.refit.settings(),
+            "refit_rotation": self.refit_rotation,
         }
 
     # ------------------------------------------------------------------ Eq. 2
-    def linear_init(self, landmarks_2d: NDArray, landmarks_3d: NDArray) -> NDArray | None:
-        """Closed-form p from u_i (z_i + pz) = fx (x_i + px) + cx (z_i + pz) (and v likewise),
-        linear in p; None when its 3x3 normal equations are singular. (N, 2) px, (N, 3) m."""
-        return self._linear_init_t(
-            np.asarray(landmarks_2d, dtype=np.float64).T, np.asarray(landmarks_3d, np.float64).T
-        )
-
-    def _linear_init_t(self, l2t: NDArray, l3t: NDArray) -> NDArray | None:
-        k = self.intrinsics
-        d = l2t - self._c  # (2, N) [du, dv]
-        # rows [fx, 0, -du] p = du z - fx x ; [0, fy, -dv] p = dv z - fy y
-        bb = d * l3t[2] - self._f * l3t[:2]  # (2, N)
-        n = float(l2t.shape[1])
-        sd = d.sum(axis=1)
-        sb = bb.sum(axis=1)
-        # normal equations [[a00,0,a02],[0,a11,a12],[a02,a12,a22]] p = b, closed form
-        a00, a11 = k.fx * k.fx * n, k.fy * k.fy * n
-        a02, a12 = -k.fx * float(sd[0]), -k.fy * float(sd[1])
-        a22 = float((d * d).sum())
-        b0, b1 = k.fx * float(sb[0]), k.fy * float(sb[1])
-        b2 = -float((d * bb).sum())
-        s22 = a22 - a02 * a02 / a00 - a12 * a12 / a11
-        if not s22 > 1e-12 * max(a22, 1e-300):
-            return None
-        pz = (b2 - a02 * b0 / a00 - a12 * b1 / a11) / s22
-        return np.array([(b0 - a02 * pz) / a00, (b1 - a12 * pz) / a11, pz])
-
     def solve(
         self, landmarks_2d: NDArray, landmarks_3d: NDArray, p_prev: NDArray | None = None
     ) -> WristSolution:
@@ -415,7 +416,13 @@ class WristEstimator:
             rot = _palm_rotation(l3, frame.handedness == "left")
         except ValueError as exc:
             return self._invalid(str(exc))
-        sol = self._solve(frame.landmarks_2d.tolist(), l3, self._prev_position)
+        l2 = frame.landmarks_2d.tolist()
+        self.last_refit = None
+        if self.refit is not None:
+            l3, rot_refit = self._refit(frame, l2, l3, rot)
+            if self.refit_rotation:
+                rot = rot_refit
+        sol = self._solve(l2, l3, self._prev_position)
         self.last_solution = sol
         p = sol.position
         px, py, pz = p.tolist()
@@ -431,6 +438,24 @@ class WristEstimator:
         self._prev_position = p
         self._prev_rotation = rot
         return WristPose._from_checked(p, rot, True)
+
+    def _refit(self, frame: HandFrame, l2: list, l3: list, rot: NDArray) -> tuple[list, NDArray]:
+        """(landmarks_3d, rotation) of the refitted hand; the detector's own when the refit
+        cannot start (Eq. 2 on the detector's 3D behind the camera) or fails (counted)."""
+        if self.refit is None:
+            return l3, rot
+        start = self._solve(l2, l3, self._prev_position)
+        if not start._zmin + float(start.position[2]) > self.min_depth:
+            return l3, rot
+        prev = self._prev_refit if frame.handedness == self._prev_hand else None
+        res = self.refit.fit(frame, rot, start.position, previous=prev)
+        if not (math.isfinite(res.rms_px) and np.isfinite(res.landmarks_3d).all()):
+            self.num_refit_failures += 1
+            self._prev_refit = None
+            return l3, rot
+        self.last_refit = self._prev_refit = res
+        self._prev_hand = frame.handedness
+        return res.landmarks_3d.tolist(), res.rotation
 
     def _invalid(self, reason: str) -> WristPose:
         self.num_invalid += 1

@@ -20,6 +20,7 @@ from oat_teleop.sources.camera import VideoSource, WebcamSource
 from oat_teleop.sources.detector import DetectorConfig, HandDetector, as_rgb
 from oat_teleop.sources.images import ImageFolderSource
 from oat_teleop.sources.iterator import IteratorSource
+from oat_teleop.sources.prefetch import PrefetchSource
 from oat_teleop.sources.replay import Recorder, ReplaySource, read_header, record
 from oat_teleop.types import CameraIntrinsics, HandFrame
 
@@ -30,6 +31,7 @@ __all__ = [
     "ImageFolderSource",
     "IteratorSource",
     "ModelNotFoundError",
+    "PrefetchSource",
     "Recorder",
     "ReplaySource",
     "SOURCE_KINDS",

@@ -56,6 +56,8 @@ class DetectorConfig:
 
     Attributes:
         model_path: explicit hand_landmarker.task; None resolves it (see `model.resolve_model`).
+        model: which of the mediapipe 0.10.14 wheel's models to resolve when `model_path` is
+            None: "full" (default) or "lite" (benchmarks/README.md compares them).
         mode: MediaPipe running mode ("video", "live_stream" for streams; "image" for stills).
         hand: which of the operator's hands to report when several are in view ("any": the
             most confident).
@@ -75,6 +77,7 @@ class DetectorConfig:
     """
 
     model_path: str | None = None
+    model: Literal["full", "lite"] = "full"
     mode: RunningMode = "video"
     hand: HandChoice = "right"
     mirrored: bool = False
@@ -88,6 +91,8 @@ class DetectorConfig:
     live_timeout: float = 2.0
 
     def __post_init__(self) -> None:
+        if self.model not in ("full", "lite"):
+            raise ValueError(f"model must be 'full' or 'lite', got {self.model!r}")
         if self.mode not in _MODES:
             raise ValueError(f"mode must be one of {_MODES}, got {self.mode!r}")
         if self.hand not in _HANDS:
@@ -157,7 +162,7 @@ class HandDetector:
         from oat_teleop.sources.model import resolve_model  # lazy: `-m ...model` stays clean
 
         self.config = config
-        self.model_path = str(resolve_model(config.model_path))
+        self.model_path = str(resolve_model(config.model_path, variant=config.model))
         self._cond = threading.Condition()
         self._live_results: dict[int, object] = {}
         self._graphs: dict[int, object] = {}

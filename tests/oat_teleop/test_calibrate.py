@@ -64,6 +64,9 @@ def test_flat_fronto_parallel_hand_is_reported_unobservable():
     res = calibrate_focal([noisy(frame, rng, 0.5, 0.0005)], GUESS)
     assert not res.observable
     assert res.focal_depth_correlation > 0.99 or res.condition_number > 1e4
+    # an unobservable focal is never handed out as the answer: the initial camera is kept
+    assert res.intrinsics == GUESS and res.estimate.fx == res.focal_px
+    assert "not used, keeping f = 300.0 px" in res.summary()
 
 
 def test_principal_point_from_a_window():
@@ -72,8 +75,8 @@ def test_principal_point_from_a_window():
     off = CameraIntrinsics(500.0, 500.0, 300.0, 260.0, 640, 480)
     res = FocalCalibrator(off, estimate_principal_point=True).calibrate(frames)
     assert rel_err(res.focal_px) < 1e-5
-    assert res.intrinsics.cx == pytest.approx(320.0, abs=1e-3)
-    assert res.intrinsics.cy == pytest.approx(240.0, abs=1e-3)
+    assert res.estimate.cx == pytest.approx(320.0, abs=1e-3)
+    assert res.estimate.cy == pytest.approx(240.0, abs=1e-3)
 
 
 def test_sliding_window_and_bad_input():

@@ -101,7 +101,7 @@ def test_position_error_grows_linearly_with_focal_error():
     frames = [synthetic_frame(rng) for _ in range(30)]
     mean_err = {}
     for e in (0.05, 0.10, 0.20):
-        est = WristEstimator(CAMERA.scaled(1.0 + e), beta2=0.0)
+        est = WristEstimator(CAMERA.scaled(1.0 + e), beta2=0.0, refit=False)  # Eq. 2 alone
         mean_err[e] = np.mean([np.linalg.norm(est.estimate(f).position - p) for f, p, _ in frames])
     depth = np.mean([p[2] for _, p, _ in frames])
     for e, err in mean_err.items():
