@@ -24,12 +24,29 @@ import oat_envs
 TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 
-def run_task(task: str, seeds: int, robot: str = "ur5e_2f85", exact: bool = False) -> dict:
+def run_task(
+    task: str,
+    seeds: int,
+    robot: str = "ur5e_2f85",
+    exact: bool = False,
+    error_model: str = "mild",
+    refit: bool = False,
+) -> dict:
+    """error_model: "mild" (`ErrorModel.mild()`, what collect's operator uses) or "realistic"
+    (`ErrorModel()`, MediaPipe's measured errors, issue 13); refit: `WristEstimator(refit=True)`."""
     from collect.bench import run_trial, wilson_ci
     from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
+    from oat_teleop.sources.synthetic import ErrorModel
 
     env = make_env(task, robot, ("front",), None, obs_type="state")
-    iface = make_oat_interface(env, "synthetic", intrinsics=VIRTUAL_CAMERA if exact else None)
+    model = ErrorModel() if error_model == "realistic" else ErrorModel.mild()
+    iface = make_oat_interface(
+        env,
+        "synthetic",
+        intrinsics=VIRTUAL_CAMERA if exact else None,
+        errors=model,
+        wrist={"refit": refit},
+    )
     errors: list[float] = []
     results = []
     for s in range(seeds):
@@ -88,10 +105,16 @@ if __name__ == "__main__":
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--tasks", default=",".join(TASKS))
     p.add_argument("--robot", default="ur5e_2f85", help="a robot of oat_envs.ROBOTS")
+    p.add_argument("--errors", choices=("mild", "realistic"), default="mild")
+    p.add_argument("--refit", action="store_true", help="WristEstimator(refit=True)")
     a = p.parse_args()
-    print(f"robot {a.robot}")
+    print(f"robot {a.robot}; detector error model: {a.errors}; wrist refit: {a.refit}")
     print(
         markdown(
-            [run_task(t, a.seeds, a.robot, exact=x) for t in a.tasks.split(",") for x in (0, 1)]
+            [
+                run_task(t, a.seeds, a.robot, exact=x, error_model=a.errors, refit=a.refit)
+                for t in a.tasks.split(",")
+                for x in (0, 1)
+            ]
         )
     )
