@@ -21,9 +21,9 @@ per landmark unless stated):
   3D errors follow the hand's pose, which changes over seconds) unless stated, applied to the
   true hand in its own frame before it is put back in the camera frame:
   - articulation: each finger bone's direction rotated by a random rotation vector of
-    `bone_error_rad` std per axis, plus `shape_noise_m` per landmark and a per-episode palm
-    bias `shape_bias_m`: together ~15 mm rms after removing scale and rotation (MediaPipe:
-    15 mm);
+    `bone_error_rad` std per axis, plus `shape_noise_m` per landmark and a per-episode
+    per-landmark bias `shape_bias_m`: together ~15 mm rms after removing scale and rotation
+    (MediaPipe: 15 mm);
   - global rotation: a random rotation vector of `rotation_error_deg` std per axis: median
     ~13 deg, p90 ~23 deg (MediaPipe: 13 / 24 deg);
   - size: a per-episode factor `scale_mean` +- `scale_error` (MediaPipe's size / the true
@@ -129,23 +129,31 @@ class DetectorErrors:
     def reset(self, rng: np.random.Generator) -> None:
         e = self.errors
         self.rng = rng
+        # the main stream draws what the mild (pre-issue-13) model drew, in its order, so that
+        # `ErrorModel.mild()` replays its episodes; the articulation and rotation errors come
+        # from a child stream
         self._bias2d = rng.normal(0.0, e.pixel_bias_px, (21, 2))
         self._noise3d = rng.normal(0.0, e.shape_noise_m, (21, 3))
-        self._bone = rng.normal(0.0, e.bone_error_rad, (15, 3))
-        self._rot = rng.normal(0.0, np.deg2rad(e.rotation_error_deg), 3)
-        self._palm_bias = np.zeros((21, 3))  # hand frame, fixed per episode
-        self._palm_bias[[1, 5, 9, 13, 17]] = rng.normal(0.0, e.shape_bias_m, (5, 3))
+        self._palm_bias = rng.normal(0.0, e.shape_bias_m, (21, 3))  # hand frame, per episode
+        self._palm_bias[0] = 0.0
         self.scale = e.scale_mean + float(rng.normal(0.0, e.scale_error))
+        self._hand_rng = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])
+        self._bone = self._hand_rng.normal(0.0, e.bone_error_rad, (15, 3))
+        self._rot = self._hand_rng.normal(0.0, np.deg2rad(e.rotation_error_deg), 3)
+        self._jitter = np.zeros((21, 2))
 
-    def _step(self, dt: float | None) -> None:
+    def advance(self, dt: float | None) -> None:
+        """One frame of the slowly varying terms (every frame, detected or dropped)."""
         e, rng = self.errors, self.rng
         a, s = _ar1(dt, e.bias_tau_s)
         self._bias2d = a * self._bias2d + s * rng.normal(0.0, e.pixel_bias_px, (21, 2))
         self._noise3d = a * self._noise3d + s * rng.normal(0.0, e.shape_noise_m, (21, 3))
+        self._jitter = rng.normal(0.0, e.pixel_jitter_px, (21, 2))
         a, s = _ar1(dt, e.hand_tau_s)
-        self._bone = a * self._bone + s * rng.normal(0.0, e.bone_error_rad, (15, 3))
+        hr = self._hand_rng
+        self._bone = a * self._bone + s * hr.normal(0.0, e.bone_error_rad, (15, 3))
         rot_std = np.deg2rad(e.rotation_error_deg)
-        self._rot = a * self._rot + s * rng.normal(0.0, rot_std, 3)
+        self._rot = a * self._rot + s * hr.normal(0.0, rot_std, 3)
         if dt is None:
             self.scale = e.scale_mean + float(rng.normal(0.0, e.scale_error))
 
@@ -155,25 +163,27 @@ class DetectorErrors:
         rotation: NDArray,
         intrinsics: CameraIntrinsics,
         dt: float | None = None,
+        advanced: bool = False,
     ) -> tuple[NDArray, NDArray]:
         """(21, 3) true keypoints [m] in the camera frame and the true camera_R_hand (3, 3) ->
         the detector's (21, 2) pixels and (21, 3) wrist-relative metres."""
-        self._step(dt)
+        if not advanced:
+            self.advance(dt)
         e = self.errors
         kp = np.asarray(keypoints_cam, dtype=np.float64)
         px = intrinsics.project(kp)
         weight = np.ones((21, 1))
         weight[list(_WEAK_LANDMARKS)] = 1.5
         weight *= np.ptp(px, axis=0).max() / 256.0  # the error model is stated for a 256-px hand
-        jitter = self.rng.normal(0.0, e.pixel_jitter_px, (21, 2))
-        l2 = px + weight * (self._bias2d + jitter)
+        l2 = px + weight * (self._bias2d + self._jitter)
         # the 3D hand, in the true hand frame: bones re-articulated, palm mis-shaped
         local = (kp - kp[0]) @ rotation
         bones = local[list(BONE_CHILD)] - local[list(BONE_PARENT)]
         bones = np.einsum("mab,mb->ma", _rotations(self._bone), bones)
-        out = local + self._palm_bias
+        out = local.copy()
         for m, (i, j) in enumerate(zip(BONE_PARENT, BONE_CHILD, strict=True)):
             out[j] = out[i] + bones[m]  # parents come first in the bone order
+        out += self._palm_bias  # per-landmark shape bias (the mild model's only shape error)
         # tilt: flatten a palm tilted beyond the onset towards the image plane, and shrink it
         normal = rotation[:, 2]
         tilt = float(np.degrees(np.arccos(min(1.0, abs(normal[2])))))
@@ -382,12 +392,13 @@ class SyntheticOperator:
 
     def _detect(self, keypoints_cam: NDArray) -> HandFrame | None:
         e = self.errors
+        self._errors.advance(self.dt)
         drop = self.rng.random() < (e.drop_burst if self._dropping else e.drop_prob)
         self._dropping = bool(drop)
         if drop or np.any(keypoints_cam[:, 2] < 0.05):
             return None
         rot = self.truth.rotation if self.truth is not None else np.eye(3)
-        l2, l3 = self._errors.apply(keypoints_cam, rot, self.intrinsics, self.dt)
+        l2, l3 = self._errors.apply(keypoints_cam, rot, self.intrinsics, self.dt, advanced=True)
         w, h = self.image_size
         if np.any(l2 < 0) or np.any(l2[:, 0] >= w) or np.any(l2[:, 1] >= h):
             return None  # the hand left the image: the detector sees nothing
