@@ -31,7 +31,8 @@ Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice 
 its own action std).
 
 `--from-run rB --eval-episodes 10 --eval-steps 450 --eval-batch 1 --name rB_quick10` (a quick
-held-out check of rB's policy, 217 s): 0 of 10. In the rollout videos the arm descends onto
+held-out check of rB's policy, 217 s): 0 of 10; rB's own 50-episode evaluation: 0 of 50
+(seeds 100000..100049). In the rollout videos the arm descends onto
 cube A and leaves without it for cube B: the probe's failure, not fixed by relative actions and
 the std floor at this training length. rA2's evaluation was stopped for CPU. Every `lerobot-*`
 worker had compiled torch and lerobot from source (`PYTHONDONTWRITEBYTECODE` is set on this
