@@ -11,8 +11,11 @@ if ! command -v uv >/dev/null 2>&1; then
 fi
 
 # The locked environment (Python 3.12 from .python-version; dev tools included) with the
-# `distributed` extra (Ray), which `collect --workers` and its tests use.
-uv sync --locked --extra distributed --quiet
+# `distributed` extra (Ray), which `collect --workers` and its tests use. Bytecode is compiled
+# at install: where PYTHONDONTWRITEBYTECODE is set (it is on our machines) nothing would ever be
+# cached, and every process (each collect, eval worker and test subprocess) would compile torch,
+# pandas and lerobot again, ~27 s of CPU each. Only new files are compiled on a second run.
+uv sync --locked --extra distributed --compile-bytecode --quiet
 
 # Software OpenGL for offscreen rendering: MuJoCo needs libEGL + Mesa.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
