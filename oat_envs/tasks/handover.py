@@ -111,7 +111,8 @@ class HandoverExpert(BimanualExpert):
         pos, quat = env.object_pose("bar")
         bar_yaw = quat_yaw(quat)
         yaw0 = self.grasp_yaw(0, bar_yaw, np.pi)
-        z_grasp = max(float(pos[2]), BAR_HALF[2])  # on the table, or where a retry left it
+        # On the table, or where a retry left it; no lower than the hand allows.
+        z_grasp = max(float(pos[2]), self.env.robot.grasp.min_tcp_height)
         end0 = bar_point(pos, quat, -GRASP_ALONG)
         o0, c0, r0 = self.open[0], self.close[0], self.release[0]
         o1, c1, r1 = self.open[1], self.close[1], self.release[1]
