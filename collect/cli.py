@@ -549,37 +549,10 @@ def _silence_libraries() -> None:
     os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    _choose_gl_backend()
-    quiet = "--quiet" in argv
-    if quiet:
-        _silence_libraries()
-    logging.basicConfig(
-        level=logging.WARNING if quiet else logging.INFO,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
-    if argv[:1] == ["bench"]:
-        from collect.bench import main as bench_main
+def record(args: argparse.Namespace) -> int:
+    """`collect` (record) on parsed arguments: the exit status, with a one-line reason on failure.
 
-        return bench_main(argv[1:])
-    if argv[:1] == ["merge"]:
-        from collect.merge import main as merge_main
-
-        return merge_main(argv[1:])
-    if argv[:1] == ["repair"]:
-        from collect.repair import main as repair_main
-
-        return repair_main(argv[1:])
-    if argv[:1] == ["calibrate-camera"]:
-        from collect.calibrate_camera import main as calibrate_main
-
-        return calibrate_main(argv[1:])
-    args = build_parser().parse_args(argv)
-    if args.workers is not None or args.ray_address is not None:
-        from collect.distributed import main as distributed_main
-
-        return distributed_main(args, argv)
+    The command line's dispatcher (subcommands, `--workers`) is `collect.__main__.main`."""
     try:
         results = run(args)
     except OSError as e:

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from mink.lie import SO3
 
-from collect.cli import main as collect_main
+from collect.__main__ import main as collect_main
 from collect.interfaces import SPACEMOUSE_MAX_ANG_VEL, SPACEMOUSE_MAX_VEL, DeltaController
 from collect.session import make_env
 
