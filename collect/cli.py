@@ -547,6 +547,7 @@ def _silence_libraries() -> None:
     warnings.filterwarnings("ignore", message="Cannot enable progress bars")
     os.environ.setdefault("GLOG_minloglevel", "2")  # MediaPipe / LiteRT C++ INFO and W lines
     os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")  # "can't open camera by index" probes
 
 
 def record(args: argparse.Namespace) -> int:
