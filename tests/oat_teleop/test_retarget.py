@@ -310,3 +310,44 @@ def test_config_round_trips_through_its_dict_and_builds_the_retargeter(tmp_path)
     assert isinstance(rt, HandRetargeter) and rt.nq == 1
     with pytest.raises(ValueError, match="does not exist"):
         load_config(tmp_path / "missing.yaml")
+
+
+#: The thumb-index scaling each robot's YAML documents (its header comment), as (scale,
+#: offset [m]): robot pinch = scale * human pinch + offset. Written here, not read from the YAML,
+#: so that an edited config fails the test below.
+DOCUMENTED_PINCH_SCALE = {
+    "ur5e_2f85": (1.0, -0.02),  # "a human pinch closer than 2 cm closes the jaws"
+    "jaco_three_finger": (2.0, 0.0),  # "thumb-tip distances (alpha 2)"
+    "ur5e_allegro": (1.25, 0.0),  # "robot hand length / human hand length"
+    "ur5e_leap": (1.2, 0.0),
+    "ur5e_shadow": (1.0, 0.0),  # a human-sized hand, matched by wrist->tip vectors
+}
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_shipped_config_scales_a_known_human_pinch_to_the_robot(name):
+    """The SHIPPED config's scaling (not a unit-scale copy): a synthetic human hand
+    (`hand_model`, thumb-index distance d known by construction) must put the robot's
+    thumb-index sites, measured by MuJoCo's own kinematics, at the documented
+    scale * d + offset. 10 % + 4 mm: what a wrong alpha (1.0 for 1.25) or a dropped offset
+    exceeds, and the 3-DoF Jaco's compromise does not."""
+    spec = ROBOTS[name]
+    model = spec.hand_model()
+    rt = load_config(name).build(model, spec.hand_ctrl_from_q)
+    data = mujoco.MjData(model)
+    pair = ("right_pad", "left_pad") if name == "ur5e_2f85" else ("thumb_tip", "index_tip")
+    scale, offset = DOCUMENTED_PINCH_SCALE[name]
+    robot_pinch = []
+    for closure in (0.0, 0.3, 0.6):
+        lm = HandModel().local_keypoints(grasp_pose(closure))
+        d = float(np.linalg.norm(lm[4] - lm[8]))
+        for _ in range(15):  # beta > 0: the warm start converges over frames
+            rt.retarget(lm, np.eye(3))
+        data.qpos[:] = rt.q
+        mujoco.mj_kinematics(model, data)
+        got = float(np.linalg.norm(data.site(pair[0]).xpos - data.site(pair[1]).xpos))
+        want = scale * d + offset
+        assert abs(got - want) <= 0.1 * want + 0.004, (closure, d, want, got)
+        robot_pinch.append(got)
+    # the direction too: a closing human hand closes the robot's pinch
+    assert robot_pinch[0] > robot_pinch[1] > robot_pinch[2]
