@@ -212,9 +212,10 @@ def test_replay_through_the_pipeline_twice_gives_identical_commands(video_run) -
         pipe = pipeline.build_pipeline(k, robot.hand_model(), robot.name, robot.hand_ctrl_from_q)
         pipe.engage()
         ee = (np.array([0.45, 0.0, 0.25]), np.diag([1.0, -1.0, -1.0]))
-        cmds = []
+        cmds, frames = [], []
         with open_source(f"replay:{video_run.recording}") as src:
             for frame in itertools.islice(src, 150):
+                frames.append(frame)
                 cmd = pipe.step(frame, ee)
                 ee = (cmd.wrist_position, cmd.wrist_rotation)  # a robot that tracks perfectly
                 cmds.append(
@@ -225,10 +226,20 @@ def test_replay_through_the_pipeline_twice_gives_identical_commands(video_run) -
         runs.append(np.stack(cmds))
     a, b = runs
     assert np.array_equal(a, b)
-    # and the commands do something: engaged, the wrist moves, the gripper target changes
+    # and the commands follow the hand's known motion: the gripper target against the
+    # thumb-index distance of the detected landmarks (the pipeline's input, not its output).
+    # The 2F-85 config documents "a pinch closer than 2 cm closes the jaws, ~10.5 cm opens
+    # the 85 mm gripper fully" (ctrl 255 closed, 0 open); this clip spans 1.7-10.4 cm.
     assert a[:, -1].mean() > 0.9
     assert np.ptp(a[:, :3], axis=0).max() > 0.01
-    assert np.ptp(a[:, 12:-1]) > 0.0
+    seen = [i for i, f in enumerate(frames) if f is not None]
+    pinch = np.array([np.linalg.norm(np.subtract(*frames[i].landmarks_3d[[4, 8]])) for i in seen])
+    grip = a[seen, 12]
+    assert np.corrcoef(grip, pinch)[0, 1] < -0.9  # closing the hand closes the gripper
+    closed, wide = grip[pinch < 0.02], grip[pinch > 0.10]
+    assert closed.size and wide.size, (pinch.min(), pinch.max())
+    assert closed.min() > 0.95 * 255  # shut
+    assert wide.max() < 0.2 * 255  # a gap >= ~8 cm of 8.5
 
 
 def test_recorder_round_trip_with_none_items_and_header(tmp_path, small) -> None:
