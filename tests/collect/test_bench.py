@@ -28,11 +28,16 @@ def test_bench_writes_one_row_per_cell_with_the_schema(tmp_path: Path):
         assert row["trials"] == 1 and row["robot"] == "ur5e_2f85"
         assert row["operator"] == "simulated"
         assert 0.0 <= row["success_rate"] <= 1.0
+        assert len(row["times_s"]) == round(row["success_rate"] * row["trials"])
         if row["success_rate"] > 0:
             assert row["time_q1_s"] <= row["time_median_s"] <= row["time_q3_s"]
             assert 0 < row["time_median_s"] < 60
         else:
             assert np.isnan(row["time_median_s"])
+    # A floor the simulated operators must reach: take-knife with seed 0 succeeds for every
+    # interface (10/10 each in benchmarks/results/completion_time.json).
+    knife = {row["interface"]: row["success_rate"] for row in rows if row["task"] == "take-knife"}
+    assert knife == {"keyboard": 1.0, "spacemouse": 1.0, "oat": 1.0}, knife
     png = out.with_suffix(".png")
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -50,3 +55,34 @@ def test_bench_rejects_unknown_names(tmp_path: Path):
     ]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert r.returncode != 0 and "valid" in r.stderr
+
+
+def test_a_bench_success_is_the_knife_held_up_in_the_final_state():
+    """The trial's success flag against an independent check of the final MuJoCo state: the
+    knife's free-joint height >= 10 cm above its resting height and a gripper geom in contact
+    with its handle (read from `data.contact`, not the task's predicate)."""
+    from collect.bench import make_interface, run_trial
+    from collect.operators import OperatorModel
+    from collect.session import make_env
+    from oat_envs.tasks.take_knife import HANDLE_HALF
+
+    env = make_env("take-knife", "ur5e_2f85", ("front",), None, obs_type="state")
+    try:
+        u = env.unwrapped
+        interface = make_interface("spacemouse", "simulated", env, model=OperatorModel())
+        ok, t = run_trial(env, interface, seed=0)
+        m, d = u.model, u.data
+        b = m.body("knife")
+        lift = d.qpos[m.jnt_qposadr[b.jntadr[0]] + 2] - HANDLE_HALF[2]  # free joint: x y z quat
+        knife = {m.geom("knife_handle").id, m.geom("knife_blade").id}
+        touching = set()  # bodies in contact with the knife
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            if (g1 in knife) != (g2 in knife):
+                other = g2 if g1 in knife else g1
+                touching.add(m.body(int(m.geom_bodyid[other])).name)
+        assert ok and 0 < t < 15.0
+        # held up: >= 10 cm, touched only by the gripper's pads (nothing else, not the table)
+        assert lift >= 0.10 and touching and all("pad" in n for n in touching), (lift, touching)
+    finally:
+        env.close()
