@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from toy_hands import TOY_HANDS, random_q
 
+from oat_envs.robots import ROBOTS
 from oat_teleop.hand_model import HandModel, grasp_pose
 from oat_teleop.retarget import (
     HandRetargeter,
@@ -20,12 +21,7 @@ CONFIG_FOR_TOY = {
     "three_finger": "jaco_three_finger",
     "five_finger": "ur5e_shadow",
 }
-try:
-    from oat_envs.robots import ROBOTS
-
-    ROBOT_NAMES = tuple(ROBOTS)
-except ImportError:  # oat_teleop without the envs package: the toy hands only
-    ROBOTS, ROBOT_NAMES = None, ()
+ROBOT_NAMES = tuple(ROBOTS)  # the envs ship in this repo: a broken import fails, never skips
 
 HAND_CASES = [f"toy {n}" for n in TOY_HANDS] + list(ROBOT_NAMES)
 
@@ -132,8 +128,7 @@ def test_every_robot_ships_a_config_and_round_trips_within_1p5_mm(name):
 
 
 def test_shipped_configs_are_one_per_robot():
-    if ROBOTS is not None:
-        assert set(shipped_configs()) == set(ROBOT_NAMES)
+    assert set(shipped_configs()) == set(ROBOT_NAMES)
     assert set(CONFIG_FOR_TOY.values()) <= set(shipped_configs())
 
 
