@@ -206,7 +206,17 @@ def test_lerobot_train_and_eval_run_offline_on_a_collected_dataset(stack_dataset
     assert r.returncode == 0, r.stderr[-3000:]
     info = json.loads((eval_dir / "eval_info.json").read_text())
     overall = info["overall"]
-    assert overall["n_episodes"] == 1 and 0.0 <= overall["pc_success"] <= 100.0
+    (task,) = info["per_task"]
+    m = task["metrics"]
+    assert overall["n_episodes"] == 1 == len(m["successes"]) == len(m["max_rewards"])
+    assert overall["pc_success"] == 100.0 * np.mean(m["successes"])
+    # Ground truth from the env, not from lerobot's aggregation: 20 steps (0.67 s) cannot
+    # stack (the scripted expert needs ~10 s), so no success; each step's reward is
+    # is_success + reach (0, 0.1] + align [0, 0.2], so the episode's max is in (0, 0.3] and
+    # its sum within 20 x that: a success or reward not wired through the gym_oat bridge fails.
+    assert overall["pc_success"] == 0.0 and not any(m["successes"])
+    (max_r,), (sum_r,) = m["max_rewards"], m["sum_rewards"]
+    assert 0.0 < max_r <= 0.3 and 0.0 < sum_r <= 20 * max_r + 1e-9, (max_r, sum_r)
 
 
 def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
