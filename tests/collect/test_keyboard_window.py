@@ -145,7 +145,7 @@ def test_keyboard_in_a_real_window_records_a_successful_episode(display, xdo, tm
             proc.wait()
         errlog.seek(0)
         err = errlog.read()
-    assert proc.returncode == 0, err
+    assert proc.returncode == 1, err  # 1 of --episodes 2 kept, then quit: the documented 1
     reasons = [e["reason"] for e in episodes]
     assert reasons[:3] == ["discarded by operator", "discarded by operator", "saved by operator"]
     assert [e["kept"] for e in episodes[:3]] == [False, False, False], episodes
@@ -170,8 +170,10 @@ def test_keyboard_in_a_real_window_records_a_successful_episode(display, xdo, tm
         want[axis] = 2 * KEY_ROT_STEP
         gap = np.min(np.linalg.norm(np.abs(turned) - want, axis=1))
         assert gap < 1e-6, f"no roll/pitch of two key steps about base axis {axis}: {gap}"
-    # The gripper closed and opened again (space twice): the hand ctrl took both values.
-    hand = action[:, 9:]
-    assert np.ptp(hand, axis=0).max() > 0
+    # The gripper closed and opened again (space twice): the 2F-85's ctrl went open (0) ->
+    # closed (255) -> open, nothing in between and no other toggle.
+    hand = action[:, 9]
+    runs = hand[np.r_[0, np.flatnonzero(np.diff(hand)) + 1]]  # the value of each constant run
+    assert runs.tolist() == [0.0, 255.0, 0.0], runs
     settings = json.loads((root / "oat_settings.json").read_text())["sessions"][-1]
     assert settings["interface"] == "keyboard" and settings["device"]["device"] == "keyboard"
