@@ -550,23 +550,37 @@ def _silence_libraries() -> None:
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")  # "can't open camera by index" probes
 
 
+_DISK_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def _disk_full(e: BaseException) -> bool:
+    """Whether `e` (or what caused it) is a full disk or quota. LeRobot's video encoder thread
+    reports its OSError as a RuntimeError carrying only the message ("[Errno 28] ...")."""
+    seen: set[int] = set()
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, OSError) and e.errno in _DISK_FULL:
+            return True
+        if any(f"[Errno {n}]" in str(e) for n in _DISK_FULL):
+            return True
+        e = e.__cause__ or e.__context__
+    return False
+
+
 def record(args: argparse.Namespace) -> int:
     """`collect` (record) on parsed arguments: the exit status, with a one-line reason on failure.
 
     The command line's dispatcher (subcommands, `--workers`) is `collect.__main__.main`."""
     try:
         results = run(args)
-    except OSError as e:
-        if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+    except (OSError, ValueError, RuntimeError) as e:
+        if _disk_full(e):
             print(
                 f"collect: error: disk full while writing the dataset ({e}); the episodes "
                 "reported kept are intact: free some space, then `collect --resume`",
                 file=sys.stderr,
             )
             return 1
-        print(f"collect: error: {e}", file=sys.stderr)
-        return 2
-    except (ValueError, RuntimeError) as e:
         print(f"collect: error: {e}", file=sys.stderr)
         return 2
     kept = sum(r.kept for r in results)
