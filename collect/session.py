@@ -67,9 +67,15 @@ def make_pipeline(
     env: Any, intrinsics: CameraIntrinsics, placement: str, scale: float, **wrist: Any
 ):
     """The robot's OAT pipeline; `wrist` goes to the WristEstimator (refit, hand_scale)."""
+    return robot_pipeline(env.unwrapped.robot, intrinsics, placement, scale, **wrist)
+
+
+def robot_pipeline(
+    robot: Any, intrinsics: CameraIntrinsics, placement: str, scale: float, **wrist: Any
+):
+    """The OAT pipeline for one arm's `RobotSpec` (its hand model and retargeting config)."""
     from oat_teleop.pipeline import build_pipeline
 
-    robot = env.unwrapped.robot
     return build_pipeline(
         intrinsics,
         robot.hand_model(),

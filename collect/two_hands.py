@@ -70,8 +70,8 @@ class SyntheticTwoHands:
         scale: float = 2.5,
         seed: int = 0,
     ) -> None:
+        from collect.session import robot_pipeline
         from oat_teleop.mapping import base_R_camera_for
-        from oat_teleop.pipeline import build_pipeline
         from oat_teleop.sources.synthetic import SyntheticOperator
 
         u = env.unwrapped
@@ -96,16 +96,7 @@ class SyntheticTwoHands:
                     home_depth=HOME_DEPTH,
                 )
             )
-            pipelines.append(
-                build_pipeline(
-                    intrinsics,
-                    robot.hand_model(),
-                    robot.name,
-                    ctrl_from_q=robot.hand_ctrl_from_q,
-                    placement=placement,
-                    position_scale=scale,
-                )
-            )
+            pipelines.append(robot_pipeline(robot, intrinsics, placement, scale))
         self.oat = TwoHandOAT(pipelines)
         self.rng = np.random.default_rng(seed)
         self.expert: Any = None
