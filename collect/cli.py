@@ -447,7 +447,9 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
             interface.close()
         env.close()
     if args.push_to_hub and recorder is not None and recorder.episodes_saved:
-        _push(recorder)
+        from collect.recorder import push_to_hub
+
+        push_to_hub(recorder.dataset.repo_id, recorder.root)
     return results
 
 
@@ -472,22 +474,6 @@ def _versions() -> dict:
         except PackageNotFoundError:
             out[pkg] = None
     return out
-
-
-def _push(recorder: Any) -> None:
-    from collect.recorder import EpisodeRecorder
-
-    assert isinstance(recorder, EpisodeRecorder)
-    try:
-        from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-        LeRobotDataset(recorder.dataset.repo_id, root=recorder.root).push_to_hub()
-    except Exception as e:  # network, auth, or Hub errors: the local dataset is intact
-        raise SystemExit(
-            f"--push-to-hub failed ({type(e).__name__}: {e}). The dataset is saved locally at "
-            f"{recorder.root}; check your network and `huggingface-cli login`, then push it "
-            "with LeRobotDataset(repo_id, root=...).push_to_hub()."
-        ) from e
 
 
 def _open_view(args: argparse.Namespace):

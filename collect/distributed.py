@@ -297,9 +297,9 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
         file=sys.stderr,
     )
     if args.push_to_hub:
-        from collect.merge import push
+        from collect.recorder import push_to_hub
 
-        push(repo_id, root)
+        push_to_hub(repo_id, root)
     return 0 if n >= args.episodes else 1
 
 

@@ -19,6 +19,7 @@ import json
 import sys
 from pathlib import Path
 
+from collect.recorder import push_to_hub
 from collect.repair import EPISODES_LOG
 
 SETTINGS_FILE = "oat_settings.json"
@@ -177,17 +178,5 @@ def main(argv: list[str]) -> int:
         return 2
     print(f"collect merge: {n} episodes from {len(args.roots)} datasets in {args.out}")
     if args.push_to_hub:
-        push(args.repo_id or f"local/{args.out.name}", args.out)
+        push_to_hub(args.repo_id or f"local/{args.out.name}", args.out)
     return 0
-
-
-def push(repo_id: str, root: Path) -> None:
-    try:
-        from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-        LeRobotDataset(repo_id, root=root).push_to_hub()
-    except Exception as e:  # network, auth, or Hub errors: the local dataset is intact
-        raise SystemExit(
-            f"--push-to-hub failed ({type(e).__name__}: {e}). The dataset is saved locally at "
-            f"{root}; check your network and `huggingface-cli login`, then push it again."
-        ) from e

@@ -335,3 +335,18 @@ def _jsonable(x: Any) -> Any:
     if hasattr(x, "to_dict"):
         return x.to_dict()
     return str(x)
+
+
+def push_to_hub(repo_id: str, root: Path) -> None:
+    """Upload the dataset at `root` with LeRobot's own `push_to_hub`; a failure is one line
+    (the local dataset is intact)."""
+    try:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        LeRobotDataset(repo_id, root=root).push_to_hub()
+    except Exception as e:  # network, auth, or Hub errors: the local dataset is intact
+        raise SystemExit(
+            f"--push-to-hub failed ({type(e).__name__}: {e}). The dataset is saved locally at "
+            f"{root}; check your network and `huggingface-cli login`, then push it "
+            "with LeRobotDataset(repo_id, root=...).push_to_hub()."
+        ) from e
