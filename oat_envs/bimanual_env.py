@@ -26,16 +26,14 @@ from numpy.typing import NDArray
 from oat_envs.env import (
     DEFAULT_CAMERA_HEIGHT,
     DEFAULT_CAMERA_WIDTH,
-    OBS_TYPES,
-    RENDER_MODES,
     OatEnv,
     ObsType,
+    check_env_args,
 )
 from oat_envs.ik import IKConfig, arm_only_model
 from oat_envs.ik_multi import ArmChain, MultiArmIK
 from oat_envs.robots import BIMANUAL_ROBOTS, DEFAULT_BIMANUAL_ROBOT
 from oat_envs.scene import N_SUBSTEPS, TIMESTEP, configure_scene, subtree_geoms
-from oat_envs.tasks import make_task
 from oat_envs.tasks.base import Task
 
 FRONT_CAMERA = ((1.6, 0.0, 0.95), (0.3, 0.0, 0.12))  # m: (eye, target), to see both arms
@@ -56,12 +54,7 @@ class BimanualEnv(OatEnv):
         render_mode: str | None = None,
         ik_config: IKConfig | None = None,
     ) -> None:
-        if obs_type not in OBS_TYPES:
-            raise ValueError(f"unknown obs_type {obs_type!r}; valid: {list(OBS_TYPES)}")
-        if render_mode not in RENDER_MODES:
-            raise ValueError(f"unknown render_mode {render_mode!r}; valid: {list(RENDER_MODES)}")
-        if isinstance(task, str):
-            task = make_task(task)
+        task = check_env_args(task, obs_type, render_mode)
         self.bimanual = BIMANUAL_ROBOTS.get_spec(robot)
         self.arms = self.bimanual.arms
         self._camera_names = {"front": "front"} | {

@@ -40,6 +40,18 @@ from oat_envs.tasks.base import Task
 ObsType = Literal["state", "pixels_agent_pos"]
 OBS_TYPES: tuple[str, ...] = ("state", "pixels_agent_pos")
 RENDER_MODES: tuple[str | None, ...] = ("rgb_array", "human", None)
+
+
+def check_env_args(task: Task | str, obs_type: str, render_mode: str | None) -> Task:
+    """The task (made from its name if given one), after checking obs_type and render_mode;
+    shared by the single- and two-arm envs."""
+    if obs_type not in OBS_TYPES:
+        raise ValueError(f"unknown obs_type {obs_type!r}; valid: {list(OBS_TYPES)}")
+    if render_mode not in RENDER_MODES:
+        raise ValueError(f"unknown render_mode {render_mode!r}; valid: {list(RENDER_MODES)}")
+    return make_task(task) if isinstance(task, str) else task
+
+
 DEFAULT_CAMERA_HEIGHT = 96
 DEFAULT_CAMERA_WIDTH = 128
 POSITION_LOW = (-0.4, -0.9, -0.1)  # m; action_space bounds of the wrist position
@@ -103,12 +115,7 @@ class OatEnv(gym.Env):
         render_mode: str | None = None,
         ik_config: IKConfig | None = None,
     ) -> None:
-        if obs_type not in OBS_TYPES:
-            raise ValueError(f"unknown obs_type {obs_type!r}; valid: {list(OBS_TYPES)}")
-        if render_mode not in RENDER_MODES:
-            raise ValueError(f"unknown render_mode {render_mode!r}; valid: {list(RENDER_MODES)}")
-        if isinstance(task, str):
-            task = make_task(task)
+        task = check_env_args(task, obs_type, render_mode)
         cameras = tuple(cameras)
         bad = [c for c in cameras if c not in CAMERA_NAMES]
         if bad or not cameras:
