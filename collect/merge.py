@@ -19,7 +19,6 @@ import json
 import sys
 from pathlib import Path
 
-from collect.recorder import push_to_hub
 from collect.repair import EPISODES_LOG
 
 SETTINGS_FILE = "oat_settings.json"
@@ -178,5 +177,7 @@ def main(argv: list[str]) -> int:
         return 2
     print(f"collect merge: {n} episodes from {len(args.roots)} datasets in {args.out}")
     if args.push_to_hub:
+        from collect.recorder import push_to_hub  # lazily: it loads the env stack
+
         push_to_hub(args.repo_id or f"local/{args.out.name}", args.out)
     return 0
