@@ -246,6 +246,13 @@ class EpisodeResult:
     extra: dict = field(default_factory=dict)
 
 
+# The smallest frame (H, W) that LeRobot's AV1 encoder (libsvtav1) takes on every aspect ratio.
+# Below it the encoder kills the process (SIGFPE at 16x16 and 64x16; SIGSEGV at 8x200 and 24x128),
+# with no message. Measured with PyAV on 2026-12-21; tests/collect/test_durability.py re-checks
+# both sides of the bound against the encoder itself.
+MIN_CAMERA_HW = (32, 32)
+
+
 def _parse_size(text: str | None) -> tuple[int, int] | None:
     if text is None:
         return None
@@ -287,6 +294,12 @@ def validate_args(args: argparse.Namespace) -> None:
     size = _parse_size(args.camera_size)
     if size is not None and min(size) <= 0:
         bad(f"--camera-size must be positive, got {args.camera_size!r}")
+    if size is not None and (size[0] < MIN_CAMERA_HW[0] or size[1] < MIN_CAMERA_HW[1]):
+        bad(
+            f"--camera-size {args.camera_size} is too small for the AV1 video encoder "
+            f"(it crashes on frames under {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]} HxW); "
+            f"give at least {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]}"
+        )
     if not [c for c in args.cameras.split(",") if c.strip()]:
         bad("--cameras names no camera; give e.g. front,wrist")
     if args.intrinsics is not None:

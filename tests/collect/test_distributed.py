@@ -136,7 +136,7 @@ def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path,
 
     # Another camera size, and another task: one line naming the difference, nothing written.
     other = tmp_path / "small_camera"
-    r = _collect(*TINY[:-2], "--episodes", "1", "--camera-size", "24x32", "--root", str(other))
+    r = _collect(*TINY[:-2], "--episodes", "1", "--camera-size", "32x48", "--root", str(other))
     assert r.returncode == 0, r.stderr[-3000:]
     r = _merge(str(tmp_path / "bad"), str(reference), str(other))
     assert r.returncode == 2

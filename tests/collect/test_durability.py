@@ -117,6 +117,7 @@ def test_bad_arguments_fail_in_one_line_before_anything_is_created(tmp_path):
         "--episodes must be at least 1": ["--episodes", "-1"],
         "is a file": ["--root", str(afile)],
         "unknown --robot": ["--robot", "nope"],
+        "too small for the AV1 video encoder": ["--cameras", "front", "--camera-size", "16x16"],
         "640x480 px images but": ["--source", f"video:{video}", "--intrinsics", str(bad_k)],
     }
     for expect, extra in cases.items():
@@ -150,3 +151,31 @@ def test_images_without_intrinsics_headless_and_a_source_ending_mid_episode(tmp_
     assert kept.returncode == 0, kept.stderr[-3000:]
     ds = _load(root)
     assert ds.num_episodes == 1 and ds.num_frames == 20
+
+
+def _encodes(h: int, w: int) -> bool:
+    """Whether LeRobot's AV1 encoder (PyAV libsvtav1) survives frames of h x w, in a child process:
+    below its limits it dies of a signal, which would take the test process with it."""
+    code = f"""
+import av, numpy as np
+c = av.open("/dev/null", "w", format="mp4")
+s = c.add_stream("libsvtav1", rate=30)
+s.width, s.height, s.pix_fmt = {w}, {h}, "yuv420p"
+for i in range(3):
+    for p in s.encode(av.VideoFrame.from_ndarray(np.zeros(({h}, {w}, 3), np.uint8), format="rgb24")):
+        c.mux(p)
+for p in s.encode():
+    c.mux(p)
+c.close()
+"""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+
+
+def test_camera_size_bound_matches_the_encoder():
+    """collect refuses exactly the sizes that kill the encoder: check the bound on both sides
+    against libsvtav1 itself (a frame just under it crashes, frames on it encode)."""
+    from collect.cli import MIN_CAMERA_HW
+
+    h, w = MIN_CAMERA_HW
+    assert all(_encodes(*hw) for hw in [(h, w), (h, 20 * w), (20 * h, w)])
+    assert not _encodes(h - 8, 4 * w) and not _encodes(h // 2, w // 2)
