@@ -161,8 +161,9 @@ import av, numpy as np
 c = av.open("/dev/null", "w", format="mp4")
 s = c.add_stream("libsvtav1", rate=30)
 s.width, s.height, s.pix_fmt = {w}, {h}, "yuv420p"
+frame = av.VideoFrame.from_ndarray(np.zeros(({h}, {w}, 3), np.uint8), format="rgb24")
 for i in range(3):
-    for p in s.encode(av.VideoFrame.from_ndarray(np.zeros(({h}, {w}, 3), np.uint8), format="rgb24")):
+    for p in s.encode(frame):
         c.mux(p)
 for p in s.encode():
     c.mux(p)
