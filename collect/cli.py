@@ -108,7 +108,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--cameras", default="front,wrist", help="comma-separated simulation cameras to record"
     )
-    p.add_argument("--camera-size", default=None, help="HxW of the recorded cameras (env default)")
+    p.add_argument(
+        "--camera-size",
+        default=None,
+        help="HxW of the recorded cameras (env default; at least 32x32, the video encoder's minimum)",
+    )
     p.add_argument(
         "--max-steps",
         type=int,
