@@ -37,6 +37,7 @@ log = logging.getLogger("collect")
 
 INTERFACES = ("oat", "keyboard", "spacemouse")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
+EPISODE_KEYS = "enter save  backspace discard  n reset  q quit"
 # Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
 # gripper `space`) stay queued for the interface.
 LOOP_KEYS = ("return", "backspace", "n", "q", "escape")
@@ -111,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--camera-size",
         default=None,
-        help="HxW of the recorded cameras (env default; at least 32x32, the video encoder's minimum)",
+        help="HxW of the recorded cameras (env default; at least 32x32, the encoder's minimum)",
     )
     p.add_argument(
         "--max-steps",
@@ -525,7 +526,11 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
     image = getattr(src, "last_image", None)
     sim = obs["pixels"].get("front") if "pixels" in obs else None
     status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
-    status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+    if hasattr(interface, "toggle_clutch"):  # OAT: the clutch state and its key
+        status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+    else:  # a delta device: its own keys, then the episode keys
+        device_keys = getattr(getattr(interface, "device", None), "key_help", "")
+        status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()
     view.update(image, step.frame, step.wrist, getattr(interface, "intrinsics", None), sim, status)
 
 

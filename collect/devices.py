@@ -47,6 +47,8 @@ class KeyboardDevice:
     """
 
     operated_by_person = True
+    #: the live view's key line for this device
+    key_help = "w/s a/d r/f move  z/x t/g c/v rotate  space gripper"
 
     def __init__(self, view: Any) -> None:
         if view is None or not getattr(view, "has_window", False):
@@ -84,6 +86,8 @@ class SpaceMouseDevice:
     """
 
     operated_by_person = True
+
+    key_help = "push/twist the cap to move  button 0 gripper"
 
     def __init__(self, dt: float = 1 / 30) -> None:
         try:

@@ -89,3 +89,26 @@ def test_a_left_hand_drives_the_robot_as_the_mirror_image_of_a_right_hand():
         d_left = b_r_c.T @ (lft.wrist_position - ee[0])
         np.testing.assert_allclose(d_left, mirror @ d_right, atol=1e-6)
     assert max(abs(x.hand[0] - right[6].hand[0]) for x in right[6:]) > 0.05  # it did grasp
+
+
+def test_the_live_view_status_names_the_keys_of_the_interface_in_use():
+    """The status line under the keyboard names every key the device reacts to and no clutch
+    (which only OAT has); under OAT it names the clutch."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from collect import cli, devices
+    shown = []
+    view = SimpleNamespace(update=lambda *a: shown.append(a[-1]))
+    args = SimpleNamespace(episodes=3, fps=30)
+    step = SimpleNamespace(engaged=True, frame=None, wrist=None)
+    keyboard = SimpleNamespace(device=devices.KeyboardDevice(SimpleNamespace(has_window=True)))
+    cli._update_view(view, keyboard, step, {}, args, 0, 30, False, [1 / 30])
+    words = shown[-1].split("|")[-1].replace("/", " ").split()
+    assert set(devices.MOTION_KEYS) | {devices.GRIPPER_KEY} <= set(words)
+    assert "clutch" not in shown[-1] and "ENGAGED" not in shown[-1]
+    oat = SimpleNamespace(toggle_clutch=lambda: None)
+    cli._update_view(view, oat, step, {}, args, 0, 30, False, [1 / 30])
+    assert "ENGAGED" in shown[-1] and "space clutch" in shown[-1]
+    assert np.isfinite(float(shown[-1].split(" Hz")[0].split()[-1]))
