@@ -99,6 +99,7 @@ def test_the_live_view_status_names_the_keys_of_the_interface_in_use():
     import numpy as np
 
     from collect import cli, devices
+
     shown = []
     view = SimpleNamespace(update=lambda *a: shown.append(a[-1]))
     args = SimpleNamespace(episodes=3, fps=30)
