@@ -36,6 +36,10 @@ def _rss_mb(pid: int) -> float:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--minutes", type=float, default=30.0)
+    p.add_argument(
+        "--out", type=Path, default=REPO / "benchmarks" / "results" / "soak.json",
+        help="where to write the per-episode series (wall s, RSS MB, frames); a PNG beside it",
+    )  # fmt: skip
     args = p.parse_args(argv)
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -85,8 +89,36 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| NaN values in the dataset | {nan} | 0 |")
     print(f"| loop rate, first quarter of episodes [Hz] | {np.median(hz[:q]):.1f} | |")
     print(f"| loop rate, last quarter of episodes [Hz] | {np.median(hz[-q:]):.1f} | steady |")
+    half = len(rss) // 2
+    slope = float(np.polyfit(np.arange(half, len(rss)), rss[half:], 1)[0]) if half >= 2 else 0.0
+    print(f"| RSS slope over the second half [MB/episode] | {slope:.2f} | ~0 (no leak) |")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    series = dict(wall_s=wall.tolist(), rss_mb=rss.tolist(), frames=frames.tolist(), nan=nan)
+    args.out.write_text(json.dumps(series))
+    _plot(wall, rss, hz, args.out.with_suffix(".png"))
+    print(f"series: {args.out}, plot: {args.out.with_suffix('.png')}")
     ok = growth <= 50 and nan == 0
     return 0 if ok else 1
+
+
+def _plot(wall: np.ndarray, rss: np.ndarray, hz: np.ndarray, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    a.plot(wall / 60, rss, "o-", ms=3)
+    a.axhline(rss[0] + 50, color="r", ls="--", lw=1, label="episode 1 + 50 MB (target)")
+    a.set_ylabel("collect RSS [MB]")
+    a.legend(loc="lower right")
+    b.plot(wall[1:] / 60, hz, "o-", ms=3)
+    b.set_ylabel("loop rate [Hz]")
+    b.set_xlabel("wall time [min]")
+    fig.suptitle("soak: collect --task stack --source synthetic --cameras front,wrist")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

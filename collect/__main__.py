@@ -17,6 +17,9 @@ from collect import cli
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     cli._choose_gl_backend()  # before anything loads MuJoCo
+    from collect.recorder import limit_malloc_arenas
+
+    limit_malloc_arenas()  # before the libraries start their threads (see its docstring)
     quiet = "--quiet" in argv
     if quiet:
         cli._silence_libraries()

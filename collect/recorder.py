@@ -158,6 +158,39 @@ def check_root(root: Path, resume: bool) -> None:
         ) from e
 
 
+def _glibc():
+    """glibc's C library, or None elsewhere (musl, macOS, Windows)."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        return libc if hasattr(libc, "mallopt") and hasattr(libc, "malloc_trim") else None
+    except OSError:
+        return None
+
+
+_M_ARENA_MAX = -8  # glibc malloc.h
+
+
+def limit_malloc_arenas(n: int = 2) -> None:
+    """Cap glibc's per-thread malloc arenas. Each episode's finalize + resume starts new video
+    encoder and writer threads; with glibc's default (8 arenas per core) every new thread can
+    get a fresh arena whose freed pages stay mapped, and a long session's RSS creeps up by
+    ~4-18 MB per episode without any Python object leaking (benchmarks/soak.py; the same
+    LeRobot finalize/resume loop plateaus after ~7 episodes with 2 arenas)."""
+    libc = _glibc()
+    if libc is not None:
+        libc.mallopt(_M_ARENA_MAX, n)
+
+
+def release_free_memory() -> None:
+    """Give freed heap pages back to the OS (glibc malloc_trim)."""
+    libc = _glibc()
+    if libc is not None:
+        libc.malloc_trim(0)
+
+
 class EpisodeRecorder:
     """Buffers one episode at a time; keeps or drops it; always leaves a loadable dataset."""
 
@@ -172,6 +205,7 @@ class EpisodeRecorder:
     ) -> None:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+        limit_malloc_arenas()
         self.root = Path(root)
         self.spec = spec
         check_root(self.root, resume)
@@ -260,6 +294,7 @@ class EpisodeRecorder:
         self.dataset.finalize()
         self._open = False
         self._backup_info()
+        release_free_memory()
         self.frames_in_episode = 0
         self.episodes_saved += 1
 
