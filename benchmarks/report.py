@@ -197,10 +197,10 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.il import table
 
     parts.append(table.markdown().strip() + "\n")
-    # results of runs that need more than this machine's default set-up or time, kept as files:
-    # the earlier image-based ACT run (benchmarks/run_il.sh), dex-retargeting side by side (its
-    # own venv), the new hands' expert table, the Ray scaling run (benchmarks/bench_scaling.py)
-    for name in ("il_result.md", "dex_retargeting.md", "hands_experts.md", "scaling.md"):
+    # results of runs that need more than this machine's default set-up or time, kept as files
+    # written by their commands: dex-retargeting side by side (its own venv), the new hands'
+    # expert table, the Ray scaling run (benchmarks/bench_scaling.py)
+    for name in ("dex_retargeting.md", "hands_experts.md", "scaling.md"):
         f = HERE / "results" / name
         if f.is_file():
             parts.append(f.read_text().strip() + "\n")

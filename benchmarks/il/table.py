@@ -39,6 +39,10 @@ worker had compiled torch and lerobot from source (`PYTHONDONTWRITEBYTECODE` is 
 machine; the recipe now unsets it for its subprocesses).
 Per-step cost on this load: ~2 s (model update 2.2 s, data 0.05-1.4 s); with
 `OMP_NUM_THREADS=2` 16 s.
+
+The earlier image-based run (`benchmarks/run_il.sh`: ACT on the cameras, 200 steps, 0 of 5) is
+retired: its page had been edited by hand after the script wrote it, and this recipe replaces
+it. Both are in the git history (commit 0d41aba).
 """
 
 
