@@ -8,7 +8,10 @@ device's full-scale speeds, or a human hand through the real OAT pipeline.
 
 Writes one JSON list of rows {task, interface, robot, operator, trials, success_rate,
 success_ci95, time_median_s, time_median_ci95_s, time_q1_s, time_q3_s, times_s,
-operator_model} and a PNG chart beside it. Intervals: Wilson for the success rate, a
+operator_model, source, trial_results} and a PNG chart beside it; `trial_results` has one entry
+per trial {seed, success, time_s, objects}, `objects` the final pose of each of the task's
+objects, {name: [x, y, z, qw, qx, qy, qz]} (m, world frame), read from MuJoCo when the trial
+ended (so a success can be checked against the physics). Intervals: Wilson for the success rate, a
 percentile bootstrap (2000 resamples) for the median time of the successful trials.
 """
 
@@ -65,12 +68,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="simulated operator models, or you at this machine (needs a display and device)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    p.add_argument(
+        "--source",
+        default="webcam:0",
+        help="--operator human, OAT: the hand source the person is seen through (webcam[:N]); "
+        "a video:PATH or replay:PATH stands in for the camera in tests (the clutch stays the "
+        "person's: `space`)",
+    )
     return p
 
 
-def make_interface(name: str, operator: str, env: Any, view: Any = None, model: Any = None):
+def make_interface(
+    name: str,
+    operator: str,
+    env: Any,
+    view: Any = None,
+    model: Any = None,
+    source: str = "webcam:0",
+):
     """The interface + operator for one benchmark cell; simulated operators all follow `model`
-    (`collect.operators.OperatorModel`)."""
+    (`collect.operators.OperatorModel`). A person's OAT interface reads `source` and leaves
+    the clutch to them (`space` in the live view), whatever the source."""
     from collect.interfaces import DeltaController
     from collect.operators import SimKeyboard, SimSpaceMouse
 
@@ -81,7 +99,7 @@ def make_interface(name: str, operator: str, env: Any, view: Any = None, model: 
         if operator == "simulated":
             # the pipeline gets the paper's uncalibrated guess, not the virtual camera's focal
             return make_oat_interface(env, "synthetic", operator_model=model)
-        return make_oat_interface(env, source="webcam")
+        return make_oat_interface(env, source=source, operated_by_person=True)
     if operator == "human":
         from collect.devices import KeyboardDevice, SpaceMouseDevice
 
@@ -133,6 +151,16 @@ def run_trial(
     if out.success_step is not None:
         return True, out.success_step * dt
     return False, out.steps * dt
+
+
+def final_objects(env: Any) -> dict[str, list[float]]:
+    """The task's objects as the trial left them: {name: [x, y, z, qw, qx, qy, qz]}."""
+    u = env.unwrapped
+    out = {}
+    for name in u.task.object_names:
+        pos, quat = u.object_pose(name)
+        out[name] = [float(v) for v in (*pos, *quat)]
+    return out
 
 
 def open_human_view() -> Any:
@@ -189,13 +217,19 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
         try:
             for name in interfaces:
                 model = OperatorModel()
-                interface = make_interface(name, args.operator, env, view, model=model)
-                times, successes = [], []
+                interface = make_interface(
+                    name, args.operator, env, view, model=model, source=args.source
+                )
+                times, successes, trial_results = [], [], []
                 for k in range(args.trials):
                     ok, t = run_trial(env, interface, seed=args.seed + k, view=view)
                     successes.append(ok)
                     if ok:
                         times.append(t)
+                    trial_results.append(
+                        {"seed": args.seed + k, "success": ok, "time_s": float(t),
+                         "objects": final_objects(env)}
+                    )  # fmt: skip
                     bar.update(1)
                     bar.set_postfix_str(f"{task}/{name}: {'ok' if ok else 'fail'} {t:.1f}s")
                 if hasattr(interface, "close"):
@@ -216,6 +250,8 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
                         "time_q3_s": float(q[2]),
                         "times_s": [float(x) for x in times],
                         "operator_model": model.to_dict() if args.operator == "simulated" else None,
+                        "source": _source_label(name, args),
+                        "trial_results": trial_results,
                     }
                 )
         finally:
@@ -224,6 +260,13 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
     if view is not None:
         view.close()
     return rows
+
+
+def _source_label(interface: str, args: argparse.Namespace) -> str | None:
+    """What the OAT interface read: the synthetic operator, or the person's source."""
+    if interface != "oat":
+        return None
+    return "synthetic" if args.operator == "simulated" else args.source
 
 
 def plot(rows: list[dict], path: Path) -> None:

@@ -404,6 +404,13 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
                     bar.update(1)
             else:
                 recorder.discard_episode()
+            if (
+                getattr(interface, "calibration", None) is not None
+                and "calibration" not in settings
+            ):
+                # --calibrate finished in this episode: the intrinsics the episodes now use
+                settings = {**settings, **interface.settings()}
+                recorder.write_settings(settings, replace_last=True)
             res = EpisodeResult(first_index + attempt - 1, seed, ok, keep, steps, duration, reason)
             results.append(res)
             with episodes_log.open("a") as f:

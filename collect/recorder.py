@@ -288,12 +288,17 @@ class EpisodeRecorder:
         shutil.copyfile(self.root / "meta" / "info.json", tmp)
         tmp.replace(self.root / INFO_BACKUP)
 
-    def write_settings(self, settings: dict) -> None:
+    def write_settings(self, settings: dict, replace_last: bool = False) -> None:
+        """Append this session's settings to oat_settings.json; `replace_last` rewrites the
+        session's entry instead (settings that changed during it: a self-calibration)."""
         path = self.root / SETTINGS_FILE
         history = []
         if path.is_file():
             history = json.loads(path.read_text()).get("sessions", [])
-        history.append({"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **settings})
+        stamp = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        if replace_last and history:
+            stamp = history.pop()["time"]
+        history.append({"time": stamp, **settings})
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps({"sessions": history}, indent=2, default=_jsonable))
         tmp.replace(path)

@@ -130,6 +130,7 @@ def make_oat_interface(
     detector_thread: bool = True,
     hand_model: str = "full",
     wrist: dict | None = None,
+    operated_by_person: bool | None = None,
 ):
     """The OAT interface on `source`, a spec of `oat_teleop.sources.open_source`; "synthetic"
     is the synthetic operator of the env's task, driven by the simulated person
@@ -137,7 +138,9 @@ def make_oat_interface(
     configure the detector (the synthetic operator uses `hand`, "any" = right);
     `detector_thread` runs the camera/file and MediaPipe in their own thread (`PrefetchSource`);
     `hand_model` is MediaPipe's "full" or "lite" landmark model; `wrist` are WristEstimator
-    options (`refit`, `hand_scale`)."""
+    options (`refit`, `hand_scale`); `operated_by_person` overrides what the source's kind
+    declares (True: a person engages the clutch with its key even on a video or replay, as
+    `collect bench --operator human` does in its tests)."""
     wrist = wrist or {}
     from collect.closed_loop import OperatorIntent
     from collect.oat_interface import OATInterface
@@ -206,7 +209,9 @@ def make_oat_interface(
         src,
         pipeline,
         cam,
-        operated_by_person=kind.operated_by_person,
+        operated_by_person=(
+            kind.operated_by_person if operated_by_person is None else operated_by_person
+        ),
         closed_loop=closed_loop,
         **extra,
     )

@@ -8,8 +8,25 @@ from pathlib import Path
 import numpy as np
 
 from collect.bench import ROW_KEYS
+from oat_envs.tasks.stack import CUBE_A_HALF, CUBE_B_HALF
+from oat_envs.tasks.take_knife import HANDLE_HALF
 
 REPO = Path(__file__).resolve().parents[2]
+
+
+def assert_a_rests_on_b(a: np.ndarray, b: np.ndarray) -> None:
+    """Cube A (x y z qw qx qy qz) resting flat on cube B, B flat on the table: A's centre over
+    B's top face (in B's frame), A's bottom on B's top, B's bottom on the table (z = 0)."""
+    from mink.lie import SO3
+
+    ra = SO3(a[3:] / np.linalg.norm(a[3:])).as_matrix()
+    rb = SO3(b[3:] / np.linalg.norm(b[3:])).as_matrix()
+    local = rb.T @ (a[:3] - b[:3])  # A's centre in B's frame
+    assert np.all(np.abs(local[:2]) < CUBE_B_HALF), local  # over B's top face
+    assert abs(local[2] - (CUBE_A_HALF + CUBE_B_HALF)) < 2e-3, local  # on it, 2 mm contact
+    assert abs(b[2] - CUBE_B_HALF) < 2e-3, b  # B on the table
+    for r in (ra, rb):  # both flat: a face axis vertical within 5 degrees
+        assert np.max(np.abs(r[2])) > np.cos(np.radians(5)), r
 
 
 def test_bench_writes_one_row_per_cell_with_the_schema(tmp_path: Path):
@@ -34,10 +51,23 @@ def test_bench_writes_one_row_per_cell_with_the_schema(tmp_path: Path):
             assert 0 < row["time_median_s"] < 60
         else:
             assert np.isnan(row["time_median_s"])
-    # A floor the simulated operators must reach: take-knife with seed 0 succeeds for every
-    # interface (10/10 each in benchmarks/results/completion_time.json).
-    knife = {row["interface"]: row["success_rate"] for row in rows if row["task"] == "take-knife"}
-    assert knife == {"keyboard": 1.0, "spacemouse": 1.0, "oat": 1.0}, knife
+        trials = row["trial_results"]
+        assert [t["seed"] for t in trials] == [0]
+        assert [t["time_s"] for t in trials if t["success"]] == row["times_s"]
+        assert np.mean([t["success"] for t in trials]) == row["success_rate"]
+    # A floor the simulated operators must reach: seed 0 of take-knife and of stack succeeds
+    # for every interface (benchmarks/results/completion_time.json: 10/10 and 9/9/8 of 10).
+    for task in ("take-knife", "stack"):
+        rate = {row["interface"]: row["success_rate"] for row in rows if row["task"] == task}
+        assert rate == {"keyboard": 1.0, "spacemouse": 1.0, "oat": 1.0}, (task, rate)
+    # Each success against the final MuJoCo state the row carries, not the task's predicate.
+    for row in rows:
+        for trial in row["trial_results"]:
+            objects = {k: np.array(v) for k, v in trial["objects"].items()}
+            if row["task"] == "stack":
+                assert_a_rests_on_b(objects["cube_a"], objects["cube_b"])
+            else:  # the knife held up, 10 cm above its resting height
+                assert objects["knife"][2] - HANDLE_HALF[2] >= 0.10, objects["knife"]
     png = out.with_suffix(".png")
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -64,8 +94,6 @@ def test_a_bench_success_is_the_knife_held_up_in_the_final_state():
     from collect.bench import make_interface, run_trial
     from collect.operators import OperatorModel
     from collect.session import make_env
-    from oat_envs.tasks.take_knife import HANDLE_HALF
-
     env = make_env("take-knife", "ur5e_2f85", ("front",), None, obs_type="state")
     try:
         u = env.unwrapped
