@@ -94,6 +94,7 @@ def test_a_bench_success_is_the_knife_held_up_in_the_final_state():
     from collect.bench import make_interface, run_trial
     from collect.operators import OperatorModel
     from collect.session import make_env
+
     env = make_env("take-knife", "ur5e_2f85", ("front",), None, obs_type="state")
     try:
         u = env.unwrapped

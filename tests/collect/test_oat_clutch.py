@@ -34,7 +34,9 @@ def test_open_clutch_holds_the_robot_and_reengaging_continues_without_a_jump(tmp
 
     p1 = HOME + D1
     p2 = p1 + D_OPEN
-    wrists = path_through([(HOME, 1, 39), (p1, 20, 40), (p2, 30, 40), (p2, 1, 19), (p2 + D2, 20, 60)])
+    # (position, move frames, hold frames): still, engaged move, open-clutch move, re-engaged
+    plan = [(HOME, 1, 39), (p1, 20, 40), (p2, 30, 40), (p2, 1, 19), (p2 + D2, 20, 60)]
+    wrists = path_through(plan)
     replay = write_replay(tmp_path / "hand.jsonl", wrists)
     env = make_env("pick-place", "ur5e_2f85", ("front",), None, obs_type="state")
     try:
