@@ -10,7 +10,7 @@ import numpy as np
 
 from oat_teleop.hand_model import HandModel, grasp_pose, hand_frame_from_keypoints
 from oat_teleop.sources import Recorder
-from oat_teleop.types import CameraIntrinsics
+from oat_teleop.types import CameraIntrinsics, HandFrame
 
 CAMERA = CameraIntrinsics(500.0, 500.0, 320.0, 240.0, 640, 480)
 # camera_R_hand of a palm facing the camera (the camera below the hand looks up at the palm):
@@ -32,12 +32,27 @@ def path_through(waypoints: list[tuple[np.ndarray, int, int]]) -> np.ndarray:
     return np.array(out)
 
 
-def write_replay(path: Path, wrists: np.ndarray, closure: float = 0.2) -> Path:
-    """A replay of one right hand at `wrists` (N, 3), 30 Hz, palm to the camera."""
+def write_replay(
+    path: Path,
+    wrists: np.ndarray,
+    closure: float = 0.2,
+    rotations: np.ndarray | None = None,
+    noise: tuple[float, float] = (0.0, 0.0),
+) -> Path:
+    """A replay of one right hand at `wrists` (N, 3), 30 Hz, palm to the camera (or turned by
+    camera_R_hand `rotations` (N, 3, 3)), recorded with `CAMERA`; the landmarks are exact, or
+    with i.i.d. Gaussian `noise` (2D [px], 3D [m]) as a detector's."""
     model = HandModel("right")
     pose = grasp_pose(closure)
+    rng = np.random.default_rng(0)
     with Recorder(path, source="scripted hand", intrinsics=CAMERA, image_size=(640, 480)) as rec:
         for k, p in enumerate(wrists):
-            kp = model.keypoints(pose, PALM_TO_CAMERA, p)
-            rec.write(hand_frame_from_keypoints(kp, CAMERA, "right", t=k / FPS), t=k / FPS)
+            rot = PALM_TO_CAMERA if rotations is None else rotations[k]
+            kp = model.keypoints(pose, rot, p)
+            f = hand_frame_from_keypoints(kp, CAMERA, "right", t=k / FPS)
+            if any(noise):
+                l2 = f.landmarks_2d + rng.normal(scale=noise[0], size=(21, 2))
+                l3 = f.landmarks_3d + rng.normal(scale=noise[1], size=(21, 3))
+                f = HandFrame(f.t, l2, l3 - l3[0], "right", 1.0, f.image_size)
+            rec.write(f, t=k / FPS)
     return path
