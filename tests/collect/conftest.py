@@ -59,3 +59,19 @@ def xdo(display: str) -> Callable[..., str]:
         ).stdout
 
     return run
+
+
+@pytest.fixture
+def hid(monkeypatch):
+    """A fake SpaceNavigator (`hid_fake.FakeHID`) on the bus pyspacemouse enumerates."""
+    import pyspacemouse.api
+    from hid_fake import FakeHID
+
+    dev = FakeHID()
+
+    class Enumeration:  # easyhid's bus enumeration, returning the fake device
+        def find(self, **_: object) -> list[FakeHID]:
+            return [dev]
+
+    monkeypatch.setattr(pyspacemouse.api, "Enumeration", Enumeration)
+    return dev

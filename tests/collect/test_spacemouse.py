@@ -6,63 +6,16 @@ a SpaceNavigator reports int16 axes, 350 = full deflection) and the documented m
 from __future__ import annotations
 
 import json
-import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hid_fake import FULL, report
 from mink.lie import SO3
 
 from collect.__main__ import main as collect_main
 from collect.interfaces import SPACEMOUSE_MAX_ANG_VEL, SPACEMOUSE_MAX_VEL, DeltaController
 from collect.session import make_env
-
-FULL = 350  # the SpaceNavigator's axis_scale: raw counts at full deflection
-
-
-def report(channel: int, a: int = 0, b: int = 0, c: int = 0) -> bytearray:
-    """A raw HID report: channel 1 translation (x, y, z), 2 rotation, 3 buttons (bitmask)."""
-    if channel == 3:
-        return bytearray([3, a, 0, 0, 0, 0, 0])
-    return bytearray(struct.pack("<Bhhh", channel, a, b, c))
-
-
-class FakeHID:
-    """A SpaceNavigator on the USB bus: the reports it has sent, read one per call."""
-
-    vendor_id, product_id = 0x46D, 0xC626
-    product_string, manufacturer_string = "SpaceNavigator", "3Dconnexion"
-    release_number, serial_number, path = 1, "", b"/dev/hidraw-fake"
-
-    def __init__(self) -> None:
-        self.reports: list[bytearray] = []
-        self.opened = False
-
-    def open(self) -> None:
-        self.opened = True
-
-    def close(self) -> None:
-        self.opened = False
-
-    def set_nonblocking(self, nonblocking: bool) -> None:
-        assert nonblocking  # a blocking read would stall the control loop
-
-    def read(self, size: int = 64, timeout: int | None = None) -> bytearray:
-        return self.reports.pop(0) if self.reports else bytearray()
-
-
-@pytest.fixture
-def hid(monkeypatch) -> FakeHID:
-    import pyspacemouse.api
-
-    dev = FakeHID()
-
-    class Enumeration:  # easyhid's bus enumeration, returning the fake device
-        def find(self, **_: object) -> list[FakeHID]:
-            return [dev]
-
-    monkeypatch.setattr(pyspacemouse.api, "Enumeration", Enumeration)
-    return dev
 
 
 @pytest.fixture
