@@ -46,6 +46,10 @@ ROW_KEYS = (
     "time_median_ci95_s",
     "time_q1_s",
     "time_q3_s",
+    "times_s",
+    "operator_model",
+    "source",
+    "trial_results",
 )
 
 

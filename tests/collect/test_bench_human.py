@@ -132,3 +132,29 @@ def test_human_spacemouse_trial_reads_the_device_in_real_time(display, xdo, monk
     finally:
         env.close()
         view.close()
+
+
+def test_human_bench_writes_the_same_json_rows(display, monkeypatch, tmp_path):
+    """`collect bench --operator human --interfaces oat --source replay:...` end to end: the
+    live view opens, the trial runs until the replay ends, and the row has the simulated
+    bench's schema, with the person's source and the objects' final poses (the clutch on
+    `space` is the test above)."""
+    import json
+
+    from collect.bench import ROW_KEYS
+
+    monkeypatch.setenv("DISPLAY", display)
+    replay = _clutch_replay(tmp_path)
+    out = tmp_path / "human.json"
+    argv = ["--operator", "human", "--interfaces", "oat", "--tasks", "pick-place"]
+    assert (
+        bench_main([*argv, "--source", f"replay:{replay}", "--trials", "1", "--out", str(out)]) == 0
+    )
+    (row,) = json.loads(out.read_text())
+    assert set(ROW_KEYS) <= set(row) and row["operator"] == "human" and row["trials"] == 1
+    assert row["source"] == f"replay:{replay}" and row["operator_model"] is None
+    assert row["success_rate"] == 0.0 and row["times_s"] == []  # a hand that does no task
+    (trial,) = row["trial_results"]
+    assert trial["seed"] == 0 and trial["time_s"] == pytest.approx(N_FRAMES / 30)
+    assert set(trial["objects"]) == {"object"} and len(trial["objects"]["object"]) == 7
+    assert out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
