@@ -82,7 +82,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--task", choices=sorted(oat_envs.TASKS.slugs), default="stack", help="the task to record"
     )
-    p.add_argument("--robot", default="ur5e_2f85", help="robot name (see oat_envs.ROBOTS)")
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="robot name (see oat_envs.ROBOTS; for a two-arm task oat_envs.BIMANUAL_ROBOTS); "
+        "default: ur5e_2f85, or bimanual_ur5e_2f85 for a two-arm task",
+    )
     p.add_argument(
         "--source",
         default="auto",
@@ -106,7 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--fps", type=int, default=30, help="control and recording rate [Hz]")
     p.add_argument(
-        "--cameras", default="front,wrist", help="comma-separated simulation cameras to record"
+        "--cameras",
+        default=None,
+        help="comma-separated simulation cameras to record (default: front,wrist; for a "
+        "two-arm task front,arm0_wrist,arm1_wrist)",
     )
     p.add_argument("--camera-size", default=None, help="HxW of the recorded cameras (env default)")
     p.add_argument(
@@ -263,13 +271,14 @@ def validate_args(args: argparse.Namespace) -> None:
     def bad(msg: str) -> None:
         raise SystemExit(f"collect: error: {msg}")
 
-    if oat_envs.TASKS.resolve(args.task).n_arms != 1:
-        one_arm = [e.slug for e in oat_envs.TASKS.with_arms(1).values()]
-        bad(
-            f"--task {args.task} needs two arms; recording two-handed demonstrations is not "
-            f"supported yet (the env {oat_envs.TASKS.resolve(args.task).env_id} and its expert "
-            f"are); record one of {one_arm}"
-        )
+    n_arms = oat_envs.TASKS.resolve(args.task).n_arms
+    robots = oat_envs.ROBOTS if n_arms == 1 else oat_envs.BIMANUAL_ROBOTS
+    if args.robot is None:
+        args.robot = oat_envs.DEFAULT_ROBOT if n_arms == 1 else oat_envs.DEFAULT_BIMANUAL_ROBOT
+    if args.cameras is None:
+        args.cameras = "front,wrist" if n_arms == 1 else "front,arm0_wrist,arm1_wrist"
+    if n_arms > 1:
+        _check_two_hand_args(args, bad)
     if args.fps <= 0:
         bad(f"--fps must be a positive rate in Hz, got {args.fps}")
     if args.episodes < 1:
@@ -282,8 +291,12 @@ def validate_args(args: argparse.Namespace) -> None:
         bad(f"--scale must be positive, got {args.scale}")
     if args.success_hold < 0:
         bad(f"--success-hold must be >= 0 s, got {args.success_hold}")
-    if args.robot not in oat_envs.ROBOTS:
-        bad(f"unknown --robot {args.robot!r}; choose one of {', '.join(sorted(oat_envs.ROBOTS))}")
+    if args.robot not in robots:
+        arms = "one-arm" if n_arms == 1 else f"{n_arms}-arm"
+        bad(
+            f"unknown --robot {args.robot!r} for the {arms} task {args.task}; choose one of "
+            f"{', '.join(sorted(robots))}"
+        )
     size = _parse_size(args.camera_size)
     if size is not None and min(size) <= 0:
         bad(f"--camera-size must be positive, got {args.camera_size!r}")
@@ -301,6 +314,34 @@ def validate_args(args: argparse.Namespace) -> None:
         bad(f"--source {args.source}: no such file {arg!r}")
     if kind == "images" and not Path(arg).is_dir():
         bad(f"--source {args.source}: no such folder {arg!r}")
+
+
+def _check_two_hand_args(args: argparse.Namespace, bad: Any) -> None:
+    """What a two-arm task cannot record yet: only the two-handed synthetic operator (through
+    one OAT pipeline per hand) demonstrates it."""
+    if args.interface != "oat":
+        bad(
+            f"--task {args.task} has two arms: --interface {args.interface} drives one arm; "
+            "use --interface oat (the two-handed synthetic operator)"
+        )
+    if args.source not in ("auto", "synthetic"):
+        bad(
+            f"--task {args.task} has two arms: --source {args.source} gives one hand (no "
+            "two-hand camera source yet); use --source synthetic"
+        )
+    one_hand = {
+        "--calibrate": args.calibrate,
+        "--record-stream": args.record_stream is not None,
+        "--intrinsics": args.intrinsics is not None,
+        "--wrist-refit": args.wrist_refit,
+        "--hand-length": args.hand_length is not None,
+    }
+    given = [k for k, v in one_hand.items() if v]
+    if given:
+        bad(
+            f"--task {args.task} has two arms: {', '.join(given)} is for one hand's pipeline "
+            "and not supported with two hands yet; drop it"
+        )
 
 
 def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[EpisodeResult]:

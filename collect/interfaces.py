@@ -37,15 +37,30 @@ class StreamEnded(RuntimeError):
     replay ended): the episode loop ends the episode on it."""
 
 
+@dataclass(frozen=True)
+class HandSignal:
+    """One arm's human signal in a step of a several-arm interface: the hand frame its
+    pipeline got (None: no hand), its wrist estimate and whether that arm's clutch is engaged."""
+
+    frame: HandFrame | None
+    wrist: WristPose | None
+    engaged: bool
+
+
 @dataclass
 class Step:
-    """One interface step: the action plus the human signal that produced it (if any)."""
+    """One interface step: the action plus the human signal that produced it (if any).
+
+    One arm: `frame`, `wrist`, `engaged`. Several arms (`collect.two_hand_interface`): `hands`,
+    one `HandSignal` per arm in action order (`frame` / `wrist` stay None; `engaged` is
+    whether every arm's clutch is)."""
 
     action: NDArray
     frame: HandFrame | None = None
     wrist: WristPose | None = None
     engaged: bool = True
     info: dict = field(default_factory=dict)
+    hands: tuple[HandSignal, ...] = ()
 
 
 class Interface(Protocol):

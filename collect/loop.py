@@ -110,7 +110,7 @@ def run_episode(
         loop_dt: where to append each iteration's wall-clock time [s] (a bounded deque the
             caller keeps across episodes for its status line); a fresh one if None.
     """
-    from collect.recorder import human_signal
+    from collect.recorder import step_human_signal
 
     obs, _ = env.reset(seed=seed)
     interface.reset(env, obs, seed=seed)
@@ -138,7 +138,7 @@ def run_episode(
         success_any |= success
         done = streak >= hold_steps or terminated or truncated
         if recorder is not None:
-            human = human_signal(step.frame, step.wrist)
+            human = step_human_signal(step, env.unwrapped.layout.arm_names)
             recorder.add_frame(obs, step.action, float(reward), done, success, human)
         t3 = time.perf_counter()
         steps += 1

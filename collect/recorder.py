@@ -39,6 +39,17 @@ HUMAN_KEYS = (
     "human.wrist_pose",
     "human.valid",
 )
+# With several arms each arm's hand has its own keys, `human.<arm>.<key>` (`human.arm0.valid`),
+# plus its clutch state `human.<arm>.engaged` (each hand engages on its own).
+ARM_HUMAN_KEYS = ("landmarks_2d", "landmarks_3d", "wrist_pose", "valid", "engaged")
+
+
+def human_keys(arms: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The dataset's human-signal keys: `HUMAN_KEYS` for one arm, else per arm in `arms`."""
+    if not arms:
+        return HUMAN_KEYS
+    return tuple(f"human.{arm}.{k}" for arm in arms for k in ARM_HUMAN_KEYS)
+
 
 # SVT-AV1 prints a banner per video stream; keep the terminal readable.
 os.environ.setdefault("SVT_LOG", "1")
@@ -55,6 +66,7 @@ class DatasetSpec:
     env_state_names: tuple[str, ...]
     action_names: tuple[str, ...]
     cameras: dict[str, tuple[int, int]]  # name -> (height, width)
+    arms: tuple[str, ...] = ()  # several arms: their names, each with its own human signal
 
     @classmethod
     def from_env(cls, env: Any, fps: int) -> DatasetSpec:
@@ -64,14 +76,16 @@ class DatasetSpec:
         if "pixels" in obs_space.spaces:
             for name, space in obs_space["pixels"].spaces.items():
                 cams[name] = (int(space.shape[0]), int(space.shape[1]))
+        several = len(u.layout.arms) > 1
         return cls(
             fps=fps,
-            robot_type=u.robot.name,
+            robot_type=u.bimanual.name if several else u.robot.name,
             task=u.task_description,
             state_names=tuple(u.agent_pos_names),
             env_state_names=tuple(u.environment_state_names),
             action_names=tuple(u.layout.names),
             cameras=cams,
+            arms=tuple(u.layout.arm_names) if several else (),
         )
 
     def features(self) -> dict[str, dict]:
@@ -83,18 +97,21 @@ class DatasetSpec:
         lm2 = [f"lm{i}_{a}" for i in range(21) for a in ("u", "v")]
         lm3 = [f"lm{i}_{a}" for i in range(21) for a in ("x", "y", "z")]
         pose = ["x", "y", "z"] + [f"r{row}{col}" for col in range(2) for row in range(3)]
+        flag = {"dtype": "bool", "shape": (1,), "names": None}
         feats: dict[str, dict] = {
             "observation.state": vec(self.state_names),
             "observation.environment_state": vec(self.env_state_names),
             "action": vec(self.action_names),
             "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
-            "next.done": {"dtype": "bool", "shape": (1,), "names": None},
-            "next.success": {"dtype": "bool", "shape": (1,), "names": None},
-            "human.landmarks_2d": vec(lm2),
-            "human.landmarks_3d": vec(lm3),
-            "human.wrist_pose": vec(pose),
-            "human.valid": {"dtype": "bool", "shape": (1,), "names": None},
+            "next.done": dict(flag),
+            "next.success": dict(flag),
         }
+        hand = {"landmarks_2d": vec(lm2), "landmarks_3d": vec(lm3), "wrist_pose": vec(pose)}
+        if not self.arms:
+            feats |= {f"human.{k}": v for k, v in hand.items()} | {"human.valid": dict(flag)}
+        for arm in self.arms:
+            feats |= {f"human.{arm}.{k}": dict(v) for k, v in hand.items()}
+            feats |= {f"human.{arm}.valid": dict(flag), f"human.{arm}.engaged": dict(flag)}
         for cam, (h, w) in self.cameras.items():
             feats[f"observation.images.{cam}"] = {
                 "dtype": "video",
@@ -120,6 +137,24 @@ def human_signal(frame: HandFrame | None, wrist: WristPose | None) -> dict[str, 
         out["human.wrist_pose"] = np.concatenate(
             [wrist.position, rot6_from_matrix(wrist.rotation)]
         ).astype(np.float32)
+    return out
+
+
+def step_human_signal(step: Any, arm_names: tuple[str, ...] = ()) -> dict[str, NDArray]:
+    """The human signal of an interface's `Step` (`collect.interfaces`): `human_signal` of
+    its frame and wrist for one arm; with per-arm `step.hands`, `human.<arm>.*` for each arm of
+    `arm_names` (the env layout's `arm_names`, in action order) and its clutch state."""
+    if not step.hands:
+        return human_signal(step.frame, step.wrist)
+    if len(step.hands) != len(arm_names):
+        raise ValueError(
+            f"the step has {len(step.hands)} hands' signals for the arms {list(arm_names)}"
+        )
+    out: dict[str, NDArray] = {}
+    for arm, hand in zip(arm_names, step.hands, strict=True):
+        sig = human_signal(hand.frame, hand.wrist)
+        out |= {f"human.{arm}.{k.removeprefix('human.')}": v for k, v in sig.items()}
+        out[f"human.{arm}.engaged"] = np.array([bool(hand.engaged)])
     return out
 
 

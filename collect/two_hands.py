@@ -37,6 +37,7 @@ class TwoHandOAT:
         self.pipelines = pipelines
         self.tracker = tracker or HandTracker()
         self.engage_on_sight = True
+        self.last_frames: list[HandFrame | None] = [None] * len(pipelines)  # per arm, last step
 
     def reset(self) -> None:
         self.tracker.reset()
@@ -56,6 +57,7 @@ class TwoHandOAT:
             cmd = pipeline.step(frame, ee)
             commands.append((cmd.wrist_position, cmd.wrist_rotation, cmd.hand))
             frames.append(frame)
+        self.last_frames = frames
         return layout.pack_arms(commands), frames
 
 
