@@ -4,7 +4,8 @@
   hand ctrl (n)], the env's own action.
 - `relative`: the same, but the wrist position is an offset [m] from the end effector's current
   position (`observation.state`'s `ee.x`, `ee.y`, `ee.z`, read when the action is applied);
-  rotation and hand stay absolute. A policy trained on `to_relative` data must be evaluated
+  rotation and hand stay absolute. With two arms, each arm's block (`arm0.wrist_x` ...) is
+  relative to its own end effector (`arm0.ee.x` ...). A policy trained on `to_relative` data must be evaluated
   with `--env.action_mode=relative`.
 
 Why: the demos' absolute targets span the workspace (std ~10 cm), so a policy's normalised L1
@@ -26,30 +27,53 @@ EE_POSITION_NAMES = ("ee.x", "ee.y", "ee.z")  # in the env's agent_pos / observa
 MAX_OFFSET = 0.5  # m, action_space bound of a relative position
 
 
-def ee_position_index(state_names: list[str] | tuple[str, ...]) -> list[int]:
-    """Indices of ee.x, ee.y, ee.z in the state vector named `state_names`."""
-    missing = [n for n in EE_POSITION_NAMES if n not in state_names]
+def ee_position_index(
+    state_names: list[str] | tuple[str, ...], arms: tuple[str, ...] = ()
+) -> list[int]:
+    """Indices of ee.x, ee.y, ee.z in the state vector named `state_names`; with several
+    `arms` (their state names prefixed, `arm0.ee.x`), of each arm's, in the arms' order."""
+    names = list(state_names)
+    want = [f"{a}.{n}" for a in arms for n in EE_POSITION_NAMES] if arms else EE_POSITION_NAMES
+    missing = [n for n in want if n not in names]
     if missing:
-        raise ValueError(f"state has no {missing}; names: {list(state_names)}")
-    return [list(state_names).index(n) for n in EE_POSITION_NAMES]
+        raise ValueError(f"state has no {missing}; names: {names}")
+    return [names.index(n) for n in want]
 
 
-def to_relative(action: NDArray, state: NDArray, index: list[int]) -> NDArray:
-    """(…, 9 + n) absolute actions -> relative, given the states (…, m) they were taken in."""
+def to_relative(
+    action: NDArray, state: NDArray, index: list[int], positions: list[slice] | None = None
+) -> NDArray:
+    """(…, 9 + n) absolute actions -> relative, given the states (…, m) they were taken in.
+    Several arms: `positions` are the action's wrist-position slices (`ee_pos_slices`), in
+    the order of `index`'s arms (`ee_position_index(names, arms)`)."""
     out = np.array(action, dtype=np.float32, copy=True)
-    out[..., :3] -= np.asarray(state)[..., index]
+    state = np.asarray(state)
+    positions = positions or [slice(0, 3)]
+    if len(index) != 3 * len(positions):
+        raise ValueError(f"{len(index)} state indices for {len(positions)} arms' positions")
+    for k, s in enumerate(positions):
+        out[..., s] -= state[..., index[3 * k : 3 * k + 3]]
     return out
 
 
+def ee_pos_slices(layout: Any) -> list[slice]:
+    """The wrist-position slice of each arm's block of the action (`<arm>/ee_pos`)."""
+    return [s for k, s in layout.blocks.items() if k.endswith("/ee_pos")]
+
+
 class RelativePosition(gym.ActionWrapper):
-    """Adds the end effector's current position to the action's wrist position."""
+    """Adds each arm's end-effector position to its block's wrist position."""
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
         box = env.action_space
         low, high = box.low.copy(), box.high.copy()
-        low[:3], high[:3] = -MAX_OFFSET, MAX_OFFSET
-        self.action_space = type(box)(low=low, high=high, dtype=box.dtype)
+        self._slices = ee_pos_slices(env.unwrapped.layout)
+        for s in self._slices:
+            low[s], high[s] = -MAX_OFFSET, MAX_OFFSET
+        self.action_space = type(box)(
+            low=low, high=high, dtype=box.dtype, rotation_slices=box.rotation_slices
+        )
 
     @property
     def task_description(self) -> str:  # read by lerobot-eval through VectorEnv.call
@@ -59,15 +83,24 @@ class RelativePosition(gym.ActionWrapper):
         a = np.array(action, dtype=np.float64, copy=True)
         if a.shape[-1:] != self.env.action_space.shape:
             return a  # the env's own check gives the message
-        a[:3] += self.env.unwrapped.ee_pose()[0]
+        u = self.env.unwrapped
+        if len(self._slices) == 1:
+            a[self._slices[0]] += u.ee_pose()[0]
+        else:
+            for arm, s in enumerate(self._slices):
+                a[s] += u.ee_pose(arm)[0]
         return a.astype(np.float32)
 
 
 def make_env(task: str, action_mode: str = "absolute", **kwargs: Any) -> gym.Env:
-    """The env for `task` with actions in `action_mode` (the gym_oat/<Task>-v0 entry point)."""
-    from oat_envs.env import OatEnv
+    """The env for `task` with actions in `action_mode` (the gym_oat/<Task>-v0 entry point):
+    `OatEnv` for a one-arm task, `BimanualEnv` for a two-arm one (the task's `TaskEntry`
+    decides, as for `oat_envs/<Task>-v0`)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    import oat_envs
 
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; valid: {list(ACTION_MODES)}")
-    env = OatEnv(task=task, **kwargs)
+    env = load_env_creator(oat_envs.TASKS.resolve(task).entry_point)(task=task, **kwargs)
     return env if action_mode == "absolute" else RelativePosition(env)

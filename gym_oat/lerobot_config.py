@@ -3,6 +3,9 @@
     lerobot-eval --env.discover_packages_path=gym_oat --env.type=oat \
         --env.task=Stack-v0 --policy.path=<checkpoint>/pretrained_model ...
 
+The two-arm tasks the same way (`--env.task=Handover-v0`, `LiftBox-v0`): their action is both
+arms' blocks and their state both arms' (`arm0.*`, `arm1.*`), as `collect` records them.
+
 LeRobot then imports `gym_oat` (which aliases `oat_envs/<Task>-v0` as `gym_oat/<Task>-v0`),
 builds the env with `gym_kwargs`, reads `info["is_success"]`, `max_episode_steps` and
 `render()`, and maps `pixels/<cam>` -> `observation.images.<cam>`, `agent_pos` ->
@@ -21,14 +24,16 @@ from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 @EnvConfig.register_subclass("oat")
 @dataclass
 class OatEnvConfig(EnvConfig):
-    """Our envs for LeRobot. `cameras` is comma-separated; sizes default to the env's."""
+    """Our envs for LeRobot, one arm or two (`Handover-v0`, `LiftBox-v0`). `robot` and
+    `cameras` (comma-separated) default to the task's env's: `ur5e_2f85` and `front,wrist`
+    for one arm, `bimanual_ur5e_2f85` and `front,arm0_wrist,arm1_wrist` for two."""
 
     task: str | None = "Stack-v0"
     fps: int = 30
-    robot: str = "ur5e_2f85"
+    robot: str | None = None
     obs_type: str = "pixels_agent_pos"
     render_mode: str = "rgb_array"
-    cameras: str = "front,wrist"
+    cameras: str | None = None
     camera_height: int = 96
     camera_width: int = 128
     episode_length: int | None = None  # control steps; None = the task's own time limit
@@ -68,12 +73,14 @@ class OatEnvConfig(EnvConfig):
     @property
     def gym_kwargs(self) -> dict:
         extra = {} if self.episode_length is None else {"max_episode_steps": self.episode_length}
+        if self.robot is not None:
+            extra["robot"] = self.robot
+        if self.cameras is not None:
+            extra["cameras"] = tuple(c.strip() for c in self.cameras.split(",") if c.strip())
         return extra | {
             "action_mode": self.action_mode,
-            "robot": self.robot,
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,
-            "cameras": tuple(c.strip() for c in self.cameras.split(",") if c.strip()),
             "camera_height": self.camera_height,
             "camera_width": self.camera_width,
         }
