@@ -5,8 +5,8 @@
 - `relative`: the same, but the wrist position is an offset [m] from the end effector's current
   position (`observation.state`'s `ee.x`, `ee.y`, `ee.z`, read when the action is applied);
   rotation and hand stay absolute. With two arms, each arm's block (`arm0.wrist_x` ...) is
-  relative to its own end effector (`arm0.ee.x` ...). A policy trained on `to_relative` data must be evaluated
-  with `--env.action_mode=relative`.
+  relative to its own end effector (`arm0.ee.x` ...). A policy trained on `to_relative` data
+  must be evaluated with `--env.action_mode=relative`.
 
 Why: the demos' absolute targets span the workspace (std ~10 cm), so a policy's normalised L1
 error is centimetres where a grasp needs millimetres; the offset to the current pose spans a

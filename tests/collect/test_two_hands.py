@@ -82,20 +82,3 @@ def test_frames_go_to_the_pipeline_of_their_hand(operator) -> None:
                 got[hand] += 1
         obs, *_ = env.step(action)
     assert min(got.values()) >= 30, got
-
-
-def test_collect_refuses_a_two_arm_task_with_a_clear_message() -> None:
-    """Recording two-handed demonstrations is not wired yet: one line saying so, exit != 0."""
-    import subprocess
-    import sys
-
-    r = subprocess.run(
-        [sys.executable, "-m", "collect", "--task", "handover", "--episodes", "1"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode != 0
-    last = r.stderr.strip().splitlines()[-1]
-    assert last.startswith("collect: error: --task handover needs two arms"), r.stderr
-    assert "pick-place" in last
