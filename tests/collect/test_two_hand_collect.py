@@ -84,7 +84,7 @@ def _base_r_camera_below() -> np.ndarray:
     return np.stack([np.cross(cam_y, cam_z), cam_y, cam_z], axis=1)
 
 
-def _follow_error(c: dict, names: list[str], arm: str, hand: str, lag: int = 10) -> float:
+def _follow_error(c: dict, names: list[str], arm: str, hand: str, lag: int = 20) -> float:
     """How far arm `arm`'s recorded ee target moves from what hand `hand`'s recorded wrist
     motion would give through the clutch mapping (Δp_robot = s R Δp_hand), over `lag`-step
     windows while both are engaged with a valid hand: sum |error| / sum |Δp_robot|."""
@@ -114,10 +114,10 @@ def test_each_arms_recorded_target_follows_its_own_hand(handover_dataset: Path):
     own = {arm: _follow_error(c, names, arm, arm) for arm in ("arm0", "arm1")}
     pairs = (("arm0", "arm1"), ("arm1", "arm0"))
     swapped = {arm: _follow_error(c, names, arm, other) for arm, other in pairs}
-    assert max(own.values()) < 0.75, (own, swapped)  # filters and the estimate's noise
-    assert min(swapped.values()) > 1.0, (own, swapped)
-    for arm in own:
-        assert swapped[arm] > 2 * own[arm], (own, swapped)
+    # Own hand: within the filters' lag and the wrist estimate's noise (0.25 / 0.48 measured).
+    assert max(own.values()) < 0.7, (own, swapped)
+    for arm in own:  # the other hand: >= 4x worse measured
+        assert swapped[arm] > 2.5 * own[arm], (own, swapped)
 
 
 def test_each_arms_landmarks_and_wrist_are_of_one_hand(handover_dataset: Path):
