@@ -369,7 +369,12 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         view = _open_view(args)
-        interface, realtime = build_interface(args, env, view)
+        if len(env.unwrapped.layout.arms) > 1:
+            from collect.two_hand_interface import build_two_hand_interface
+
+            interface, realtime = build_two_hand_interface(args, env)
+        else:
+            interface, realtime = build_interface(args, env, view)
         spec = DatasetSpec.from_env(env, args.fps)
         settings = {
             "task": args.task,

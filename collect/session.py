@@ -222,31 +222,12 @@ def _wrist_options(args: Any) -> dict:
     return {"refit": bool(getattr(args, "wrist_refit", False)), "hand_scale": scale}
 
 
-def build_two_hand_interface(args: Any, env: Any) -> tuple[Any, bool]:
-    """(interface, realtime) for a two-arm env: the two-handed synthetic operator through one
-    OAT pipeline per hand (`collect.two_hand_interface`); `collect.cli.validate_args` has
-    refused what it cannot do (another interface or source). Its virtual camera is the one
-    its pipelines are given, as in `collect.two_hands`."""
-    from collect.two_hand_interface import TwoHandInterface
-
-    if args.source == "auto":
-        print(
-            "collect: --source auto -> synthetic (two hands: no two-hand camera source yet; "
-            "the two-handed synthetic operator demonstrates)",
-            file=sys.stderr,
-        )
-    iface = TwoHandInterface(env, VIRTUAL_CAMERA, args.camera_placement, args.scale)
-    return iface, bool(args.realtime)
-
-
 def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
     """(interface, realtime) for the CLI options; real time by default when a person operates
     (the interface declares it)."""
     from collect.interfaces import DeltaController
 
     layout = env.unwrapped.layout
-    if len(layout.arms) > 1:
-        return build_two_hand_interface(args, env)
     if args.interface in ("keyboard", "spacemouse"):
         from collect.devices import KeyboardDevice, SpaceMouseDevice
 

@@ -12,6 +12,7 @@ the two-handed synthetic operator (`collect.two_hands.SyntheticTwoHands`, throug
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 from collect.interfaces import HandSignal, Step
@@ -78,3 +79,22 @@ class TwoHandInterface:
 
     def close(self) -> None:
         """Nothing to release: the synthetic hands hold no camera or detector."""
+
+
+def build_two_hand_interface(args: Any, env: Any) -> tuple[TwoHandInterface, bool]:
+    """(interface, realtime) of `collect`'s options for a two-arm env (`collect.cli.run`
+    calls it where it calls `collect.session.build_interface` for one arm; kept out of
+    `session`, which `collect.two_hands` imports). `collect.cli.validate_args` has refused
+    what two hands cannot do yet (another interface or source, one-hand pipeline options).
+    The synthetic hands' camera is `VIRTUAL_CAMERA`, and their pipelines are given it, as in
+    `collect.two_hands` and its benchmark."""
+    from collect.session import VIRTUAL_CAMERA
+
+    if args.source == "auto":
+        print(
+            "collect: --source auto -> synthetic (two hands: no two-hand camera source yet; "
+            "the two-handed synthetic operator demonstrates)",
+            file=sys.stderr,
+        )
+    iface = TwoHandInterface(env, VIRTUAL_CAMERA, args.camera_placement, args.scale)
+    return iface, bool(args.realtime)
