@@ -108,3 +108,37 @@ def test_nothing_saved_leaves_no_empty_dataset(tmp_path: Path):
     with EpisodeRecorder(root, "local/t", SPEC) as rec:
         _record(rec, 3, 1.0)
     assert not root.exists()
+
+
+def test_two_arm_spec_stores_each_arms_hand_under_its_name(tmp_path: Path):
+    """Several arms: `human.<arm>.*` per arm (and its clutch), no one-hand keys; each arm's
+    HandSignal lands under that arm's keys, a missing hand as zeros with valid=False."""
+    from collect.interfaces import HandSignal, Step
+    from collect.recorder import human_keys, step_human_signal
+
+    spec = SPEC.__class__(**{**SPEC.__dict__, "arms": ("arm0", "arm1")})
+    feats = spec.features()
+    assert not set(HUMAN_KEYS) & set(feats)
+    assert set(human_keys(("arm0", "arm1"))) <= set(feats)
+    assert feats["human.arm1.landmarks_3d"]["shape"] == (63,)
+    assert feats["human.arm0.engaged"] == {"dtype": "bool", "shape": (1,), "names": None}
+    frame, wrist = _frame()
+    step = Step(np.zeros(10), hands=(HandSignal(None, None, False), HandSignal(frame, wrist, True)))
+    sig = step_human_signal(step, ("arm0", "arm1"))
+    assert set(sig) == set(human_keys(("arm0", "arm1")))
+    assert not sig["human.arm0.valid"][0] and not sig["human.arm0.engaged"][0]
+    assert not np.any(sig["human.arm0.landmarks_2d"])
+    np.testing.assert_allclose(sig["human.arm1.landmarks_2d"], frame.landmarks_2d.ravel(), 1e-6)
+    np.testing.assert_allclose(sig["human.arm1.wrist_pose"][:3], [0.01, 0.02, 0.5])
+    assert sig["human.arm1.valid"][0] and sig["human.arm1.engaged"][0]
+    with pytest.raises(ValueError, match="2 hands' signals for the arms"):
+        step_human_signal(step, ("arm0",))
+    root = tmp_path / "two"
+    with EpisodeRecorder(root, "local/two", spec) as rec:
+        for i in range(4):
+            rec.add_frame(_obs(i), np.full(10, 1.0), 0.0, i == 3, False, sig)
+        rec.save_episode()
+    ds = LeRobotDataset("local/two", root=root, video_backend="pyav")
+    item = ds[2]
+    np.testing.assert_allclose(item["human.arm1.wrist_pose"].numpy()[:3], [0.01, 0.02, 0.5])
+    assert not bool(item["human.arm0.valid"]) and bool(item["human.arm1.engaged"])
