@@ -37,6 +37,7 @@ log = logging.getLogger("collect")
 
 INTERFACES = ("oat", "keyboard", "spacemouse")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
+EPISODE_KEYS = "enter save  backspace discard  n reset  q quit"
 # Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
 # gripper `space`) stay queued for the interface.
 LOOP_KEYS = ("return", "backspace", "n", "q", "escape")
@@ -116,7 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated simulation cameras to record (default: front,wrist; for a "
         "two-arm task front,arm0_wrist,arm1_wrist)",
     )
-    p.add_argument("--camera-size", default=None, help="HxW of the recorded cameras (env default)")
+    p.add_argument(
+        "--camera-size",
+        default=None,
+        help="HxW of the recorded cameras (env default; at least 32x32, the encoder's minimum)",
+    )
     p.add_argument(
         "--max-steps",
         type=int,
@@ -254,6 +259,13 @@ class EpisodeResult:
     extra: dict = field(default_factory=dict)
 
 
+# The smallest frame (H, W) that LeRobot's AV1 encoder (libsvtav1) takes on every aspect ratio.
+# Below it the encoder kills the process (SIGFPE at 16x16 and 64x16; SIGSEGV at 8x200 and 24x128),
+# with no message. Measured with PyAV on 2026-12-21; tests/collect/test_durability.py re-checks
+# both sides of the bound against the encoder itself.
+MIN_CAMERA_HW = (32, 32)
+
+
 def _parse_size(text: str | None) -> tuple[int, int] | None:
     if text is None:
         return None
@@ -300,6 +312,12 @@ def validate_args(args: argparse.Namespace) -> None:
     size = _parse_size(args.camera_size)
     if size is not None and min(size) <= 0:
         bad(f"--camera-size must be positive, got {args.camera_size!r}")
+    if size is not None and (size[0] < MIN_CAMERA_HW[0] or size[1] < MIN_CAMERA_HW[1]):
+        bad(
+            f"--camera-size {args.camera_size} is too small for the AV1 video encoder "
+            f"(it crashes on frames under {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]} HxW); "
+            f"give at least {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]}"
+        )
     if not [c for c in args.cameras.split(",") if c.strip()]:
         bad("--cameras names no camera; give e.g. front,wrist")
     if args.intrinsics is not None:
@@ -554,7 +572,11 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
     image = getattr(src, "last_image", None)
     sim = obs["pixels"].get("front") if "pixels" in obs else None
     status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
-    status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+    if hasattr(interface, "toggle_clutch"):  # OAT: the clutch state and its key
+        status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+    else:  # a delta device: its own keys, then the episode keys
+        device_keys = getattr(getattr(interface, "device", None), "key_help", "")
+        status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()
     view.update(image, step.frame, step.wrist, getattr(interface, "intrinsics", None), sim, status)
 
 
