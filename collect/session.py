@@ -87,6 +87,17 @@ def robot_pipeline(
     )
 
 
+#: the human grasp (`oat_teleop.hand_model.HUMAN_GRASPS`) the synthetic operator makes per kind
+#: of robot hand: a person picks the task's small objects with a dexterous hand by a pinch
+#: (thumb to index + middle); a flat hand closing into a fist sweeps them away
+HUMAN_GRASP = {
+    "parallel_gripper": "power",
+    "three_finger": "power",
+    "four_finger": "pinch",
+    "five_finger": "pinch",
+}
+
+
 def make_synthetic_operator(
     intrinsics: CameraIntrinsics,
     placement: str,
@@ -95,8 +106,10 @@ def make_synthetic_operator(
     errors=None,
     operator_model=None,
     handedness: str = "right",
+    grasp: str = "power",
 ):
-    """The synthetic hand, its correction set by the simulated person's `operator_model`."""
+    """The synthetic hand, its correction set by the simulated person's `operator_model`;
+    `grasp` is the human grasp it closes its hand in (`HUMAN_GRASP`)."""
     from collect.operators import OperatorModel
     from oat_teleop.mapping import base_R_camera_for
     from oat_teleop.sources.synthetic import SyntheticOperator
@@ -112,6 +125,7 @@ def make_synthetic_operator(
         max_correction=model.max_correction_m,
         still_speed=model.correct_below_intent_speed_m_s,
         seed=seed,
+        grasp=grasp,
     )
 
 
@@ -172,6 +186,7 @@ def make_oat_interface(
             errors=errors,
             operator_model=operator_model,
             handedness="left" if hand == "left" else "right",
+            grasp=HUMAN_GRASP[env.unwrapped.robot.end_effector],
         )
         closed_loop = OperatorIntent(operator, operator_model)
         src = open_source(source, operator=operator)

@@ -103,6 +103,37 @@ def grasp_pose(closure: float, scale: float = 1.0, spread: float = 0.0) -> HandP
     return HandPose(flex, abd, thumb_opposition=0.3 + 0.7 * c, scale=scale)
 
 
+#: the human grasps the synthetic operator can make (`SyntheticOperator(grasp=...)`)
+HUMAN_GRASPS = ("power", "pinch")
+
+
+def pinch_pose(closure: float, scale: float = 1.0) -> HandPose:
+    """A precision pinch for a scalar closure in [0, 1]: thumb against the index and middle
+    fingertips, ring and little finger curled into the palm, out of the way. 0 = the pre-shaped
+    hand a person brings to a small object (fingers half bent, thumb opened: about 10 cm from
+    thumb tip to index tip), 1 = the pinch closed (thumb tip about 2 cm from the index tip).
+    What a person does to pick a small object with a dexterous robot hand; `grasp_pose`'s
+    flat open hand sweeps such an object away when it closes."""
+    c = float(closure)
+    if not (np.isfinite(c) and -1e-9 <= c <= 1.0 + 1e-9):
+        raise ValueError(f"closure must be in [0, 1], got {closure}")
+    c = min(max(c, 0.0), 1.0)
+    flex = np.empty((5, 3))
+    flex[1:3] = np.array([0.3, 0.3, 0.2]) + c * np.array([0.45, 0.5, 0.25])  # index, middle
+    flex[3:5] = np.array([1.3, 1.5, 0.9])  # ring, little: curled away
+    flex[0] = np.array([0.15, 0.3, 0.3]) * c  # thumb CMC, MCP, IP
+    return HandPose(flex, np.zeros(5), thumb_opposition=0.2 + 0.4 * c, scale=scale)
+
+
+def human_grasp(name: str, closure: float) -> HandPose:
+    """The `HUMAN_GRASPS` pose `name` at `closure`: "power" (`grasp_pose`) or "pinch"."""
+    if name == "power":
+        return grasp_pose(closure)
+    if name == "pinch":
+        return pinch_pose(closure)
+    raise ValueError(f"unknown human grasp {name!r}; valid: {list(HUMAN_GRASPS)}")
+
+
 def _finger_chain(name: str, flex: NDArray, abd: float, opposition: float) -> NDArray:
     """(4, 3) base joint + three bone ends of one right-hand finger, hand frame, scale 1."""
     base = np.array(_BASE[name])

@@ -48,8 +48,9 @@ from numpy.typing import NDArray
 from oat_teleop.hand_model import (
     BONE_CHILD,
     BONE_PARENT,
+    HUMAN_GRASPS,
     HandModel,
-    grasp_pose,
+    human_grasp,
 )
 from oat_teleop.types import CameraIntrinsics, Handedness, HandFrame, WristPose
 
@@ -243,6 +244,10 @@ class SyntheticOperator:
         home_offset: (3,) [m, camera frame] where the relaxed hand sits relative to the image
             centre at `home_depth` (two hands: one to each side).
         seed: the random stream of the error model.
+        grasp: the human grasp the operator closes its hand in (`hand_model.HUMAN_GRASPS`):
+            "power" (`grasp_pose`, from a flat open hand) or "pinch" (`pinch_pose`, thumb to
+            index + middle from a pre-shaped hand, the way a person picks a small object with
+            a dexterous robot hand).
     """
 
     def __init__(
@@ -260,7 +265,11 @@ class SyntheticOperator:
         fps: float = 30.0,
         seed: int = 0,
         home_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        grasp: str = "power",
     ) -> None:
+        if grasp not in HUMAN_GRASPS:
+            raise ValueError(f"unknown human grasp {grasp!r}; valid: {list(HUMAN_GRASPS)}")
+        self.grasp = grasp
         r = np.asarray(camera_R_base, dtype=np.float64)
         if r.shape != (3, 3) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6):
             raise ValueError("camera_R_base must be a (3, 3) rotation matrix")
@@ -372,7 +381,7 @@ class SyntheticOperator:
         pos, rot = self._human_wrist()
         self.closure = 0.0 if self._intent is None else float(np.clip(self._intent[2], 0, 1))
         self.truth = WristPose(pos, rot)
-        kp = self.hand.keypoints(grasp_pose(self.closure), rot, pos)
+        kp = self.hand.keypoints(human_grasp(self.grasp, self.closure), rot, pos)
         frame = self._detect(kp)
         return frame
 
@@ -416,4 +425,5 @@ class SyntheticOperator:
             "errors": self.errors.to_dict(),
             "home_depth": self.home_depth,
             "feedback_gain": self.feedback_gain,
+            "grasp": self.grasp,
         }
