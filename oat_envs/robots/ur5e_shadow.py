@@ -19,7 +19,6 @@ from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
 from oat_envs.robots.ur5e_2f85 import (
     UR5E_ACTUATORS,
-    UR5E_HOME,
     UR5E_JOINTS,
     UR5E_VEL_LIMITS,
     ur5e_arm_spec,

@@ -60,3 +60,24 @@ def test_bad_pose_parameters_are_rejected():
         grasp_pose(1.5)
     with pytest.raises(ValueError, match="handedness"):
         HandModel("both")
+
+
+def test_pinch_closes_thumb_to_index_with_ring_and_little_curled_away():
+    from oat_teleop.hand_model import human_grasp, pinch_pose
+
+    m = HandModel("right")
+    d = [
+        np.linalg.norm(np.subtract(*m.local_keypoints(pinch_pose(c))[[4, 8]]))
+        for c in np.linspace(0, 1, 9)
+    ]
+    assert d[0] > 0.08 and d[-1] < 0.025  # pre-shaped aperture -> closed pinch
+    assert all(b < a for a, b in zip(d, d[1:], strict=False))
+    kp = m.local_keypoints(pinch_pose(0.0))
+    # ring and little tips curled back towards the palm: nearer the wrist than their MCPs' reach
+    for tip, mcp in ((16, 13), (20, 17)):
+        assert np.linalg.norm(kp[tip]) < np.linalg.norm(kp[mcp]) + 0.03
+    # the index is pre-bent (not the flat open hand): its tip is off the palm plane
+    assert kp[8][2] > 0.03
+    np.testing.assert_allclose(human_grasp("pinch", 0.4).flexion, pinch_pose(0.4).flexion)
+    with pytest.raises(ValueError, match="unknown human grasp"):
+        human_grasp("fist", 0.5)
