@@ -349,6 +349,23 @@ class SimSpaceMouse(SimulatedDeltaOperator):
         )
 
 
+#: The pinch (`oat_teleop.hand_model.PinchShape` fields) the simulated person makes per robot
+#: hand: a person shapes the pinch so that the robot's thumb and fingers, as retargeted, close on
+#: the object (they watch the robot hand). Fitted with the retargeter of the robot's config: the
+#: open pinch's thumb-fingers line along the expert's pre-grasp one, its aperture the expert's,
+#: and the retargeted pinch centre at the expert's `grasp.tcp_offset` (within ~1 cm) both open
+#: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands").
+PINCH_SHAPES: dict[str, dict] = {
+    "ur5e_allegro": dict(
+        finger_open=(0.544, 1.189, 0.415),
+        finger_close=(0.957, 0.779, 0.362),
+        thumb_open=(0.0, 0.0, 0.0),
+        thumb_close=(0.258, 0.463, 0.008),
+        opposition_open=0.563,
+        opposition_close=0.544,
+    ),
+}
+
 #: what each parameter of the model means, for the benchmark page (units in brackets)
 _PARAMETER_NOTES = {
     "visual_delay_s": "perception: the scene is seen this late [s] (render + display + vision)",

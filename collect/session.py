@@ -98,6 +98,15 @@ HUMAN_GRASP = {
 }
 
 
+def human_pinch(robot: str):
+    """The pinch shape (`oat_teleop.hand_model.PinchShape`) the synthetic person makes for
+    `robot` (`collect.operators.PINCH_SHAPES`; the default shape for other robots)."""
+    from collect.operators import PINCH_SHAPES
+    from oat_teleop.hand_model import PinchShape
+
+    return PinchShape(**PINCH_SHAPES.get(robot, {}))
+
+
 def make_synthetic_operator(
     intrinsics: CameraIntrinsics,
     placement: str,
@@ -107,6 +116,7 @@ def make_synthetic_operator(
     operator_model=None,
     handedness: str = "right",
     grasp: str = "power",
+    pinch=None,
 ):
     """The synthetic hand, its correction set by the simulated person's `operator_model`;
     `grasp` is the human grasp it closes its hand in (`HUMAN_GRASP`)."""
@@ -126,6 +136,7 @@ def make_synthetic_operator(
         still_speed=model.correct_below_intent_speed_m_s,
         seed=seed,
         grasp=grasp,
+        pinch=pinch,
     )
 
 
@@ -187,6 +198,7 @@ def make_oat_interface(
             operator_model=operator_model,
             handedness="left" if hand == "left" else "right",
             grasp=HUMAN_GRASP[env.unwrapped.robot.end_effector],
+            pinch=human_pinch(env.unwrapped.robot.name),
         )
         closed_loop = OperatorIntent(operator, operator_model)
         src = open_source(source, operator=operator)

@@ -107,30 +107,58 @@ def grasp_pose(closure: float, scale: float = 1.0, spread: float = 0.0) -> HandP
 HUMAN_GRASPS = ("power", "pinch")
 
 
-def pinch_pose(closure: float, scale: float = 1.0) -> HandPose:
+@dataclass(frozen=True)
+class PinchShape:
+    """A human precision pinch between an open (closure 0) and a closed (1) pose, each joint
+    angle linear in the closure [rad]: `finger_open/close` the (MCP, PIP, DIP) flexion of the
+    index and middle finger, `thumb_open/close` the thumb's (CMC, MCP, IP), `opposition_open/
+    close` its opposition; ring and little finger stay curled (`curl`)."""
+
+    finger_open: tuple[float, float, float] = (0.3, 0.3, 0.2)
+    finger_close: tuple[float, float, float] = (0.75, 0.8, 0.45)
+    thumb_open: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    thumb_close: tuple[float, float, float] = (0.15, 0.3, 0.3)
+    opposition_open: float = 0.2
+    opposition_close: float = 0.6
+    curl: tuple[float, float, float] = (1.3, 1.5, 0.9)
+
+    def __post_init__(self) -> None:
+        for k in ("opposition_open", "opposition_close"):
+            if not 0.0 <= getattr(self, k) <= 1.0:
+                raise ValueError(f"PinchShape.{k} must be in [0, 1], got {getattr(self, k)}")
+
+
+def pinch_pose(closure: float, scale: float = 1.0, shape: PinchShape | None = None) -> HandPose:
     """A precision pinch for a scalar closure in [0, 1]: thumb against the index and middle
     fingertips, ring and little finger curled into the palm, out of the way. 0 = the pre-shaped
     hand a person brings to a small object (fingers half bent, thumb opened: about 10 cm from
-    thumb tip to index tip), 1 = the pinch closed (thumb tip about 2 cm from the index tip).
+    thumb tip to index tip with the default `PinchShape`), 1 = the pinch closed (about 2 cm).
     What a person does to pick a small object with a dexterous robot hand; `grasp_pose`'s
     flat open hand sweeps such an object away when it closes."""
     c = float(closure)
     if not (np.isfinite(c) and -1e-9 <= c <= 1.0 + 1e-9):
         raise ValueError(f"closure must be in [0, 1], got {closure}")
     c = min(max(c, 0.0), 1.0)
+    p = shape or PinchShape()
+
+    def lerp(a: tuple | float, b: tuple | float) -> NDArray:
+        return np.asarray(a, float) + c * (np.asarray(b, float) - np.asarray(a, float))
+
     flex = np.empty((5, 3))
-    flex[1:3] = np.array([0.3, 0.3, 0.2]) + c * np.array([0.45, 0.5, 0.25])  # index, middle
-    flex[3:5] = np.array([1.3, 1.5, 0.9])  # ring, little: curled away
-    flex[0] = np.array([0.15, 0.3, 0.3]) * c  # thumb CMC, MCP, IP
-    return HandPose(flex, np.zeros(5), thumb_opposition=0.2 + 0.4 * c, scale=scale)
+    flex[1:3] = lerp(p.finger_open, p.finger_close)  # index, middle
+    flex[3:5] = np.asarray(p.curl, float)  # ring, little: curled away
+    flex[0] = lerp(p.thumb_open, p.thumb_close)
+    opposition = float(np.clip(lerp(p.opposition_open, p.opposition_close), 0.0, 1.0))
+    return HandPose(flex, np.zeros(5), thumb_opposition=opposition, scale=scale)
 
 
-def human_grasp(name: str, closure: float) -> HandPose:
-    """The `HUMAN_GRASPS` pose `name` at `closure`: "power" (`grasp_pose`) or "pinch"."""
+def human_grasp(name: str, closure: float, pinch: PinchShape | None = None) -> HandPose:
+    """The `HUMAN_GRASPS` pose `name` at `closure`: "power" (`grasp_pose`) or "pinch"
+    (`pinch_pose` of shape `pinch`)."""
     if name == "power":
         return grasp_pose(closure)
     if name == "pinch":
-        return pinch_pose(closure)
+        return pinch_pose(closure, shape=pinch)
     raise ValueError(f"unknown human grasp {name!r}; valid: {list(HUMAN_GRASPS)}")
 
 

@@ -50,6 +50,7 @@ from oat_teleop.hand_model import (
     BONE_PARENT,
     HUMAN_GRASPS,
     HandModel,
+    PinchShape,
     human_grasp,
 )
 from oat_teleop.types import CameraIntrinsics, Handedness, HandFrame, WristPose
@@ -248,6 +249,8 @@ class SyntheticOperator:
             "power" (`grasp_pose`, from a flat open hand) or "pinch" (`pinch_pose`, thumb to
             index + middle from a pre-shaped hand, the way a person picks a small object with
             a dexterous robot hand).
+        pinch: the shape of that pinch (`hand_model.PinchShape`, default its defaults): how this
+            person shapes their pinch for the robot hand they operate.
     """
 
     def __init__(
@@ -266,10 +269,12 @@ class SyntheticOperator:
         seed: int = 0,
         home_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
         grasp: str = "power",
+        pinch: PinchShape | None = None,
     ) -> None:
         if grasp not in HUMAN_GRASPS:
             raise ValueError(f"unknown human grasp {grasp!r}; valid: {list(HUMAN_GRASPS)}")
         self.grasp = grasp
+        self.pinch = pinch
         r = np.asarray(camera_R_base, dtype=np.float64)
         if r.shape != (3, 3) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6):
             raise ValueError("camera_R_base must be a (3, 3) rotation matrix")
@@ -381,7 +386,7 @@ class SyntheticOperator:
         pos, rot = self._human_wrist()
         self.closure = 0.0 if self._intent is None else float(np.clip(self._intent[2], 0, 1))
         self.truth = WristPose(pos, rot)
-        kp = self.hand.keypoints(human_grasp(self.grasp, self.closure), rot, pos)
+        kp = self.hand.keypoints(human_grasp(self.grasp, self.closure, self.pinch), rot, pos)
         frame = self._detect(kp)
         return frame
 
@@ -426,4 +431,5 @@ class SyntheticOperator:
             "home_depth": self.home_depth,
             "feedback_gain": self.feedback_gain,
             "grasp": self.grasp,
+            "pinch": None if self.pinch is None else asdict(self.pinch),
         }
