@@ -357,12 +357,20 @@ class SimSpaceMouse(SimulatedDeltaOperator):
 #: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands").
 PINCH_SHAPES: dict[str, dict] = {
     "ur5e_allegro": dict(
-        finger_open=(0.544, 1.189, 0.415),
-        finger_close=(0.957, 0.779, 0.362),
-        thumb_open=(0.0, 0.0, 0.0),
-        thumb_close=(0.258, 0.463, 0.008),
-        opposition_open=0.563,
-        opposition_close=0.544,
+        finger_open=(0.47, 1.056, 0.397),
+        finger_close=(0.931, 0.818, 0.358),
+        thumb_open=(0.0, 0.001, 0.0),
+        thumb_close=(0.259, 0.474, 0.008),
+        opposition_open=0.562,
+        opposition_close=0.551,
+    ),
+    "ur5e_shadow": dict(
+        finger_open=(1.49, 0.0, 0.305),
+        finger_close=(0.583, 1.609, 0.295),
+        thumb_open=(0.084, 0.363, 0.003),
+        thumb_close=(0.0, 0.229, 0.628),
+        opposition_open=0.0,
+        opposition_close=0.585,
     ),
 }
 
