@@ -81,3 +81,15 @@ def test_pinch_closes_thumb_to_index_with_ring_and_little_curled_away():
     np.testing.assert_allclose(human_grasp("pinch", 0.4).flexion, pinch_pose(0.4).flexion)
     with pytest.raises(ValueError, match="unknown human grasp"):
         human_grasp("fist", 0.5)
+
+
+def test_pinch_shape_is_linear_in_the_closure_and_validated():
+    from oat_teleop.hand_model import PinchShape, pinch_pose
+
+    shape = PinchShape(finger_open=(0.1, 0.2, 0.3), finger_close=(0.5, 0.6, 0.7))
+    mid = pinch_pose(0.5, shape=shape)
+    np.testing.assert_allclose(mid.flexion[1], [0.3, 0.4, 0.5])  # halfway, index
+    np.testing.assert_allclose(mid.flexion[2], [0.3, 0.4, 0.5])  # middle = index
+    np.testing.assert_allclose(mid.flexion[3], shape.curl)
+    with pytest.raises(ValueError, match="opposition_close"):
+        PinchShape(opposition_close=1.5)
