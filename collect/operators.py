@@ -357,11 +357,11 @@ class SimSpaceMouse(SimulatedDeltaOperator):
 #: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands").
 PINCH_SHAPES: dict[str, dict] = {
     "ur5e_allegro": dict(
-        finger_open=(0.47, 1.056, 0.397),
-        finger_close=(0.931, 0.818, 0.358),
+        finger_open=(0.436, 0.987, 0.413),
+        finger_close=(0.934, 0.84, 0.372),
         thumb_open=(0.0, 0.001, 0.0),
-        thumb_close=(0.259, 0.474, 0.008),
-        opposition_open=0.562,
+        thumb_close=(0.254, 0.48, 0.008),
+        opposition_open=0.554,
         opposition_close=0.551,
     ),
     "ur5e_shadow": dict(
