@@ -58,13 +58,12 @@ PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
 # Letting go: only the thumb goes back to its pre-grasp; the fingers keep the pinch (opening them
 # too while the cube sits on cube B flings it off the stack: 1/20 Stack with RELEASE = PREGRASP)
 RELEASE = PINCH | {j: PREGRASP[j] for j in ("thj0", "thj1", "thj2", "thj3")}
-# Home: the hand already in its grasp orientation (PINCH_ROTVEC at the expert's home yaw), the
-# pinch centre where the UR5e home puts it, so that the tasks only turn the hand about the
-# vertical. A teleoperator's wrist cannot turn the ~2.4 rad from the UR5e home (fingers down) to
-# this grasp (the synthetic operator's hand, turned that far, left the camera's reliable view:
-# 0/3 pick-place, the wrist depth under the uncalibrated focal stuck 16 cm high). Found by the
-# env's IK from UR5E_HOME (residual < 0.02 mm, 0.01 mrad).
-HOME_ARM_Q = (-1.9457, -0.896, 0.73, 0.2681, -0.4816, -0.055)
+# Not the home (issue 12, tried): a home in the grasp orientation (PINCH_ROTVEC at the expert's
+# home yaw, the pinch centre where the UR5e home puts it; the env's IK from UR5E_HOME gives arm q
+# (-1.9457, -0.896, 0.73, 0.2681, -0.4816, -0.055)) lets the synthetic operator reach the object
+# on the uncalibrated focal (from fingers-down its hand must turn ~2.4 rad and the wrist depth
+# estimate fails), but fails tests/oat_envs/test_robustness.py (home not reached in 3 s after the
+# "far" and "behind, low" actions); benchmarks/README.md.
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 

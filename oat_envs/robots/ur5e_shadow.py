@@ -19,6 +19,7 @@ from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
 from oat_envs.robots.ur5e_2f85 import (
     UR5E_ACTUATORS,
+    UR5E_HOME,
     UR5E_JOINTS,
     UR5E_VEL_LIMITS,
     ur5e_arm_spec,
@@ -68,11 +69,11 @@ PINCH = dict(
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
 PINCH_CENTRE = (0.058, 0.05, 0.095)
 PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
-# Home: the hand already in the grasp orientation (PINCH_ROTVEC at the expert's home yaw, the
-# pinch centre where the UR5e home puts it): the tasks then only turn the hand about the
-# vertical, which a teleoperator's wrist can follow; the ~2.4 rad from the UR5e home (fingers
-# down) it cannot (`ur5e_allegro.HOME_ARM_Q`). Found by the env's IK from UR5E_HOME.
-HOME_ARM_Q = (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148)
+# A grasp-oriented home (as `ur5e_allegro.HOME_ARM_Q`; the env's IK gives
+# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148)) lets the synthetic operator reach the
+# object, but fails tests/oat_envs/test_robustness.py (upside down low: the little finger
+# through the table; the action-box corners: home not reached in 3 s, a link 35 mm under the
+# table top), so the Shadow hand keeps the UR5e home (benchmarks/README.md).
 KNIFE_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
@@ -198,7 +199,7 @@ def make() -> RobotSpec:
         arm_actuator_names=UR5E_ACTUATORS,
         hand_joint_names=tuple(f"hand/{j}" for j in HAND_JOINTS),
         hand_actuator_names=tuple(_act(j) for j in HAND_JOINTS),
-        home_arm_q=HOME_ARM_Q,
+        home_arm_q=UR5E_HOME,
         hand_q_matrix=tuple(tuple(float(i == k) for k in range(n)) for i in range(n)),
         hand_q_offset=(0.0,) * n,
         keypoint_sites=tuple(f"{f}_{k}" for k in ("tip", "mid") for f in KEYPOINTS),
