@@ -69,7 +69,7 @@ PINCH = dict(
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
 PINCH_CENTRE = (0.058, 0.05, 0.095)
 PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
-# A grasp-oriented home (as `ur5e_allegro.HOME_ARM_Q`; the env's IK gives
+# A grasp-oriented home (tried in issue 12, as for `ur5e_allegro`; the env's IK gives
 # (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148)) lets the synthetic operator reach the
 # object, but fails tests/oat_envs/test_robustness.py (upside down low: the little finger
 # through the table; the action-box corners: home not reached in 3 s, a link 35 mm under the
