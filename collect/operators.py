@@ -349,6 +349,31 @@ class SimSpaceMouse(SimulatedDeltaOperator):
         )
 
 
+#: The pinch (`oat_teleop.hand_model.PinchShape` fields) the simulated person makes per robot
+#: hand: a person shapes the pinch so that the robot's thumb and fingers, as retargeted, close on
+#: the object (they watch the robot hand). Fitted with the retargeter of the robot's config: the
+#: open pinch's thumb-fingers line along the expert's pre-grasp one, its aperture the expert's,
+#: and the retargeted pinch centre at the expert's `grasp.tcp_offset` (within ~1 cm) both open
+#: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands").
+PINCH_SHAPES: dict[str, dict] = {
+    "ur5e_allegro": dict(
+        finger_open=(0.436, 0.987, 0.413),
+        finger_close=(0.934, 0.84, 0.372),
+        thumb_open=(0.0, 0.001, 0.0),
+        thumb_close=(0.254, 0.48, 0.008),
+        opposition_open=0.554,
+        opposition_close=0.551,
+    ),
+    "ur5e_shadow": dict(
+        finger_open=(1.49, 0.0, 0.305),
+        finger_close=(0.583, 1.609, 0.295),
+        thumb_open=(0.084, 0.363, 0.003),
+        thumb_close=(0.0, 0.229, 0.628),
+        opposition_open=0.0,
+        opposition_close=0.585,
+    ),
+}
+
 #: what each parameter of the model means, for the benchmark page (units in brackets)
 _PARAMETER_NOTES = {
     "visual_delay_s": "perception: the scene is seen this late [s] (render + display + vision)",
