@@ -245,7 +245,14 @@ def main(argv: list[str] | None = None) -> int:
     dataset = record(a.task, a.source, a.demos, a.work, env)
     if a.actions == "relative":
         rel = dataset.with_name(dataset.name + "_rel")
-        if not (rel / "meta" / "info.json").is_file():
+        have = (
+            json.loads((rel / "meta" / "info.json").read_text())["total_episodes"]
+            if (rel / "meta" / "info.json").is_file()
+            else 0
+        )
+        if have < a.demos:  # none yet, or made from fewer demos than this run needs
+            if rel.exists():
+                shutil.rmtree(rel)
             relative_copy(dataset, rel, f"local/{rel.name}")
             shutil.copy(dataset / "oat_episodes.jsonl", rel / "oat_episodes.jsonl")
         dataset = rel
