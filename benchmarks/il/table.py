@@ -17,6 +17,52 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### What the recorded stack demos ask a policy to learn (2026-12-21)
+
+`uv run python -m benchmarks.il.inspect_demos DATASET --episodes 0,3,6 --png demos.png` on the
+first 19 synthetic-operator stack demos (`collect --task stack --source synthetic --episodes 100
+--camera-size 48x64`, seeds 0-24, 19 of 25 kept; stopped there for CPU):
+
+- **Relative actions are the learnable form of the wrist target.** The absolute wrist target
+  spans 46 / 124 / 78 mm (std, x / y / z), the offset to the current ee 6 / 19 / 15 mm: the same
+  normalised error is 8x smaller in millimetres. The frame-to-frame jitter of every action
+  dimension is 1-13 % of its std (the OAT stream is smooth; no dimension is noise-dominated).
+  But the offset is the operator's *lead* over the arm (velocity x latency) and
+  `observation.state` has positions only, no velocities: with one observation step the policy
+  must read the lead from where the arm is, not from how it moves.
+- **The gripper command is what the policy must output, and it is bimodal**: open ~40, closed
+  200-255 (5 / 50 / 95 % percentiles 2 / 204 / 254 of 0-255), 13 % of the frames on the ramps.
+  Every episode's first frame commands 0 (no hand seen yet), then ~40: one frame, harmless.
+- **Idle frames are 16.5 %, and most must stay.** They cluster where the wrist target is frozen
+  while the hand closes (the stabiliser hold of the grasp gesture; median 38 frames = 1.3 s from
+  the close command to the first 1 cm of lift) and at the release. Dropping them would teach
+  "lift as soon as the close is commanded", which is the failure seen in the earlier runs (the
+  arm leaves cube A without it). 27 % of the idle frames are the detector losing the hand (4.5 %
+  of all frames, target held): those carry no decision and could go.
+- **No retries, no success-hold tail to speak of**: each kept demo has exactly one close
+  command (failed attempts end at the time limit and `collect` does not keep them), and the
+  success hold is 10 frames (2.3 %).
+- `environment_state` holds both cubes' exact poses (position + quaternion): enough to locate
+  them. The grasp yaw is the cube yaw modulo 90 deg, sampled in +-45 deg, so the rotation target
+  is a continuous function of the cube quaternion except within a few degrees of +-45 deg.
+
+#### What a training step costs on this CPU
+
+`OMP_NUM_THREADS=1 uv run python -m benchmarks.il.step_cost --steps 4 --rounds 2` (CPU
+seconds per update, batch 64, interleaved; 2 shared cores at load average 13):
+
+| config (batch 64) | params | CPU s / update | vs VAE chunk 20 |
+| --- | ---: | ---: | ---: |
+| act dim128 VAE chunk 20 | 1.48 M | 0.501 | 1.00 |
+| act dim128 no VAE chunk 20 | 0.67 M | 0.131 | 0.26 |
+| act dim128 no VAE chunk 10 | 0.67 M | 0.094 | 0.19 |
+
+ACT's VAE encoder (4 layers over the whole action chunk by default) is 3/4 of the update on
+state inputs; the demos of one scripted plan are close to unimodal, so `use_vae=false` buys 4x
+the steps. In `lerobot-train` the data loader is the other half of a step: `data_s` 0.7-1.8 s
+next to `updt_s` 1.3-1.6 s (wall, `nice -n 10` at load 12-16, where the main process got ~6 %
+of a core): LeRobot reads each sample's action chunk from Arrow row by row.
+
 Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice -n 5`,
 `OMP_NUM_THREADS=1`): ACT (`dim_model` 128, `dim_feedforward` 512, 2 encoder layers, chunk 20,
 10 action steps, lr 1e-4, batch 64) on the first 50 of 78 synthetic-operator stack demos,
@@ -48,6 +94,16 @@ def _seeds(seeds: list[int]) -> str:
     return ",".join(map(str, seeds[:5])) + ("..." if len(seeds) > 5 else "")
 
 
+def _settings(r: dict) -> str:
+    """The policy settings that differ between runs (ACT: VAE, chunk / action steps, lr)."""
+    a = r.get("policy_args", {})
+    if r["policy"] != "act":
+        return f"horizon {a.get('horizon', '?')}/{a.get('n_action_steps', '?')}"
+    vae = "no VAE" if str(a.get("use_vae", True)).lower() == "false" else "VAE"
+    chunk = f"chunk {a.get('chunk_size', '?')}/{a.get('n_action_steps', '?')}"
+    return f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}"
+
+
 def load(results: Path = RESULTS) -> list[dict]:
     return [json.loads(p.read_text()) for p in sorted(results.glob("*.json"))]
 
@@ -66,15 +122,16 @@ def markdown(results: Path = RESULTS) -> str:
     if not runs:
         return head + "\nNo evaluated run recorded yet (see the notes below).\n" + NOTES
     lines = [
-        "| task | policy | actions | source | demos | train steps | train [min] | loss | eval on | "
-        "eval seeds | success | target |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| task | policy | settings | actions | source | demos | train steps | train [min] | "
+        "loss | eval on | eval seeds | success | target |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in sorted(runs, key=lambda r: (r["task"], r["policy"], r["demos"], r["train_steps"])):
         fit = r.get("eval_on", "").startswith("training")
         target = TARGETS.get(r["task"])
         lines.append(
-            f"| {r['task']} | {r['policy']} | {r.get('actions', 'absolute')} | {r['source']} | "
+            f"| {r['task']} | {r['policy']} | {_settings(r)} | {r.get('actions', 'absolute')} | "
+            f"{r['source']} | "
             f"{r['demos']} | {r['train_steps']} | "
             f"{r['train_wall_s'] / 60:.0f} | {r.get('final_loss') or 'n/a'} | "
             f"{'fit check' if fit else 'held-out'} | {_seeds(r['eval_seeds'])} | "
