@@ -48,9 +48,9 @@ EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attem
 # The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
 POLICY_ARGS = {
     "act": {
-        "dim_model": 256,
+        "dim_model": 128,  # every measured run used this size (benchmarks/README.md)
         "n_heads": 8,
-        "dim_feedforward": 1024,
+        "dim_feedforward": 512,
         "n_encoder_layers": 2,
         "n_decoder_layers": 1,
         "chunk_size": 20,
