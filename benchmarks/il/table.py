@@ -63,6 +63,21 @@ the steps. In `lerobot-train` the data loader is the other half of a step: `data
 next to `updt_s` 1.3-1.6 s (wall, `nice -n 10` at load 12-16, where the main process got ~6 %
 of a core): LeRobot reads each sample's action chunk from Arrow row by row.
 
+#### Fit check: can the recipe fit 9 demos? No, not at this training length (2026-12-21)
+
+`uv run python -m benchmarks.il.run --task stack --demos 9 --steps 600 --batch-size 64
+--policy-arg use_vae=false --policy-arg chunk_size=10 --policy-arg n_action_steps=5
+--policy-arg optimizer_lr=3e-4 --fit-check --eval-episodes 5 --eval-batch 5 --name fit9
+--work /work/il-scratch` (ACT 128/512, 2 encoder layers, relative actions, the first 9 of the 19
+demos above; 2 shared cores at load 12-20, `nice -n 10`, `OMP_NUM_THREADS=1`): 600 steps (9.8
+epochs) in 28 min, L1 0.434 / 0.339 / 0.304 / 0.273 at steps 100 / 200 / 400 / 600, still
+falling. On 5 of its own training seeds: **0 of 5**, and worse than grasping late: the mean
+best reward is 0.029 (the tcp never comes within ~9 cm of cube A).
+`benchmarks/results/il/fit9_fitcheck_rollouts.png` (eval episodes 0 and 2, 8 frames each): one
+rollout heads straight for cube B, the other pushes cube A and leaves it for cube B. The policy
+has learned the coarse route between the cubes, not the grasp, on data it was trained on: this
+is under-training (or a recipe bug still to find), not generalisation. FIT_ABS
+
 Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice -n 5`,
 `OMP_NUM_THREADS=1`): ACT (`dim_model` 128, `dim_feedforward` 512, 2 encoder layers, chunk 20,
 10 action steps, lr 1e-4, batch 64) on the first 50 of 78 synthetic-operator stack demos,
