@@ -76,7 +76,23 @@ best reward is 0.029 (the tcp never comes within ~9 cm of cube A).
 `benchmarks/results/il/fit9_fitcheck_rollouts.png` (eval episodes 0 and 2, 8 frames each): one
 rollout heads straight for cube B, the other pushes cube A and leaves it for cube B. The policy
 has learned the coarse route between the cubes, not the grasp, on data it was trained on: this
-is under-training (or a recipe bug still to find), not generalisation. FIT_ABS
+is under-training (or a recipe bug still to find), not generalisation.
+
+The same with `--actions absolute --steps 400 --name fit9abs` (26 min, L1 0.334 at step 100,
+0.201 at 400): **0 of 5**, the arm moves to the space between the cubes and hovers (one episode
+touches cube A).
+
+Open loop on the training frames (`uv run python -m benchmarks.il.openloop_check
+/work/il-scratch/runs/fit9_fitcheck /work/il-scratch/stack_synthetic_state_rel`, every 10th
+frame of episodes 0 and 2, the next 5 actions): relative policy 1.6-9.0 mm per axis, hand
+11-15 of 0-255; absolute policy (`.../fit9abs_fitcheck .../stack_synthetic_state`) 3.3-11.5 mm,
+hand 11-16. Both are centimetre-level at most, yet both fail in closed loop on the same seeds:
+the errors compound. With relative actions they integrate: the env moves towards ee + offset,
+so a 5 mm bias in the predicted offset, repeated every 33 ms, is a drift velocity, not a
+5 mm miss. What to try next, in this order: many more steps (10 epochs is far from a fit; the
+loss was still falling in both runs), joint or ee velocities in the state (the lead needs them),
+temporal ensembling (`--eval-arg temporal_ensemble_coeff=0.01 --eval-arg n_action_steps=1`) to
+damp the chunk-boundary jumps, and absolute targets for the descent and grasp.
 
 Runs of 2026-12-15 (2 cores shared with ~7 engineers, load average 12-32, `nice -n 5`,
 `OMP_NUM_THREADS=1`): ACT (`dim_model` 128, `dim_feedforward` 512, 2 encoder layers, chunk 20,
