@@ -23,10 +23,12 @@ NOTES = """
 first 19 synthetic-operator stack demos (`collect --task stack --source synthetic --episodes 100
 --camera-size 48x64`, seeds 0-24, 19 of 25 kept; stopped there for CPU):
 
-- **Relative actions are the learnable form of the wrist target.** The absolute wrist target
+- **Relative actions are 8x tighter, but their errors integrate.** The absolute wrist target
   spans 46 / 124 / 78 mm (std, x / y / z), the offset to the current ee 6 / 19 / 15 mm: the same
-  normalised error is 8x smaller in millimetres. The frame-to-frame jitter of every action
-  dimension is 1-13 % of its std (the OAT stream is smooth; no dimension is noise-dominated).
+  normalised error is 8x smaller in millimetres (but see the fit check below). The
+  frame-to-frame jitter of every action dimension (std of the step difference / sqrt 2, on the
+  relative copy of the first 12 demos) is 1-13 % of its std: the OAT stream is smooth, no
+  dimension is noise-dominated.
   But the offset is the operator's *lead* over the arm (velocity x latency) and
   `observation.state` has positions only, no velocities: with one observation step the policy
   must read the lead from where the arm is, not from how it moves.
