@@ -19,7 +19,8 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 NOTES = """
 #### What the recorded stack demos ask a policy to learn (2026-12-21)
 
-`uv run python -m benchmarks.il.inspect_demos DATASET --episodes 0,3,6 --png demos.png` on the
+`uv run python -m benchmarks.il.inspect_demos DATASET --episodes 0,3,6 --png
+benchmarks/results/il/stack_synthetic_demos.png` on the
 first 19 synthetic-operator stack demos (`collect --task stack --source synthetic --episodes 100
 --camera-size 48x64`, seeds 0-24, 19 of 25 kept; stopped there for CPU):
 
