@@ -48,9 +48,9 @@ EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attem
 # The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
 POLICY_ARGS = {
     "act": {
-        "dim_model": 256,
+        "dim_model": 128,  # every measured run used this size (benchmarks/README.md)
         "n_heads": 8,
-        "dim_feedforward": 1024,
+        "dim_feedforward": 512,
         "n_encoder_layers": 2,
         "n_decoder_layers": 1,
         "chunk_size": 20,
@@ -245,7 +245,14 @@ def main(argv: list[str] | None = None) -> int:
     dataset = record(a.task, a.source, a.demos, a.work, env)
     if a.actions == "relative":
         rel = dataset.with_name(dataset.name + "_rel")
-        if not (rel / "meta" / "info.json").is_file():
+        have = (
+            json.loads((rel / "meta" / "info.json").read_text())["total_episodes"]
+            if (rel / "meta" / "info.json").is_file()
+            else 0
+        )
+        if have < a.demos:  # none yet, or made from fewer demos than this run needs
+            if rel.exists():
+                shutil.rmtree(rel)
             relative_copy(dataset, rel, f"local/{rel.name}")
             shutil.copy(dataset / "oat_episodes.jsonl", rel / "oat_episodes.jsonl")
         dataset = rel
