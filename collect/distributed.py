@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import os
 import shutil
+import socket
 import sys
 import time
 from pathlib import Path
@@ -196,11 +198,13 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
     validate_args(args)
     if args.source == "auto":
         print("collect: --workers: --source auto -> synthetic", file=sys.stderr)
-    # Under `uv run`, Ray would start its workers with `uv run` too, which syncs an environment
-    # without the `distributed` extra (no Ray in it); the driver's interpreter is the right one.
+    # Under `uv run`, Ray would start its workers with `uv run` too (its uv hook: the job's
+    # working directory shipped to the cluster and synced there), which syncs an environment
+    # without the `distributed` extra (no Ray in it). Locally the driver's interpreter is the
+    # right one; a cluster's nodes run the environment they were started with, which must have
+    # this project (see README). Set RAY_ENABLE_UV_RUN_RUNTIME_ENV=1 to have the hook anyway.
     # (Read when Ray is imported.)
-    if not args.ray_address:
-        os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
+    os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
     try:
         import ray
     except ImportError:
@@ -306,8 +310,9 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
 def _start_ray(ray, args: argparse.Namespace) -> int:
     """Connect to --ray-address or start a local instance; returns the number of workers."""
     if args.ray_address:
+        _probe_address(args.ray_address)
         try:
-            ray.init(address=args.ray_address, log_to_driver=False)
+            ray.init(address=args.ray_address, log_to_driver=False, logging_level=logging.WARNING)
         except Exception as e:  # ConnectionError, a bad address form, a version mismatch
             raise RuntimeError(
                 f"--ray-address {args.ray_address}: could not connect ({type(e).__name__}: {e}); "
@@ -321,6 +326,7 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
                 num_cpus=args.workers,
                 include_dashboard=False,
                 log_to_driver=False,
+                logging_level=logging.WARNING,
                 object_store_memory=80 * 2**20,
             )
             return args.workers
@@ -333,6 +339,44 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
             print(f"collect: Ray did not start ({e}); trying again", file=sys.stderr)
             ray.shutdown()
     raise AssertionError("unreachable")
+
+
+RAY_DEFAULT_PORT = 6379
+PROBE_TIMEOUT_S = 5.0
+
+
+def _probe_address(address: str) -> None:
+    """Fail at once when nothing listens at --ray-address.
+
+    Ray's own connect retries a dead address for many minutes (20 tries of about 40 s, with two
+    warnings each), so a typo or a cluster that is down would look like a hang. A TCP connect to
+    the head's port answers in milliseconds. `auto` and `local` are left to Ray (it reads the
+    address of the cluster started on this machine, or fails at once when there is none)."""
+    if address in ("auto", "local"):
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port_text = hostport.rpartition(":")
+    if not sep:
+        host, port_text = hostport, str(RAY_DEFAULT_PORT)
+    host = host.strip("[]")  # [::1]:6379
+    try:
+        port = int(port_text)
+        if not host or not 0 < port < 65536:
+            raise ValueError
+    except ValueError:
+        raise RuntimeError(
+            f"--ray-address {address}: not an address; give HOST:PORT of the head node (as "
+            "`ray start --head` prints it), ray://HOST:PORT for Ray Client, or auto"
+        ) from None
+    try:
+        with socket.create_connection((host, port), timeout=PROBE_TIMEOUT_S):
+            pass
+    except OSError as e:
+        raise RuntimeError(
+            f"--ray-address {address}: nothing answers at {host}:{port} "
+            f"({e.strerror or type(e).__name__}); is the cluster up (`ray status` on its head "
+            "node) and the port open from here?"
+        ) from None
 
 
 def _renumber_log(root: Path, results: list[dict]) -> None:

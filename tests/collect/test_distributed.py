@@ -1,4 +1,5 @@
-"""`collect --workers 2` on a local Ray instance and `collect merge`, with real collect processes.
+"""`collect --workers 2` on a local Ray instance and on a running Ray cluster (`--ray-address`),
+and `collect merge`, with real collect processes.
 
 The reference for every parallel run is one ordinary `collect` process with the same seeds:
 the merged dataset must hold the same episodes in seed order, equal byte for byte in every
@@ -7,12 +8,17 @@ tabular column. Tiny episodes (--max-steps, one 32x32 camera, --keep-failed) kee
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
+import secrets
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,8 +43,8 @@ def _merge(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)
 
 
-def _collect(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
-    return subprocess.run(_cmd(*args), cwd=REPO, env=ENV, capture_output=True, text=True,
+def _collect(*args: str, timeout: float = 900, env: dict | None = None):
+    return subprocess.run(_cmd(*args), cwd=REPO, env=env or ENV, capture_output=True, text=True,
                           timeout=timeout)  # fmt: skip
 
 
@@ -155,3 +161,92 @@ def test_a_person_operated_interface_refuses_workers():
     assert "operated by a person" in r.stderr and "collect merge" in r.stderr
     r = _collect("--task", "stack", "--source", "webcam:0", "--workers", "2")
     assert r.returncode == 2 and "operated by a person" in r.stderr
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A Ray cluster in its own process: `ray start --head --block` (2 CPUs, token
+    authentication, all its state in a fresh temp dir), as a user starts one on a head node.
+
+    Yields (address, env of a client holding the cluster's token). Stopped at the end by that
+    process's id: SIGTERM makes `ray start --block` stop what it started; whatever is left of
+    its process tree is killed by pid. (Not `ray stop`: it kills every Ray process on the
+    machine, other people's included.)"""
+    import psutil
+
+    tmp = Path(tempfile.mkdtemp(prefix="oat_ray_"))  # short: Ray's socket paths live under it
+    port = _free_port()
+    # Ray's default raylet start-up wait (60 s) is missed on a heavily loaded machine.
+    env = {**ENV, "RAY_AUTH_TOKEN": secrets.token_hex(32), "RAY_raylet_start_wait_time_s": "300"}
+    cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block"]
+    cmd += [f"--port={port}", "--num-cpus=2", f"--temp-dir={tmp}", "--disable-usage-stats"]
+    cmd += ["--include-dashboard=false", f"--ray-client-server-port={_free_port()}"]
+    cmd += [f"--dashboard-agent-listen-port={_free_port()}", "--object-store-memory=100000000"]
+    log_path = tmp / "ray_start.log"
+    with log_path.open("w") as log:
+        proc = subprocess.Popen(cmd, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 400
+        while "Ray runtime started" not in log_path.read_text():
+            if proc.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"ray start did not come up:\n{log_path.read_text()[-3000:]}")
+            time.sleep(0.5)
+        m = re.search(r"--address='([^']+)'", log_path.read_text())
+        yield (m[1] if m else f"127.0.0.1:{port}"), env, tmp
+    finally:
+        tree = []
+        if proc.poll() is None:
+            tree = psutil.Process(proc.pid).children(recursive=True)
+            proc.terminate()
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        for child in tree:
+            with contextlib.suppress(psutil.NoSuchProcess):
+                child.kill()
+        psutil.wait_procs(tree, timeout=30)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def test_ray_address_runs_on_a_running_cluster(reference: Path, ray_cluster, tmp_path: Path):
+    address, env, cluster_dir = ray_cluster
+    root = tmp_path / "on_cluster"
+    r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", address, env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "with 2 workers" in r.stderr
+    _assert_same_tabular_data(reference, root)
+    assert [e["seed"] for e in _log(root)] == list(range(6))
+    assert not root.with_name(root.name + ".shards").exists()
+    # The chunks ran in the cluster's own worker processes (their logs are in its temp dir),
+    # not in a local Ray instance the driver started.
+    logs = [p.read_text(errors="replace") for p in cluster_dir.glob("session_*/logs/worker-*")]
+    assert sum("collect_chunk" in t for t in logs) >= 2, [p.name for p in cluster_dir.rglob("*")]
+
+
+def test_ray_address_that_is_wrong_is_one_line_and_writes_nothing(ray_cluster, tmp_path: Path):
+    address, env, _ = ray_cluster
+    root = tmp_path / "nothing"
+    dead = f"127.0.0.1:{_free_port()}"  # nothing listens there
+    for bad, expect in ((dead, "nothing answers"), ("127.0.0.1:port", "not an address")):
+        r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", bad,
+                     timeout=120)  # fmt: skip
+        assert r.returncode == 2, r.stderr[-3000:]
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and expect in lines[0] and bad in lines[0], r.stderr[-3000:]
+    # The right cluster with the wrong token: Ray refuses it; still one line.
+    wrong = {**env, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", address,
+                 env=wrong, timeout=300)  # fmt: skip
+    assert r.returncode == 2, r.stderr[-3000:]
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "could not connect" in lines[0], r.stderr[-3000:]
+    assert not root.exists() and not root.with_name(root.name + ".shards").exists()
