@@ -226,8 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--ray-address",
         default=None,
-        help="with --workers: a running Ray cluster (e.g. ray://head:10001 or auto) instead of "
-        "a local Ray instance; --root must be on storage every node sees",
+        help="with --workers: a running Ray cluster, HOST:PORT of its head (as `ray start "
+        "--head` prints it) or auto, instead of a local Ray instance; --root must be on "
+        "storage every node sees",
     )
     p.add_argument("--push-to-hub", action="store_true", help="push the dataset when done")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -366,7 +366,7 @@ def _probe_address(address: str) -> None:
     except ValueError:
         raise RuntimeError(
             f"--ray-address {address}: not an address; give HOST:PORT of the head node (as "
-            "`ray start --head` prints it), ray://HOST:PORT for Ray Client, or auto"
+            "`ray start --head` prints it) or auto"
         ) from None
     try:
         with socket.create_connection((host, port), timeout=PROBE_TIMEOUT_S):

@@ -169,51 +169,76 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+RAY_START_TRIES = 3
+"""`ray start` gives the raylet a fixed 30 s to register; a heavily loaded machine can miss it."""
+
+
+def _stop_tree(proc: subprocess.Popen, seen: set) -> None:
+    """SIGTERM to `ray start --block` (it stops what it started), then SIGKILL by pid to every
+    process of its tree still alive (psutil checks each pid is still that process)."""
+    import psutil
+
+    tree = set(seen)
+    with contextlib.suppress(psutil.NoSuchProcess):
+        tree |= set(psutil.Process(proc.pid).children(recursive=True))
+    proc.terminate()
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    for child in tree:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            child.kill()
+    psutil.wait_procs(list(tree), timeout=30)
+
+
 @pytest.fixture(scope="module")
 def ray_cluster():
     """A Ray cluster in its own process: `ray start --head --block` (2 CPUs, token
     authentication, all its state in a fresh temp dir), as a user starts one on a head node.
 
-    Yields (address, env of a client holding the cluster's token). Stopped at the end by that
-    process's id: SIGTERM makes `ray start --block` stop what it started; whatever is left of
-    its process tree is killed by pid. (Not `ray stop`: it kills every Ray process on the
-    machine, other people's included.)"""
+    Yields (address, env of a client holding the cluster's token, the cluster's temp dir).
+    Stopped at the end by that process's id (`_stop_tree`); not by `ray stop`, which kills
+    every Ray process on the machine, other people's included."""
     import psutil
 
-    tmp = Path(tempfile.mkdtemp(prefix="oat_ray_"))  # short: Ray's socket paths live under it
-    port = _free_port()
-    # Ray's default raylet start-up wait (60 s) is missed on a heavily loaded machine.
-    env = {**ENV, "RAY_AUTH_TOKEN": secrets.token_hex(32), "RAY_raylet_start_wait_time_s": "300"}
-    cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block"]
-    cmd += [f"--port={port}", "--num-cpus=2", f"--temp-dir={tmp}", "--disable-usage-stats"]
-    cmd += ["--include-dashboard=false", f"--ray-client-server-port={_free_port()}"]
-    cmd += [f"--dashboard-agent-listen-port={_free_port()}", "--object-store-memory=100000000"]
-    log_path = tmp / "ray_start.log"
-    with log_path.open("w") as log:
-        proc = subprocess.Popen(cmd, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 400
-        while "Ray runtime started" not in log_path.read_text():
-            if proc.poll() is not None or time.monotonic() > deadline:
-                pytest.fail(f"ray start did not come up:\n{log_path.read_text()[-3000:]}")
+    env = {**ENV, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    logs = []
+    for _ in range(RAY_START_TRIES):
+        tmp = Path(tempfile.mkdtemp(prefix="oat_ray_"))  # short: Ray's socket paths live here
+        port = _free_port()
+        cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block"]
+        cmd += [f"--port={port}", "--num-cpus=2", f"--temp-dir={tmp}", "--disable-usage-stats"]
+        cmd += ["--include-dashboard=false", f"--dashboard-agent-listen-port={_free_port()}"]
+        cmd += ["--object-store-memory=100000000"]
+        log_path = tmp / "ray_start.log"
+        with log_path.open("w") as log:
+            proc = subprocess.Popen(cmd, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=True)  # fmt: skip
+        seen: set = set()
+        deadline = time.monotonic() + 300
+        text = ""
+        while "Ray runtime started" not in text:
+            failed = "timed out during startup" in text or "Traceback" in text
+            if failed or proc.poll() is not None or time.monotonic() > deadline:
+                break
+            with contextlib.suppress(psutil.NoSuchProcess):
+                seen |= set(psutil.Process(proc.pid).children(recursive=True))
             time.sleep(0.5)
-        m = re.search(r"--address='([^']+)'", log_path.read_text())
+            text = log_path.read_text()
+        else:
+            break
+        logs.append(text[-1500:])
+        _stop_tree(proc, seen)
+        shutil.rmtree(tmp, ignore_errors=True)
+    else:
+        pytest.fail(f"ray start did not come up in {RAY_START_TRIES} tries:\n" + "\n".join(logs))
+    try:
+        m = re.search(r"--address='([^']+)'", text)
         yield (m[1] if m else f"127.0.0.1:{port}"), env, tmp
     finally:
-        tree = []
-        if proc.poll() is None:
-            tree = psutil.Process(proc.pid).children(recursive=True)
-            proc.terminate()
-            try:
-                proc.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        for child in tree:
-            with contextlib.suppress(psutil.NoSuchProcess):
-                child.kill()
-        psutil.wait_procs(tree, timeout=30)
+        _stop_tree(proc, seen)
         shutil.rmtree(tmp, ignore_errors=True)
 
 
