@@ -205,6 +205,9 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
     # this project (see README). Set RAY_ENABLE_UV_RUN_RUNTIME_ENV=1 to have the hook anyway.
     # (Read when Ray is imported.)
     os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
+    # Ray's C++ core writes its warnings (a refused token, a slow GCS) to stderr beside ours;
+    # its errors still come through.
+    os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")
     try:
         import ray
     except ImportError:
@@ -313,6 +316,10 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
         _probe_address(args.ray_address)
         try:
             ray.init(address=args.ray_address, log_to_driver=False, logging_level=logging.WARNING)
+        except ray.exceptions.AuthenticationError as e:
+            raise RuntimeError(
+                f"--ray-address {args.ray_address}: the cluster refused this client's token ({e})"
+            ) from e
         except Exception as e:  # ConnectionError, a bad address form, a version mismatch
             raise RuntimeError(
                 f"--ray-address {args.ray_address}: could not connect ({type(e).__name__}: {e}); "

@@ -273,5 +273,5 @@ def test_ray_address_that_is_wrong_is_one_line_and_writes_nothing(ray_cluster, t
                  env=wrong, timeout=300)  # fmt: skip
     assert r.returncode == 2, r.stderr[-3000:]
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "could not connect" in lines[0], r.stderr[-3000:]
+    assert len(lines) == 1 and "refused this client's token" in lines[0], r.stderr[-3000:]
     assert not root.exists() and not root.with_name(root.name + ".shards").exists()
