@@ -24,6 +24,7 @@ A person cannot operate N stations at once: --workers works with the synthetic o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
@@ -31,6 +32,7 @@ import os
 import shutil
 import socket
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -205,9 +207,6 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
     # this project (see README). Set RAY_ENABLE_UV_RUN_RUNTIME_ENV=1 to have the hook anyway.
     # (Read when Ray is imported.)
     os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
-    # Ray's C++ core writes its warnings (a refused token, a slow GCS) to stderr beside ours;
-    # its errors still come through.
-    os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")
     try:
         import ray
     except ImportError:
@@ -315,7 +314,10 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
     if args.ray_address:
         _probe_address(args.ray_address)
         try:
-            ray.init(address=args.ray_address, log_to_driver=False, logging_level=logging.WARNING)
+            with _native_stderr_quiet():
+                ray.init(
+                    address=args.ray_address, log_to_driver=False, logging_level=logging.WARNING
+                )
         except ray.exceptions.AuthenticationError as e:
             raise RuntimeError(
                 f"--ray-address {args.ray_address}: the cluster refused this client's token ({e})"
@@ -346,6 +348,25 @@ def _start_ray(ray, args: argparse.Namespace) -> int:
             print(f"collect: Ray did not start ({e}); trying again", file=sys.stderr)
             ray.shutdown()
     raise AssertionError("unreachable")
+
+
+@contextlib.contextmanager
+def _native_stderr_quiet():
+    """Ray's C++ GCS client writes its connect warnings (a refused token, retries) straight to
+    file descriptor 2, before any of Ray's log settings apply; while connecting they go to a
+    temporary file instead, and the caller reports the outcome in one line."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield
+            finally:
+                sys.stderr.flush()
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
 
 
 RAY_DEFAULT_PORT = 6379
