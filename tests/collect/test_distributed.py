@@ -1,4 +1,5 @@
-"""`collect --workers 2` on a local Ray instance and `collect merge`, with real collect processes.
+"""`collect --workers 2` on a local Ray instance and on a running Ray cluster (`--ray-address`),
+and `collect merge`, with real collect processes.
 
 The reference for every parallel run is one ordinary `collect` process with the same seeds:
 the merged dataset must hold the same episodes in seed order, equal byte for byte in every
@@ -7,12 +8,17 @@ tabular column. Tiny episodes (--max-steps, one 32x32 camera, --keep-failed) kee
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
+import secrets
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,8 +43,8 @@ def _merge(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)
 
 
-def _collect(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
-    return subprocess.run(_cmd(*args), cwd=REPO, env=ENV, capture_output=True, text=True,
+def _collect(*args: str, timeout: float = 900, env: dict | None = None):
+    return subprocess.run(_cmd(*args), cwd=REPO, env=env or ENV, capture_output=True, text=True,
                           timeout=timeout)  # fmt: skip
 
 
@@ -155,3 +161,117 @@ def test_a_person_operated_interface_refuses_workers():
     assert "operated by a person" in r.stderr and "collect merge" in r.stderr
     r = _collect("--task", "stack", "--source", "webcam:0", "--workers", "2")
     assert r.returncode == 2 and "operated by a person" in r.stderr
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+RAY_START_TRIES = 3
+"""`ray start` gives the raylet a fixed 30 s to register; a heavily loaded machine can miss it."""
+
+
+def _stop_tree(proc: subprocess.Popen, seen: set) -> None:
+    """SIGTERM to `ray start --block` (it stops what it started), then SIGKILL by pid to every
+    process of its tree still alive (psutil checks each pid is still that process)."""
+    import psutil
+
+    tree = set(seen)
+    with contextlib.suppress(psutil.NoSuchProcess):
+        tree |= set(psutil.Process(proc.pid).children(recursive=True))
+    proc.terminate()
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    for child in tree:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            child.kill()
+    psutil.wait_procs(list(tree), timeout=30)
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A Ray cluster in its own process: `ray start --head --block` (2 CPUs, token
+    authentication, all its state in a fresh temp dir), as a user starts one on a head node.
+
+    Yields (address, env of a client holding the cluster's token, the cluster's temp dir).
+    Stopped at the end by that process's id (`_stop_tree`); not by `ray stop`, which kills
+    every Ray process on the machine, other people's included."""
+    import psutil
+
+    env = {**ENV, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    logs = []
+    for _ in range(RAY_START_TRIES):
+        tmp = Path(tempfile.mkdtemp(prefix="oat_ray_"))  # short: Ray's socket paths live here
+        port = _free_port()
+        cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block"]
+        cmd += [f"--port={port}", "--num-cpus=2", f"--temp-dir={tmp}", "--disable-usage-stats"]
+        cmd += ["--include-dashboard=false", f"--dashboard-agent-listen-port={_free_port()}"]
+        cmd += ["--object-store-memory=100000000"]
+        log_path = tmp / "ray_start.log"
+        with log_path.open("w") as log:
+            proc = subprocess.Popen(cmd, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=True)  # fmt: skip
+        seen: set = set()
+        deadline = time.monotonic() + 300
+        text = ""
+        while "Ray runtime started" not in text:
+            failed = "timed out during startup" in text or "Traceback" in text
+            if failed or proc.poll() is not None or time.monotonic() > deadline:
+                break
+            with contextlib.suppress(psutil.NoSuchProcess):
+                seen |= set(psutil.Process(proc.pid).children(recursive=True))
+            time.sleep(0.5)
+            text = log_path.read_text()
+        else:
+            break
+        logs.append(text[-1500:])
+        _stop_tree(proc, seen)
+        shutil.rmtree(tmp, ignore_errors=True)
+    else:
+        pytest.fail(f"ray start did not come up in {RAY_START_TRIES} tries:\n" + "\n".join(logs))
+    try:
+        m = re.search(r"--address='([^']+)'", text)
+        yield (m[1] if m else f"127.0.0.1:{port}"), env, tmp
+    finally:
+        _stop_tree(proc, seen)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def test_ray_address_runs_on_a_running_cluster(reference: Path, ray_cluster, tmp_path: Path):
+    address, env, cluster_dir = ray_cluster
+    root = tmp_path / "on_cluster"
+    r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", address, env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "with 2 workers" in r.stderr
+    _assert_same_tabular_data(reference, root)
+    assert [e["seed"] for e in _log(root)] == list(range(6))
+    assert not root.with_name(root.name + ".shards").exists()
+    # The chunks ran in the cluster's own worker processes (their logs are in its temp dir),
+    # not in a local Ray instance the driver started.
+    logs = [p.read_text(errors="replace") for p in cluster_dir.glob("session_*/logs/worker-*")]
+    assert sum("collect_chunk" in t for t in logs) >= 2, [p.name for p in cluster_dir.rglob("*")]
+
+
+def test_ray_address_that_is_wrong_is_one_line_and_writes_nothing(ray_cluster, tmp_path: Path):
+    address, env, _ = ray_cluster
+    root = tmp_path / "nothing"
+    dead = f"127.0.0.1:{_free_port()}"  # nothing listens there
+    for bad, expect in ((dead, "nothing answers"), ("127.0.0.1:port", "not an address")):
+        r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", bad,
+                     timeout=120)  # fmt: skip
+        assert r.returncode == 2, r.stderr[-3000:]
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and expect in lines[0] and bad in lines[0], r.stderr[-3000:]
+    # The right cluster with the wrong token: Ray refuses it; still one line.
+    wrong = {**env, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    r = _collect(*TINY, "--root", str(root), "--workers", "2", "--ray-address", address,
+                 env=wrong, timeout=300)  # fmt: skip
+    assert r.returncode == 2, r.stderr[-3000:]
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "refused this client's token" in lines[0], r.stderr[-3000:]
+    assert not root.exists() and not root.with_name(root.name + ".shards").exists()
