@@ -27,6 +27,8 @@ import numpy as np  # noqa: E402
 
 import oat_envs  # noqa: E402
 
+OPERATOR_SCALE = 2.5  # robot m per hand m of the two-handed operator's clutch mappings
+
 
 def expert_rows(seeds: int) -> list[str]:
     rows = []
@@ -55,20 +57,51 @@ def expert_rows(seeds: int) -> list[str]:
     return rows
 
 
-def operator_rows(seeds: int) -> list[str]:
-    """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines."""
+def operator_episode(task: str, seed: int, scale: float, exact: bool) -> tuple[bool, int, float]:
+    """One episode of the two-handed synthetic operator: (success, steps, median wrist error
+    [m] of both hands against the operator's true wrists)."""
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands, run_episode
 
+    env = oat_envs.make(task)
+    op = SyntheticTwoHands(
+        env, VIRTUAL_CAMERA, scale=scale, intrinsics=VIRTUAL_CAMERA if exact else None
+    )
+    ok, steps = run_episode(op, seed)
+    env.close()
+    errors = [e for hand in op.wrist_errors for e in hand]
+    return ok, steps, float(np.median(errors)) if errors else float("nan")
+
+
+def operator_rows(
+    seeds: int, scale: float = OPERATOR_SCALE, exact: bool = False, workers: int = 1
+) -> list[str]:
+    """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines:
+    per two-arm task, success over seeds 0..N-1 (95 % Wilson interval), the mean time to
+    success and the median wrist error; `workers` processes share the episodes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from collect.bench import wilson_ci
+
+    tasks = list(oat_envs.TASKS.with_arms(2))
+    jobs = [(t, s, scale, exact) for t in tasks for s in range(seeds)]
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            results = list(pool.map(operator_episode, *zip(*jobs, strict=True)))
+    else:
+        results = [operator_episode(*j) for j in jobs]
     rows = []
-    for name in oat_envs.TASKS.with_arms(2):
-        env = oat_envs.make(name)
-        op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
-        results = [run_episode(op, seed) for seed in range(seeds)]
-        env.close()
-        steps = [n for ok, n in results if ok]
+    for k, name in enumerate(tasks):
+        mine = results[k * seeds : (k + 1) * seeds]
+        steps = [n for ok, n, _ in mine if ok]
+        lo, hi = wilson_ci(len(steps), seeds)
         mean_s = np.mean(steps) / 30 if steps else float("nan")
-        rows.append(f"| {name} | {len(steps)}/{seeds} | {mean_s:.1f} s |")
+        wrist = np.median([e for _, _, e in mine])
+        rows.append(
+            f"| {name} | {'exact 500 px' if exact else 'guess 300 px'} | {scale:g} "
+            f"| {len(steps)}/{seeds} ({100 * len(steps) / seeds:.0f} % [{100 * lo:.0f}-"
+            f"{100 * hi:.0f}]) | {mean_s:.1f} s | {100 * wrist:.1f} cm |"
+        )
     return rows
 
 

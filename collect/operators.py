@@ -72,6 +72,16 @@ from collect.interfaces import (
 from oat_envs.action import ActionLayout
 
 
+#: fixtures a task may have (a bin, a target pad): name -> the task's method giving its position;
+#: the operator sees them as it sees the objects (late, misjudged, jittered)
+FIXTURES = {"bin": "bin_position", "pad": "pad_position"}
+
+
+def n_arms(env: Any) -> int:
+    """How many arms the env (unwrapped) has: a two-arm env lists them in `arms`."""
+    return len(getattr(env, "arms", ())) or 1
+
+
 @dataclass(frozen=True)
 class OperatorModel:
     """The simulated person, one parameter set for every interface (see the module docstring)."""
@@ -125,12 +135,14 @@ class Perception:
         u = env.unwrapped
         self.rng = np.random.default_rng(None if seed is None else [seed, 0x0A7])
         m = self.model
-        names = list(u._obj_qadr) + (["bin"] if hasattr(u.task, "bin_position") else [])
+        self._fixtures = [n for n, method in FIXTURES.items() if hasattr(u.task, method)]
+        names = list(u._obj_qadr) + self._fixtures
         self._bias = {
             n: (self.rng.normal(0.0, m.object_bias_m, 3), float(self.rng.normal(0, m.yaw_bias_rad)))
             for n in names
         }
         self._bias_of_robot = np.zeros(3)  # the robot is seen where it is (jitter only)
+        self._n_arms = n_arms(u)
         self._lag = m.steps(m.visual_delay_s, u.control_dt)
         self._frames = deque(maxlen=self._lag + 1)
         self.observe(env)
@@ -139,11 +151,13 @@ class Perception:
         """Snapshot the true scene (what the camera shows now; seen `visual_delay_s` later)."""
         u = env.unwrapped
         objects = {n: u.object_pose(n) for n in u._obj_qadr}
-        if "bin" in self._bias:
-            objects["bin"] = (np.asarray(u.task.bin_position(u), float), np.array([1.0, 0, 0, 0]))
-        self._frames.append((u.ee_pose(), objects))
+        for n in self._fixtures:
+            pos = np.asarray(getattr(u.task, FIXTURES[n])(u), float)
+            objects[n] = (pos, np.array([1.0, 0, 0, 0]))
+        arms = [u.ee_pose(i) for i in range(self._n_arms)] if self._n_arms > 1 else [u.ee_pose()]
+        self._frames.append((arms, objects))
 
-    def _seen(self) -> tuple[tuple[NDArray, NDArray], dict]:
+    def _seen(self) -> tuple[list[tuple[NDArray, NDArray]], dict]:
         return self._frames[0]  # maxlen = lag + 1: the oldest is `lag` steps old
 
     def _jitter(self) -> NDArray:
@@ -155,12 +169,15 @@ class Perception:
         q = SO3.exp(np.array([0.0, 0.0, yaw])) @ SO3(np.asarray(quat, float))
         return pos + bias + self._jitter(), np.asarray(q.wxyz)
 
-    def ee_pose(self) -> tuple[NDArray, NDArray]:
-        (pos, rot), _ = self._seen()
+    def ee_pose(self, arm: int = 0) -> tuple[NDArray, NDArray]:
+        pos, rot = self._seen()[0][arm]
         return pos + self._bias_of_robot + self._jitter(), rot
 
     def bin_position(self) -> NDArray:
         return self.object_pose("bin")[0]
+
+    def pad_position(self) -> NDArray:
+        return self.object_pose("pad")[0]
 
 
 class _PerceivedTask:
@@ -174,6 +191,9 @@ class _PerceivedTask:
 
     def bin_position(self, env: Any) -> NDArray:
         return self._p.bin_position()
+
+    def pad_position(self, env: Any) -> NDArray:
+        return self._p.pad_position()
 
 
 class PerceivedEnv:
@@ -197,12 +217,13 @@ class PerceivedEnv:
     def object_pose(self, name: str) -> tuple[NDArray, NDArray]:
         return self._p.object_pose(name)
 
-    def ee_pose(self) -> tuple[NDArray, NDArray]:
-        return self._p.ee_pose()
+    def ee_pose(self, arm: int = 0) -> tuple[NDArray, NDArray]:
+        return self._p.ee_pose(arm)
 
-    def tcp_position(self) -> NDArray:
-        p, r = self.ee_pose()
-        return p + r @ self._env.tcp_offset
+    def tcp_position(self, arm: int = 0) -> NDArray:
+        p, r = self.ee_pose(arm)
+        offsets = getattr(self._env, "tcp_offsets", None)
+        return p + r @ (self._env.tcp_offset if offsets is None else offsets[arm])
 
 
 class Planner:
@@ -210,7 +231,8 @@ class Planner:
 
     `step(env)` once per control step returns the intent (wrist position, rotation, grasp
     closure in [0, 1]); `intent_seen()` is the intent the operator had when the frame it now
-    sees was taken."""
+    sees was taken. With several arms (`BimanualEnv`: one person, one plan, a hand per arm)
+    `step_arms` and `intents_seen` give one intent per arm."""
 
     def __init__(self, model: OperatorModel | None = None) -> None:
         self.model = model or OperatorModel()
@@ -224,10 +246,12 @@ class Planner:
         self.perception.reset(env, seed)
         self.world = PerceivedEnv(env, self.perception)
         self.expert = make_expert(self.world)
-        self.layout: ActionLayout = u.robot.action_layout
-        grasp = u.robot.grasp
-        self._open = np.asarray(grasp.open_ctrl, float)
-        self._span = np.asarray(grasp.close_ctrl, float) - self._open
+        self.layout: ActionLayout = u.layout
+        robots = [a.robot for a in u.arms] if n_arms(u) > 1 else [u.robot]
+        self._open = [np.asarray(r.grasp.open_ctrl, float) for r in robots]
+        self._span = [
+            np.asarray(r.grasp.close_ctrl, float) - o for r, o in zip(robots, self._open, strict=True)
+        ]
         self.dt = u.control_dt
         self._react = self.model.steps(self.model.reaction_time_s, self.dt)
         self._hold = 0
@@ -237,6 +261,10 @@ class Planner:
 
     def step(self, env: Any) -> tuple[NDArray, NDArray, float]:
         """Look (the env as it is now enters the delayed view), decide, return the intent."""
+        return self.step_arms(env)[0]
+
+    def step_arms(self, env: Any) -> list[tuple[NDArray, NDArray, float]]:
+        """`step` for every arm: one look, one decision, one intent per arm."""
         self.perception.observe(env)
         if self._hold > 0 and self._action is not None:
             self._hold -= 1  # reacting: the previous command stands
@@ -246,17 +274,28 @@ class Planner:
             if decision != self._decision:
                 self._decision = decision
                 self._hold = self._react
-        intent = self.unpack(self._action)
-        self._history.append(intent)
-        return intent
+        intents = self.unpack_arms(self._action)
+        self._history.append(intents)
+        return intents
 
     def unpack(self, action: NDArray) -> tuple[NDArray, NDArray, float]:
-        pos, rot, hand = self.layout.unpack(action)
-        c = float((hand - self._open) @ self._span / max(self._span @ self._span, 1e-12))
-        return pos, rot, float(np.clip(c, 0.0, 1.0))
+        return self.unpack_arms(action)[0]
+
+    def unpack_arms(self, action: NDArray) -> list[tuple[NDArray, NDArray, float]]:
+        out = []
+        for (pos, rot, hand), o, span in zip(
+            self.layout.unpack_arms(action), self._open, self._span, strict=True
+        ):
+            c = float((hand - o) @ span / max(span @ span, 1e-12))
+            out.append((pos, rot, float(np.clip(c, 0.0, 1.0))))
+        return out
 
     def intent_seen(self) -> tuple[NDArray, NDArray, float]:
         """The intent of `visual_delay_s` ago: what the robot in view was being asked to do."""
+        return self._history[0][0]
+
+    def intents_seen(self) -> list[tuple[NDArray, NDArray, float]]:
+        """`intent_seen` for every arm."""
         return self._history[0]
 
 

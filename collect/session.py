@@ -95,8 +95,10 @@ def make_synthetic_operator(
     errors=None,
     operator_model=None,
     handedness: str = "right",
+    **hand: Any,
 ):
-    """The synthetic hand, its correction set by the simulated person's `operator_model`."""
+    """The synthetic hand, its correction set by the simulated person's `operator_model`;
+    `hand` goes to `SyntheticOperator` (`home_offset`, `home_depth`: where the hand rests)."""
     from collect.operators import OperatorModel
     from oat_teleop.mapping import base_R_camera_for
     from oat_teleop.sources.synthetic import SyntheticOperator
@@ -112,6 +114,7 @@ def make_synthetic_operator(
         max_correction=model.max_correction_m,
         still_speed=model.correct_below_intent_speed_m_s,
         seed=seed,
+        **hand,
     )
 
 

@@ -60,83 +60,129 @@ class TwoHandOAT:
 
 
 class SyntheticTwoHands:
-    """The two-handed synthetic operator through `TwoHandOAT` (see the module docstring)."""
+    """The two-handed synthetic operator through `TwoHandOAT` (see the module docstring).
+
+    One simulated person (`collect.operators`: a delayed, noisy view of the scene, the task's
+    two-arm plan run on it, reaction time) with two hands: each hand is told its arm's intent
+    and where the person believes that arm is (the arm it sees, moved on by its own intent
+    since that frame: an efference copy), and anchors on the arm *as it sees it* when its
+    clutch engages, exactly as the one-handed `collect.closed_loop.OperatorIntent`.
+
+    Args:
+        env: a two-arm env (`oat_envs.BimanualEnv`).
+        camera: the operator's (virtual) camera.
+        intrinsics: what the pipelines are given; default the paper's uncalibrated guess for
+            the camera's image size (what a user without `--intrinsics` has).
+        errors: the detector error model; default `ErrorModel.mild()`, the one `collect`'s
+            demonstrating operator uses.
+        operator_model: the simulated person (default `OperatorModel()`).
+    """
 
     def __init__(
         self,
         env: Any,
-        intrinsics: CameraIntrinsics,
+        camera: CameraIntrinsics,
         placement: str = "below",
         scale: float = 2.5,
         seed: int = 0,
+        intrinsics: CameraIntrinsics | None = None,
+        errors: Any = None,
+        operator_model: Any = None,
     ) -> None:
-        from collect.session import robot_pipeline
+        from collect.operators import OperatorModel, Planner
+        from collect.session import make_synthetic_operator, robot_pipeline
         from oat_teleop.mapping import base_R_camera_for
-        from oat_teleop.sources.synthetic import SyntheticOperator
+        from oat_teleop.sources.synthetic import ErrorModel
 
         u = env.unwrapped
         self.env = env
+        self.camera = camera
+        self.intrinsics = intrinsics or CameraIntrinsics.default_guess(camera.width, camera.height)
+        self.errors = errors or ErrorModel.mild()
+        self.model = operator_model or OperatorModel()
+        self.plan = Planner(self.model)
         self.operators = []
         pipelines = []
         camera_r_base = base_R_camera_for(placement).T
         for arm, hand in zip(u.arms, HAND_OF_ARM, strict=True):
-            robot = arm.robot
             # Each hand rests to its arm's side of the image (the arms' bases along world y).
             side = camera_r_base @ np.array([0.0, np.sign(arm.base_pos[1]), 0.0])
             side[2] = 0.0
             side *= HOME_SIDE / max(float(np.linalg.norm(side)), 1e-9)
             self.operators.append(
-                SyntheticOperator(
-                    intrinsics,
-                    camera_R_base=camera_r_base,
-                    position_scale=scale,
-                    handedness=hand,  # type: ignore[arg-type]
+                make_synthetic_operator(
+                    camera,
+                    placement,
+                    scale,
                     seed=seed,
+                    errors=self.errors,
+                    operator_model=self.model,
+                    handedness=hand,
                     home_offset=tuple(side),
                     home_depth=HOME_DEPTH,
                 )
             )
-            pipelines.append(robot_pipeline(robot, intrinsics, placement, scale))
+            pipelines.append(robot_pipeline(arm.robot, self.intrinsics, placement, scale))
         self.oat = TwoHandOAT(pipelines)
         self.rng = np.random.default_rng(seed)
-        self.expert: Any = None
         self._was_engaged = [False] * len(pipelines)
+        self.wrist_errors: list[list[float]] = [[] for _ in pipelines]
+        self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
+
+    @property
+    def expert(self) -> Any:
+        """The task plan the person follows (run on its perceived scene)."""
+        return self.plan.expert
 
     def reset(self, seed: int) -> None:
-        from oat_envs import make_expert
-
-        u = self.env.unwrapped
         for i, op in enumerate(self.operators):
             op.reset(seed * 2 + i)
         self.oat.reset()
-        self.expert = make_expert(self.env)
+        self.plan.reset(self.env, seed)
         self.rng = np.random.default_rng(seed)
         self._was_engaged = [False] * len(self.operators)
-        grasps = [a.robot.grasp for a in u.arms]
-        self._open = [np.asarray(g.open_ctrl, float) for g in grasps]
-        self._span = [
-            np.asarray(g.close_ctrl, float) - o for g, o in zip(grasps, self._open, strict=True)
-        ]
+        self.wrist_errors = [[] for _ in self.operators]
 
     def act(self, obs: dict) -> NDArray:
+        del obs  # the person looks at the scene (`plan.perception`), not at the env's state
         u = self.env.unwrapped
-        intents = u.layout.unpack_arms(self.expert(obs))
-        ee = [u.ee_pose(i) for i in range(len(self.operators))]
+        intents = self.plan.step_arms(self.env)
+        then = self.plan.intents_seen()
+        seen = self.plan.perception
         detections = []
-        for i, (op, (pos, rot, hand)) in enumerate(zip(self.operators, intents, strict=True)):
-            span = self._span[i]
-            closure = float((hand - self._open[i]) @ span / max(span @ span, 1e-12))
-            op.command(pos, rot, float(np.clip(closure, 0.0, 1.0)), robot_pos=ee[i][0])
+        for i, (op, (pos, rot, closure)) in enumerate(zip(self.operators, intents, strict=True)):
+            robot_pos, robot_rot = self._believed(i, pos, rot, then[i])
+            op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot)
             frame = next(op)
             if frame is not None:
                 detections.append(frame)
         self.rng.shuffle(detections)  # a detector reports the hands in no fixed order
+        ee = [u.ee_pose(i) for i in range(len(self.operators))]  # the robot's own state
         action, _ = self.oat.step(detections, ee, u.layout)
         for i, (op, p) in enumerate(zip(self.operators, self.oat.pipelines, strict=True)):
             if p.engaged and not self._was_engaged[i]:
-                op.engage(*p.robot_anchor)  # the hand re-anchors with its clutch
+                op.engage(*seen.ee_pose(i))  # the hand re-anchors on the arm as it sees it
             self._was_engaged[i] = p.engaged
+            wrist, truth = p.last_wrist, op.truth
+            if wrist is not None and wrist.valid and truth is not None:
+                self.wrist_errors[i].append(float(np.linalg.norm(wrist.position - truth.position)))
         return action
+
+
+    def _believed(
+        self, arm: int, pos: NDArray, rot: NDArray, then: tuple[NDArray, NDArray, float]
+    ) -> tuple[NDArray, NDArray]:
+        """Where the person believes arm `arm`'s wrist is, as the wrist the intent (`pos`,
+        `rot`) would need for the gripper it sees: it watches the fingers (the grasp centre,
+        15 cm beyond the wrist on the 2F-85, where a few degrees of wrist rotation error
+        move them by centimetres) and the gripper's orientation on its delayed view, moved on
+        by what it intended since that frame (the efference copy)."""
+        seen_p, seen_r = self.plan.perception.ee_pose(arm)
+        off = self._tcp_offsets[arm]
+        then_p, then_r = then[0], then[1]
+        believed_rot = rot @ then_r.T @ seen_r
+        believed_tcp = seen_p + seen_r @ off + (pos + rot @ off) - (then_p + then_r @ off)
+        return believed_tcp - rot @ off, believed_rot
 
 
 def run_episode(operator: SyntheticTwoHands, seed: int) -> tuple[bool, int]:

@@ -21,6 +21,7 @@ GRASP_ALONG = 0.07  # m: the two grasp points, at -/+ this along the bar (arm0 /
 PAD_HALF = (0.06, 0.13, 0.002)  # m: the target pad (visual only)
 PAD_TOL = 0.03  # m
 HANDOVER_POINT = (0.48, 0.0, 0.22)  # m: the bar's centre while it changes hands
+ALIGN_HEIGHT = 0.05  # m: a tcp this far above its grasp point has the fingertips above the bar
 
 
 def bar_point(pos: NDArray, quat: NDArray, along: float) -> NDArray:
@@ -150,8 +151,16 @@ class HandoverExpert(BimanualExpert):
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
         return [
-            DualPhase("arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0), None), timeout=4.0),
-            DualPhase("arm0_descend", (ArmGoal(at0, yaw0, o0, tol=0.008), None), timeout=3.0),
+            DualPhase(
+                "arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0, tol=0.02), None), timeout=3.0
+            ),
+            # lined up just clear of the bar's top, then down in one short move
+            DualPhase(
+                "arm0_align",
+                (ArmGoal(at0 + [0, 0, ALIGN_HEIGHT], yaw0, o0, tol=0.008), None),
+                timeout=3.0,
+            ),
+            DualPhase("arm0_descend", (ArmGoal(at0, yaw0, o0, tol=0.01), None), timeout=2.0),
             DualPhase("arm0_close", (ArmGoal(at0, yaw0, c0, tol=0.05), None), dwell=0.6),
             DualPhase(
                 "arm0_lift",
@@ -165,10 +174,28 @@ class HandoverExpert(BimanualExpert):
                     ArmGoal(home1, self.home_yaw[1], o1, 0.05),
                 ),
                 on_enter=remember(0),
+                timeout=5.0,
             ),
-            DualPhase("arm1_above", (None, ArmGoal(arm1_at(0.10), y1, o1, tol=0.02)), dwell=0.2),
+            # arm1 goes for the end of the bar as it is when each move starts (a person picks a
+            # spot and reaches for it rather than chasing every tremor of the other hand)
             DualPhase(
-                "arm1_descend", (None, ArmGoal(arm1_at(0.0), y1, o1, tol=0.008)), timeout=3.0
+                "arm1_above",
+                (None, ArmGoal(lambda: self.memo["above1"], y1, o1, tol=0.02)),
+                dwell=0.2,
+                on_enter=lambda: self.memo.update(above1=arm1_at(0.10)()),
+                timeout=4.0,
+            ),
+            DualPhase(
+                "arm1_align",
+                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
+                on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
+                timeout=3.0,
+            ),
+            DualPhase(
+                "arm1_descend",
+                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
+                on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
+                timeout=2.0,
             ),
             DualPhase(
                 "arm1_close",
@@ -185,6 +212,7 @@ class HandoverExpert(BimanualExpert):
             DualPhase(
                 "arm0_up",
                 (ArmGoal(lambda: arm0_carry() + [0.0, 0.0, 0.08], yaw0, r0, tol=0.03), None),
+                timeout=2.0,
             ),
             DualPhase(
                 "arm1_carry",
@@ -209,7 +237,7 @@ class HandoverExpert(BimanualExpert):
         """The bar is not in the hand that should carry it: arm0's from its lift to the
         handover, arm1's from the handover to the pad."""
         p, q = self.env.object_pose("bar")
-        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_descend"):
+        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_align", "arm1_descend"):
             return not self.holds("bar", 0, bar_point(p, q, -GRASP_ALONG))
         if self.phase_name in ("arm1_carry", "arm1_lower"):
             return not self.holds("bar", 1, bar_point(p, q, GRASP_ALONG))

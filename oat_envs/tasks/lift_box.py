@@ -23,6 +23,7 @@ LIFT_HEIGHT = 0.10  # m
 MAX_TILT = np.deg2rad(8.0)  # rad
 LIFT_STEPS = 4  # the expert lifts in this many stages ...
 LIFT_STEP = (LIFT_HEIGHT + 0.05) / LIFT_STEPS  # ... of this height [m]
+ALIGN_HEIGHT = 0.05  # m: the tcp this far above its grasp point puts the fingertips above the top
 
 
 def tilt(quat: NDArray) -> float:
@@ -94,8 +95,11 @@ class LiftBoxExpert(BimanualExpert):
 
         self.memo["grasp_along"] = (-GRASP_ALONG, GRASP_ALONG)
         return [
-            DualPhase("above", both(0.12, self.open, 0.01), timeout=4.0),
-            DualPhase("descend", both(0.0, self.open, 0.008), timeout=3.0),
+            DualPhase("above", both(0.12, self.open, 0.02), timeout=3.0),
+            # The fingers lined up just clear of the box top, then down in one short move: a
+            # person does not slide open fingers down onto an edge they can land on.
+            DualPhase("align", both(ALIGN_HEIGHT, self.open, 0.008), timeout=3.0),
+            DualPhase("descend", both(0.0, self.open, 0.01), timeout=2.0),
             DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
             # Up in steps, each waited for by both arms, so that the box stays level even
             # when one arm lags (a person lifts a bit, levels, lifts on).
