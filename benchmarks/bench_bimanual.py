@@ -146,8 +146,16 @@ def ik_timing(steps: int) -> tuple[float, float, float]:
     return a, b, c
 
 
-def section(seeds: int = 20, ik_steps: int = 300, operator_seeds: int | None = None) -> str:
-    """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator."""
+def section(
+    seeds: int = 20,
+    ik_steps: int = 300,
+    operator_seeds: int | None = None,
+    operator_intrinsics: str = "exact",
+    workers: int = 1,
+) -> str:
+    """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator,
+    whose pipelines get `operator_intrinsics` ("exact": the virtual camera's calibrated focal,
+    "guess": the paper's uncalibrated guess)."""
     operator_seeds = seeds if operator_seeds is None else operator_seeds
     lines = [
         f"### Two-arm tasks (bimanual_ur5e_2f85, {seeds} seeds, seeds 0..{seeds - 1})",
@@ -155,45 +163,52 @@ def section(seeds: int = 20, ik_steps: int = 300, operator_seeds: int | None = N
         "| task | expert success | mean time to success | arm0-arm1 contacts (max per step) "
         "| smallest arm-arm IK distance |",
         "| --- | ---: | ---: | ---: | ---: |",
-        *expert_rows(seeds),
+        *(expert_rows(seeds) if seeds > 0 else []),
         "",
     ]
-    lines += (
-        []
-        if operator_seeds <= 0
-        else [
-            f"Two-handed synthetic operator ({operator_seeds} seeds: two `SyntheticOperator`s, "
-            "one camera, `HandTracker`, one OAT pipeline and clutch per hand; "
-            "`collect/two_hands.py`):",
+    if operator_seeds > 0:
+        lines += [
+            f"Two-handed synthetic operator ({operator_seeds} seeds: one simulated person, "
+            "`collect.operators`, with two `SyntheticOperator` hands, one camera, "
+            "`HandTracker`, one OAT pipeline and clutch per hand; `collect/two_hands.py`):",
             "",
-            "| task | success | mean time to success |",
-            "| --- | ---: | ---: |",
-            *operator_rows(operator_seeds),
+            "| task | pipeline intrinsics | scale | success [95 % CI] | mean time to success "
+            "| wrist error median |",
+            "| --- | --- | ---: | ---: | ---: | ---: |",
+            *operator_rows(operator_seeds, exact=operator_intrinsics == "exact", workers=workers),
             "",
         ]
-    )
-    two, no_limit, one = ik_timing(ik_steps)
-    lines += [
-        f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one run):",
-        "",
-        "| IK step | ms | ratio |",
-        "| --- | ---: | ---: |",
-        f"| both arms, one QP, with the inter-arm collision limit | {two:.2f} | 1.00 |",
-        f"| the same QP without the inter-arm limit (same work otherwise) | {no_limit:.2f} | "
-        f"{no_limit / two:.2f} |",
-        f"| two single-arm `ArmIK` solves (the one-arm env's own QP, early stop; not the "
-        f"same solver) | {one:.2f} | {one / two:.2f} |",
-    ]
+    if ik_steps > 0:
+        two, no_limit, one = ik_timing(ik_steps)
+        lines += [
+            f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one "
+            "run):",
+            "",
+            "| IK step | ms | ratio |",
+            "| --- | ---: | ---: |",
+            f"| both arms, one QP, with the inter-arm collision limit | {two:.2f} | 1.00 |",
+            f"| the same QP without the inter-arm limit (same work otherwise) | {no_limit:.2f} | "
+            f"{no_limit / two:.2f} |",
+            f"| two single-arm `ArmIK` solves (the one-arm env's own QP, early stop; not the "
+            f"same solver) | {one:.2f} | {one / two:.2f} |",
+        ]
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--ik-steps", type=int, default=300)
+    ap.add_argument("--seeds", type=int, default=20, help="expert seeds; 0 skips the experts")
+    ap.add_argument("--ik-steps", type=int, default=300, help="0 skips the IK timing")
     ap.add_argument("--operator-seeds", type=int, default=None, help="default --seeds; 0 skips")
+    ap.add_argument(
+        "--operator-intrinsics",
+        choices=("exact", "guess"),
+        default="exact",
+        help="the operator pipelines' intrinsics: the camera's calibrated focal or the guess",
+    )
+    ap.add_argument("--workers", type=int, default=1, help="processes for the operator episodes")
     a = ap.parse_args()
-    print(section(a.seeds, a.ik_steps, a.operator_seeds))
+    print(section(a.seeds, a.ik_steps, a.operator_seeds, a.operator_intrinsics, a.workers))
 
 
 if __name__ == "__main__":

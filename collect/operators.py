@@ -71,7 +71,6 @@ from collect.interfaces import (
 )
 from oat_envs.action import ActionLayout
 
-
 #: fixtures a task may have (a bin, a target pad): name -> the task's method giving its position;
 #: the operator sees them as it sees the objects (late, misjudged, jittered)
 FIXTURES = {"bin": "bin_position", "pad": "pad_position"}
@@ -122,8 +121,9 @@ class Perception:
     """The operator's view of the env: delayed by `visual_delay_s`, biased and jittered.
 
     Call `observe(env)` once per control step (after the env stepped); the `object_pose`,
-    `ee_pose`, `tcp_position` and `bin_position` it answers are what the operator saw
-    `visual_delay_s` ago (the first frame of an episode until that much time has passed)."""
+    `ee_pose(arm)`, `tcp_position(arm)` and fixture positions (`bin_position`, `pad_position`)
+    it answers are what the operator saw `visual_delay_s` ago (the first frame of an episode
+    until that much time has passed). A two-arm env's arms are all seen, each late."""
 
     def __init__(self, model: OperatorModel) -> None:
         self.model = model
@@ -250,7 +250,8 @@ class Planner:
         robots = [a.robot for a in u.arms] if n_arms(u) > 1 else [u.robot]
         self._open = [np.asarray(r.grasp.open_ctrl, float) for r in robots]
         self._span = [
-            np.asarray(r.grasp.close_ctrl, float) - o for r, o in zip(robots, self._open, strict=True)
+            np.asarray(r.grasp.close_ctrl, float) - o
+            for r, o in zip(robots, self._open, strict=True)
         ]
         self.dt = u.control_dt
         self._react = self.model.steps(self.model.reaction_time_s, self.dt)

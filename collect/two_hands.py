@@ -28,6 +28,8 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
+FLOOR_MARGIN = 0.01  # m: the operator aims a grasp centre no lower than this below the lowest
+# the hand allows (`grasp.min_tcp_height`)
 
 
 class TwoHandOAT:
@@ -128,6 +130,7 @@ class SyntheticTwoHands:
         self._was_engaged = [False] * len(pipelines)
         self.wrist_errors: list[list[float]] = [[] for _ in pipelines]
         self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
+        self._floor_tcp = [a.robot.grasp.min_tcp_height - FLOOR_MARGIN for a in u.arms]
 
     @property
     def expert(self) -> Any:
@@ -152,7 +155,9 @@ class SyntheticTwoHands:
         detections = []
         for i, (op, (pos, rot, closure)) in enumerate(zip(self.operators, intents, strict=True)):
             robot_pos, robot_rot = self._believed(i, pos, rot, then[i])
-            op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot)
+            # the wrist height that puts the grasp centre at the table (it sees the table)
+            floor = pos[2] - ((pos + rot @ self._tcp_offsets[i])[2] - self._floor_tcp[i])
+            op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot, floor_z=floor)
             frame = next(op)
             if frame is not None:
                 detections.append(frame)
@@ -167,7 +172,6 @@ class SyntheticTwoHands:
             if wrist is not None and wrist.valid and truth is not None:
                 self.wrist_errors[i].append(float(np.linalg.norm(wrist.position - truth.position)))
         return action
-
 
     def _believed(
         self, arm: int, pos: NDArray, rot: NDArray, then: tuple[NDArray, NDArray, float]

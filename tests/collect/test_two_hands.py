@@ -11,7 +11,7 @@ import pytest
 
 import oat_envs
 from collect.session import VIRTUAL_CAMERA
-from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
+from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands, run_episode
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +99,35 @@ def test_collect_refuses_a_two_arm_task_with_a_clear_message() -> None:
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith("collect: error: --task handover needs two arms"), r.stderr
     assert "pick-place" in last
+
+
+def test_the_operator_sees_each_arm_late() -> None:
+    """The two-handed operator's view of each arm is the arm of `visual_delay_s` ago (plus
+    its look jitter), never the arm as it is now."""
+    env = oat_envs.make("LiftBox")
+    u = env.unwrapped
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    obs, _ = env.reset(seed=1)
+    op.reset(1)
+    lag = op.plan.perception._lag
+    assert lag == round(op.model.visual_delay_s / u.control_dt) > 0
+    history = []
+    for _ in range(40):
+        obs, *_ = env.step(op.act(obs))
+        history.append([u.ee_pose(i)[0] for i in range(2)])
+    op.plan.perception.observe(env)  # what the operator looks at next
+    for arm in range(2):
+        seen = np.mean([op.plan.perception.ee_pose(arm)[0] for _ in range(200)], axis=0)
+        then, now = history[-1 - lag][arm], u.ee_pose(arm)[0]
+        assert np.linalg.norm(seen - then) < 0.002  # the jitter averages out
+        assert np.linalg.norm(now - then) > 0.01  # the arms moved since: now is not seen
+    env.close()
+
+
+@pytest.mark.parametrize("seed", SEEDS_THAT_COMPLETE)
+def test_the_two_handed_operator_completes_handover(operator, seed) -> None:
+    """The whole two-hand chain (perception, the plan, two hands' landmarks with detector
+    errors, HandTracker, two OAT pipelines, MultiArmIK) completes Handover by the env's own
+    success test."""
+    ok, steps = run_episode(operator, seed)
+    assert ok, f"seed {seed}: no success in {steps} steps"
