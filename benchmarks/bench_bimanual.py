@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -84,15 +85,15 @@ def operator_rows(
     from collect.bench import wilson_ci
 
     tasks = list(oat_envs.TASKS.with_arms(2))
-    jobs = [(t, s, scale, exact) for t in tasks for s in range(seeds)]
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            results = list(pool.map(operator_episode, *zip(*jobs, strict=True)))
-    else:
-        results = [operator_episode(*j) for j in jobs]
+    jobs = [(t, s, scale, exact) for s in range(seeds) for t in tasks]  # both tasks advance
+    results = []
+    with ProcessPoolExecutor(max(1, workers)) as pool:
+        for job, r in zip(jobs, pool.map(operator_episode, *zip(*jobs, strict=True)), strict=True):
+            results.append(r)
+            print(f"{job[0]} seed {job[1]}: success {r[0]}, {r[1]} steps", file=sys.stderr)
     rows = []
-    for k, name in enumerate(tasks):
-        mine = results[k * seeds : (k + 1) * seeds]
+    for name in tasks:
+        mine = [r for job, r in zip(jobs, results, strict=True) if job[0] == name]
         steps = [n for ok, n, _ in mine if ok]
         lo, hi = wilson_ci(len(steps), seeds)
         mean_s = np.mean(steps) / 30 if steps else float("nan")
