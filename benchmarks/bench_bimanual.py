@@ -151,7 +151,7 @@ def section(
     seeds: int = 20,
     ik_steps: int = 300,
     operator_seeds: int | None = None,
-    operator_intrinsics: str = "exact",
+    operator_intrinsics: str = "guess",
     workers: int = 1,
 ) -> str:
     """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator,
@@ -204,8 +204,9 @@ def main() -> None:
     ap.add_argument(
         "--operator-intrinsics",
         choices=("exact", "guess"),
-        default="exact",
-        help="the operator pipelines' intrinsics: the camera's calibrated focal or the guess",
+        default="guess",
+        help="the operator pipelines' intrinsics: the paper's uncalibrated guess (collect's "
+        "default without --intrinsics) or the camera's calibrated focal",
     )
     ap.add_argument("--workers", type=int, default=1, help="processes for the operator episodes")
     a = ap.parse_args()

@@ -8,11 +8,15 @@ The operator's right hand drives `arm0` (the right arm seen from behind the arms
 hand `arm1` (`HAND_OF_ARM`). Each pipeline engages on its own: a hand that leaves the view
 opens only its own clutch and re-anchors when it returns.
 
-`SyntheticTwoHands` is the two-handed synthetic operator: two `SyntheticOperator`s (one per
-hand, each to one side of the image) told each step what their arm should do by the env's
-two-arm scripted expert, their frames merged into one detection list as a two-hand
-detector reports them (shuffled), and run through `TwoHandOAT` exactly as camera frames
-would be.
+`SyntheticTwoHands` is the two-handed synthetic operator: one simulated person
+(`collect.operators`: a delayed, noisy view of both arms and the objects, the env's two-arm
+plan run on that view, reaction time, correction by eye) with two `SyntheticOperator` hands,
+one to each side of the image. Each hand is told its arm's intent and where the person
+believes that arm's fingers are; their frames are merged into one detection list as a
+two-hand detector reports them (shuffled) and run through `TwoHandOAT` exactly as camera
+frames would be. Beyond the one-handed `collect.closed_loop.OperatorIntent` it watches the
+grasp centre and the gripper's orientation rather than the wrist flange (a few degrees of
+wrist rotation error move a 2F-85's fingers by centimetres).
 """
 
 from __future__ import annotations
@@ -28,8 +32,6 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
-FLOOR_MARGIN = 0.01  # m: the operator aims a grasp centre no lower than this below the lowest
-# the hand allows (`grasp.min_tcp_height`)
 
 
 class TwoHandOAT:
@@ -130,7 +132,6 @@ class SyntheticTwoHands:
         self._was_engaged = [False] * len(pipelines)
         self.wrist_errors: list[list[float]] = [[] for _ in pipelines]
         self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
-        self._floor_tcp = [a.robot.grasp.min_tcp_height - FLOOR_MARGIN for a in u.arms]
 
     @property
     def expert(self) -> Any:
@@ -155,9 +156,7 @@ class SyntheticTwoHands:
         detections = []
         for i, (op, (pos, rot, closure)) in enumerate(zip(self.operators, intents, strict=True)):
             robot_pos, robot_rot = self._believed(i, pos, rot, then[i])
-            # the wrist height that puts the grasp centre at the table (it sees the table)
-            floor = pos[2] - ((pos + rot @ self._tcp_offsets[i])[2] - self._floor_tcp[i])
-            op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot, floor_z=floor)
+            op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot)
             frame = next(op)
             if frame is not None:
                 detections.append(frame)

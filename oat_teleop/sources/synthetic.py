@@ -333,7 +333,6 @@ class SyntheticOperator:
         closure: float,
         robot_pos: NDArray | None = None,
         robot_rot: NDArray | None = None,
-        floor_z: float | None = None,
     ) -> None:
         """What the operator wants the robot to do now, and (optionally) where it sees it.
 
@@ -342,10 +341,6 @@ class SyntheticOperator:
         Given `robot_rot`, the gripper's orientation is corrected the same way (bounded by
         `max_rotation_correction`): a detector's drifting 3D rotation error turns the robot,
         and a person turns their hand back by eye.
-        Given `floor_z` [m, robot frame], the lowest wrist height the operator would aim the
-        robot at (the wrist of a gripper at the table top: a person sees the table), the
-        correction never aims the robot below it: a robot held up by the table or by an
-        object does not wind the hand down into it.
         """
         target = np.asarray(target_pos, float)
         if self._anchor is not None and robot_pos is not None:
@@ -367,8 +362,6 @@ class SyntheticOperator:
                     n = np.linalg.norm(self._rot_correction)
                     if n > self.max_rotation_correction:
                         self._rot_correction *= self.max_rotation_correction / n
-            if floor_z is not None:
-                self._correction[2] = max(self._correction[2], min(0.0, floor_z - target[2]))
         self._intent = (target, np.asarray(target_rot, float), closure)
 
     def __iter__(self) -> SyntheticOperator:

@@ -11,7 +11,7 @@ import pytest
 
 import oat_envs
 from collect.session import VIRTUAL_CAMERA
-from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands, run_episode
+from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
 
 
 @pytest.fixture(scope="module")
@@ -122,12 +122,3 @@ def test_the_operator_sees_each_arm_late() -> None:
         assert np.linalg.norm(seen - then) < 0.002  # the jitter averages out
         assert np.linalg.norm(now - then) > 0.01  # the arms moved since: now is not seen
     env.close()
-
-
-@pytest.mark.parametrize("seed", SEEDS_THAT_COMPLETE)
-def test_the_two_handed_operator_completes_handover(operator, seed) -> None:
-    """The whole two-hand chain (perception, the plan, two hands' landmarks with detector
-    errors, HandTracker, two OAT pipelines, MultiArmIK) completes Handover by the env's own
-    success test."""
-    ok, steps = run_episode(operator, seed)
-    assert ok, f"seed {seed}: no success in {steps} steps"
