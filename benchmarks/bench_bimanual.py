@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -26,6 +27,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 import oat_envs  # noqa: E402
+
+OPERATOR_SCALE = 2.5  # robot m per hand m of the two-handed operator's clutch mappings
 
 
 def expert_rows(seeds: int) -> list[str]:
@@ -55,20 +58,51 @@ def expert_rows(seeds: int) -> list[str]:
     return rows
 
 
-def operator_rows(seeds: int) -> list[str]:
-    """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines."""
+def operator_episode(task: str, seed: int, scale: float, exact: bool) -> tuple[bool, int, float]:
+    """One episode of the two-handed synthetic operator: (success, steps, median wrist error
+    [m] of both hands against the operator's true wrists)."""
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands, run_episode
 
+    env = oat_envs.make(task)
+    op = SyntheticTwoHands(
+        env, VIRTUAL_CAMERA, scale=scale, intrinsics=VIRTUAL_CAMERA if exact else None
+    )
+    ok, steps = run_episode(op, seed)
+    env.close()
+    errors = [e for hand in op.wrist_errors for e in hand]
+    return ok, steps, float(np.median(errors)) if errors else float("nan")
+
+
+def operator_rows(
+    seeds: int, scale: float = OPERATOR_SCALE, exact: bool = False, workers: int = 1
+) -> list[str]:
+    """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines:
+    per two-arm task, success over seeds 0..N-1 (95 % Wilson interval), the mean time to
+    success and the median wrist error; `workers` processes share the episodes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from collect.bench import wilson_ci
+
+    tasks = list(oat_envs.TASKS.with_arms(2))
+    jobs = [(t, s, scale, exact) for s in range(seeds) for t in tasks]  # both tasks advance
+    results = []
+    with ProcessPoolExecutor(max(1, workers)) as pool:
+        for job, r in zip(jobs, pool.map(operator_episode, *zip(*jobs, strict=True)), strict=True):
+            results.append(r)
+            print(f"{job[0]} seed {job[1]}: success {r[0]}, {r[1]} steps", file=sys.stderr)
     rows = []
-    for name in oat_envs.TASKS.with_arms(2):
-        env = oat_envs.make(name)
-        op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
-        results = [run_episode(op, seed) for seed in range(seeds)]
-        env.close()
-        steps = [n for ok, n in results if ok]
+    for name in tasks:
+        mine = [r for job, r in zip(jobs, results, strict=True) if job[0] == name]
+        steps = [n for ok, n, _ in mine if ok]
+        lo, hi = wilson_ci(len(steps), seeds)
         mean_s = np.mean(steps) / 30 if steps else float("nan")
-        rows.append(f"| {name} | {len(steps)}/{seeds} | {mean_s:.1f} s |")
+        wrist = np.median([e for _, _, e in mine])
+        rows.append(
+            f"| {name} | {'exact 500 px' if exact else 'guess 300 px'} | {scale:g} "
+            f"| {len(steps)}/{seeds} ({100 * len(steps) / seeds:.0f} % [{100 * lo:.0f}-"
+            f"{100 * hi:.0f}]) | {mean_s:.1f} s | {100 * wrist:.1f} cm |"
+        )
     return rows
 
 
@@ -113,8 +147,16 @@ def ik_timing(steps: int) -> tuple[float, float, float]:
     return a, b, c
 
 
-def section(seeds: int = 20, ik_steps: int = 300, operator_seeds: int | None = None) -> str:
-    """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator."""
+def section(
+    seeds: int = 20,
+    ik_steps: int = 300,
+    operator_seeds: int | None = None,
+    operator_intrinsics: str = "guess",
+    workers: int = 1,
+) -> str:
+    """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator,
+    whose pipelines get `operator_intrinsics` ("exact": the virtual camera's calibrated focal,
+    "guess": the paper's uncalibrated guess)."""
     operator_seeds = seeds if operator_seeds is None else operator_seeds
     lines = [
         f"### Two-arm tasks (bimanual_ur5e_2f85, {seeds} seeds, seeds 0..{seeds - 1})",
@@ -122,45 +164,53 @@ def section(seeds: int = 20, ik_steps: int = 300, operator_seeds: int | None = N
         "| task | expert success | mean time to success | arm0-arm1 contacts (max per step) "
         "| smallest arm-arm IK distance |",
         "| --- | ---: | ---: | ---: | ---: |",
-        *expert_rows(seeds),
+        *(expert_rows(seeds) if seeds > 0 else []),
         "",
     ]
-    lines += (
-        []
-        if operator_seeds <= 0
-        else [
-            f"Two-handed synthetic operator ({operator_seeds} seeds: two `SyntheticOperator`s, "
-            "one camera, `HandTracker`, one OAT pipeline and clutch per hand; "
-            "`collect/two_hands.py`):",
+    if operator_seeds > 0:
+        lines += [
+            f"Two-handed synthetic operator ({operator_seeds} seeds: one simulated person, "
+            "`collect.operators`, with two `SyntheticOperator` hands, one camera, "
+            "`HandTracker`, one OAT pipeline and clutch per hand; `collect/two_hands.py`):",
             "",
-            "| task | success | mean time to success |",
-            "| --- | ---: | ---: |",
-            *operator_rows(operator_seeds),
+            "| task | pipeline intrinsics | scale | success [95 % CI] | mean time to success "
+            "| wrist error median |",
+            "| --- | --- | ---: | ---: | ---: | ---: |",
+            *operator_rows(operator_seeds, exact=operator_intrinsics == "exact", workers=workers),
             "",
         ]
-    )
-    two, no_limit, one = ik_timing(ik_steps)
-    lines += [
-        f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one run):",
-        "",
-        "| IK step | ms | ratio |",
-        "| --- | ---: | ---: |",
-        f"| both arms, one QP, with the inter-arm collision limit | {two:.2f} | 1.00 |",
-        f"| the same QP without the inter-arm limit (same work otherwise) | {no_limit:.2f} | "
-        f"{no_limit / two:.2f} |",
-        f"| two single-arm `ArmIK` solves (the one-arm env's own QP, early stop; not the "
-        f"same solver) | {one:.2f} | {one / two:.2f} |",
-    ]
+    if ik_steps > 0:
+        two, no_limit, one = ik_timing(ik_steps)
+        lines += [
+            f"IK per control step ({ik_steps} random target pairs, medians, interleaved in one "
+            "run):",
+            "",
+            "| IK step | ms | ratio |",
+            "| --- | ---: | ---: |",
+            f"| both arms, one QP, with the inter-arm collision limit | {two:.2f} | 1.00 |",
+            f"| the same QP without the inter-arm limit (same work otherwise) | {no_limit:.2f} | "
+            f"{no_limit / two:.2f} |",
+            f"| two single-arm `ArmIK` solves (the one-arm env's own QP, early stop; not the "
+            f"same solver) | {one:.2f} | {one / two:.2f} |",
+        ]
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--ik-steps", type=int, default=300)
+    ap.add_argument("--seeds", type=int, default=20, help="expert seeds; 0 skips the experts")
+    ap.add_argument("--ik-steps", type=int, default=300, help="0 skips the IK timing")
     ap.add_argument("--operator-seeds", type=int, default=None, help="default --seeds; 0 skips")
+    ap.add_argument(
+        "--operator-intrinsics",
+        choices=("exact", "guess"),
+        default="guess",
+        help="the operator pipelines' intrinsics: the paper's uncalibrated guess (collect's "
+        "default without --intrinsics) or the camera's calibrated focal",
+    )
+    ap.add_argument("--workers", type=int, default=1, help="processes for the operator episodes")
     a = ap.parse_args()
-    print(section(a.seeds, a.ik_steps, a.operator_seeds))
+    print(section(a.seeds, a.ik_steps, a.operator_seeds, a.operator_intrinsics, a.workers))
 
 
 if __name__ == "__main__":

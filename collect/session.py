@@ -117,9 +117,11 @@ def make_synthetic_operator(
     handedness: str = "right",
     grasp: str = "power",
     pinch=None,
+    **hand: Any,
 ):
     """The synthetic hand, its correction set by the simulated person's `operator_model`;
-    `grasp` is the human grasp it closes its hand in (`HUMAN_GRASP`)."""
+    `grasp` is the human grasp it closes its hand in (`HUMAN_GRASP`); `hand` goes to
+    `SyntheticOperator` (`home_offset`, `home_depth`: where the hand rests)."""
     from collect.operators import OperatorModel
     from oat_teleop.mapping import base_R_camera_for
     from oat_teleop.sources.synthetic import SyntheticOperator
@@ -137,6 +139,7 @@ def make_synthetic_operator(
         seed=seed,
         grasp=grasp,
         pinch=pinch,
+        **hand,
     )
 
 

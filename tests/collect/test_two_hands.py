@@ -82,3 +82,26 @@ def test_frames_go_to_the_pipeline_of_their_hand(operator) -> None:
                 got[hand] += 1
         obs, *_ = env.step(action)
     assert min(got.values()) >= 30, got
+
+
+def test_the_operator_sees_each_arm_late() -> None:
+    """The two-handed operator's view of each arm is the arm of `visual_delay_s` ago (plus
+    its look jitter), never the arm as it is now."""
+    env = oat_envs.make("LiftBox")
+    u = env.unwrapped
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    obs, _ = env.reset(seed=1)
+    op.reset(1)
+    lag = op.plan.perception._lag
+    assert lag == round(op.model.visual_delay_s / u.control_dt) > 0
+    history = []
+    for _ in range(40):
+        obs, *_ = env.step(op.act(obs))
+        history.append([u.ee_pose(i)[0] for i in range(2)])
+    op.plan.perception.observe(env)  # what the operator looks at next
+    for arm in range(2):
+        seen = np.mean([op.plan.perception.ee_pose(arm)[0] for _ in range(200)], axis=0)
+        then, now = history[-1 - lag][arm], u.ee_pose(arm)[0]
+        assert np.linalg.norm(seen - then) < 0.002  # the jitter averages out
+        assert np.linalg.norm(now - then) > 0.01  # the arms moved since: now is not seen
+    env.close()
