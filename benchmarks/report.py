@@ -199,8 +199,9 @@ def main(argv: list[str] | None = None) -> int:
     parts.append(table.markdown().strip() + "\n")
     # results of runs that need more than this machine's default set-up or time, kept as files
     # written by their commands: dex-retargeting side by side (its own venv), the new hands'
-    # expert table, the Ray scaling run (benchmarks/bench_scaling.py)
-    for name in ("dex_retargeting.md", "hands_experts.md", "scaling.md"):
+    # expert table, the Ray scaling run (benchmarks/bench_scaling.py), the SIGKILL and soak runs
+    # (benchmarks/bench_kill.py, benchmarks/soak.py)
+    for name in ("dex_retargeting.md", "hands_experts.md", "scaling.md", "durability.md"):
         f = HERE / "results" / name
         if f.is_file():
             parts.append(f.read_text().strip() + "\n")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -40,7 +41,16 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, default=REPO / "benchmarks" / "results" / "soak.json",
         help="where to write the per-episode series (wall s, RSS MB, frames); a PNG beside it",
     )  # fmt: skip
+    p.add_argument(
+        "--summarize", type=Path, default=None, metavar="JSON",
+        help="print the table (and redraw the plot) of a series written before; no new run",
+    )  # fmt: skip
     args = p.parse_args(argv)
+    if args.summarize is not None:
+        d = json.loads(args.summarize.read_text())
+        series = {k: np.array(d[k]) for k in ("wall_s", "rss_mb", "frames")}
+        load = np.array(d["load"]) if "load" in d else None
+        return _summarize(**series, nan=d["nan"], load=load, out=args.summarize, head=d["head"])
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -51,14 +61,15 @@ def main(argv: list[str] | None = None) -> int:
                "--max-attempts", "100000", "--root", str(root)]  # fmt: skip
         proc = subprocess.Popen(cmd, cwd=REPO, env=ENV, stderr=subprocess.PIPE, text=True)
         t_end = time.time() + 60 * args.minutes
-        rows: list[tuple[float, float, int]] = []  # (wall s, rss MB, frames) per logged episode
+        rows: list[tuple] = []  # (wall s, rss MB, frames, load average) per logged episode
         t0 = time.time()
         seen = 0
         while time.time() < t_end and proc.poll() is None:
             time.sleep(0.5)
             lines = log_path.read_text().splitlines() if log_path.is_file() else []
             for line in lines[seen:]:
-                rows.append((time.time() - t0, _rss_mb(proc.pid), json.loads(line)["frames"]))
+                f = json.loads(line)["frames"]
+                rows.append((time.time() - t0, _rss_mb(proc.pid), f, os.getloadavg()[0]))
             seen = len(lines)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=600)
@@ -73,32 +84,48 @@ def main(argv: list[str] | None = None) -> int:
     if len(rows) < 3:
         print(f"too few episodes ({len(rows)}) to judge; collect said:\n{err[-2000:]}")
         return 1
-    wall = np.array([r[0] for r in rows])
-    rss = np.array([r[1] for r in rows])
-    frames = np.array([r[2] for r in rows])
+    wall, rss, frames, load = (np.array([r[i] for r in rows]) for i in range(4))
+    head = (f"soak: {args.minutes:.1f} min requested, {wall[-1] / 60:.1f} min to the last episode, "
+            f"{len(rows)} episodes logged, {n_eps} in the dataset")  # fmt: skip
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    series = dict(wall_s=wall.tolist(), rss_mb=rss.tolist(), frames=frames.tolist(), nan=nan,
+                  load=load.tolist(), head=head)  # fmt: skip
+    args.out.write_text(json.dumps(series))
+    return _summarize(wall, rss, frames, nan, load, args.out, head)
+
+
+def _summarize(wall_s, rss_mb, frames, nan: int, load, out: Path, head: str) -> int:
+    """The table. RSS is sampled when an episode is logged, which is sometimes inside the next
+    episode's save (a transient of ~+50 MB while LeRobot finalizes): so growth is judged on
+    like phases, the resting level (25th percentile) and the peak level (90th percentile) of
+    the first and the last quarter of the episodes, and the largest single sample is shown."""
+    wall, rss = wall_s, rss_mb
     hz = frames[1:] / np.diff(wall)
-    q = max(1, len(hz) // 4)
-    growth = float(rss[1:].max() - rss[0])
-    print(f"soak: {args.minutes:.1f} min requested, {wall[-1] / 60:.1f} min to the last episode, "
-          f"{len(rows)} episodes logged, {n_eps} in the dataset")  # fmt: skip
+    q = max(2, len(rss) // 4)
+    first, last = rss[1 : q + 1], rss[-q:]
+    rest = float(np.percentile(last, 25) - np.percentile(first, 25))
+    peak = float(np.percentile(last, 90) - np.percentile(first, 90))
+    half = len(rss) // 2
+    slope = float(np.polyfit(np.arange(half, len(rss)), rss[half:], 1)[0]) if half >= 2 else 0.0
+    print(head)
     print("| quantity | value | target |")
     print("|---|---|---|")
     print(f"| RSS after episode 1 [MB] | {rss[0]:.0f} | |")
-    print(f"| RSS max after episode 1 [MB] | {rss[1:].max():.0f} | |")
-    print(f"| RSS growth after episode 1 [MB] | {growth:.1f} | <= 50 |")
+    print(f"| RSS growth, resting level (p25), first to last quarter [MB] | {rest:+.1f} | <= 50 |")
+    print(f"| RSS growth, peak level (p90), first to last quarter [MB] | {peak:+.1f} | <= 50 |")
+    print(f"| largest sample above episode 1 [MB] (includes a save transient) | "
+          f"{rss[1:].max() - rss[0]:.1f} | |")  # fmt: skip
+    print(f"| RSS slope over the second half [MB/episode] | {slope:+.2f} | ~0 (no leak) |")
     print(f"| NaN values in the dataset | {nan} | 0 |")
-    print(f"| loop rate, first quarter of episodes [Hz] | {np.median(hz[:q]):.1f} | |")
-    print(f"| loop rate, last quarter of episodes [Hz] | {np.median(hz[-q:]):.1f} | steady |")
-    half = len(rss) // 2
-    slope = float(np.polyfit(np.arange(half, len(rss)), rss[half:], 1)[0]) if half >= 2 else 0.0
-    print(f"| RSS slope over the second half [MB/episode] | {slope:.2f} | ~0 (no leak) |")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    series = dict(wall_s=wall.tolist(), rss_mb=rss.tolist(), frames=frames.tolist(), nan=nan)
-    args.out.write_text(json.dumps(series))
-    _plot(wall, rss, hz, args.out.with_suffix(".png"))
-    print(f"series: {args.out}, plot: {args.out.with_suffix('.png')}")
-    ok = growth <= 50 and nan == 0
-    return 0 if ok else 1
+    qh = max(1, len(hz) // 4)
+    print(f"| loop rate, first / last quarter of episodes [Hz] | {np.median(hz[:qh]):.1f} / "
+          f"{np.median(hz[-qh:]):.1f} | steady (at equal load) |")  # fmt: skip
+    if load is not None:
+        print(f"| machine load average, first / last quarter | {np.median(load[:qh]):.1f} / "
+              f"{np.median(load[-qh:]):.1f} | |")  # fmt: skip
+    _plot(wall, rss, hz, out.with_suffix(".png"))
+    print(f"series: {out}, plot: {out.with_suffix('.png')}")
+    return 0 if max(rest, peak) <= 50 and nan == 0 else 1
 
 
 def _plot(wall: np.ndarray, rss: np.ndarray, hz: np.ndarray, path: Path) -> None:

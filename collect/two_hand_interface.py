@@ -35,7 +35,9 @@ class TwoHandInterface:
         seed: int = 0,
     ) -> None:
         self.operator = SyntheticTwoHands(env, intrinsics, placement, scale, seed)
-        self.intrinsics = intrinsics
+        # What the pipelines estimate with (the uncalibrated guess, as a webcam without
+        # --intrinsics gets), so a recorded wrist projects through the recorded intrinsics.
+        self.intrinsics = self.operator.intrinsics
         self.placement = placement
         self.scale = scale
         self.env = env
@@ -75,6 +77,7 @@ class TwoHandInterface:
             "scale": self.scale,
             "pipelines": {a: p.settings() for a, p in zip(arms, self.pipelines, strict=True)},
             "intrinsics": self.intrinsics.to_dict(),
+            "virtual_camera": self.operator.camera.to_dict(),  # the synthetic hands' true camera
         }
 
     def close(self) -> None:
@@ -86,8 +89,8 @@ def build_two_hand_interface(args: Any, env: Any) -> tuple[TwoHandInterface, boo
     calls it where it calls `collect.session.build_interface` for one arm; kept out of
     `session`, which `collect.two_hands` imports). `collect.cli.validate_args` has refused
     what two hands cannot do yet (another interface or source, one-hand pipeline options).
-    The synthetic hands' camera is `VIRTUAL_CAMERA`, and their pipelines are given it, as in
-    `collect.two_hands` and its benchmark."""
+    The synthetic hands are seen by `VIRTUAL_CAMERA`; their pipelines get the focal guess, as
+    in `collect.two_hands` and its benchmark."""
     from collect.session import VIRTUAL_CAMERA
 
     if args.source == "auto":
