@@ -164,52 +164,10 @@ def test_existing_root_without_resume_and_unwritable_root_are_refused(tmp_path: 
 def test_lerobot_train_and_eval_run_offline_on_a_collected_dataset(stack_dataset: Path, tmp_path):
     """The imitation-learning feed: ACT trains a few steps on the CPU, and the checkpoint runs
     back in our env through lerobot-eval (the gym_oat plugin)."""
-    bindir = Path(sys.executable).parent
-    env = {**ENV, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
-    out = tmp_path / "train"
-    train = [
-        str(bindir / "lerobot-train"),
-        "--dataset.repo_id=local/oat_stack_ur5e_2f85",
-        f"--dataset.root={stack_dataset}",
-        "--dataset.video_backend=pyav",
-        "--policy.type=act",
-        "--policy.device=cpu",
-        "--policy.pretrained_backbone_weights=null",
-        "--policy.push_to_hub=false",
-        "--policy.chunk_size=10",
-        "--policy.n_action_steps=10",
-        "--steps=3",
-        "--batch_size=2",
-        "--num_workers=0",
-        "--save_freq=3",
-        "--wandb.enable=false",
-        f"--output_dir={out}",
-    ]
-    r = subprocess.run(train, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    ckpt = out / "checkpoints" / "last" / "pretrained_model"
-    assert (ckpt / "model.safetensors").is_file()
-    eval_dir = tmp_path / "eval"
-    evaluate = [
-        str(bindir / "lerobot-eval"),
-        f"--policy.path={ckpt}",
-        "--policy.device=cpu",
-        "--env.discover_packages_path=gym_oat",
-        "--env.type=oat",
-        "--env.task=Stack-v0",
-        "--env.episode_length=20",
-        "--eval.n_episodes=1",
-        "--eval.batch_size=1",
-        f"--output_dir={eval_dir}",
-    ]
-    r = subprocess.run(evaluate, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    info = json.loads((eval_dir / "eval_info.json").read_text())
-    overall = info["overall"]
-    (task,) = info["per_task"]
-    m = task["metrics"]
-    assert overall["n_episodes"] == 1 == len(m["successes"]) == len(m["max_rewards"])
-    assert overall["pc_success"] == 100.0 * np.mean(m["successes"])
+    from lerobot_cli import run_eval, train_toy_act
+
+    ckpt = train_toy_act("local/oat_stack_ur5e_2f85", stack_dataset, tmp_path / "train", 600)
+    overall, m = run_eval(ckpt, tmp_path / "eval", 1, ["--env.task=Stack-v0"], 600)
     # Ground truth from the env, not from lerobot's aggregation: 20 steps (0.67 s) cannot
     # stack (the scripted expert needs ~10 s), so no success; each step's reward is
     # is_success + reach (0, 0.1] + align [0, 0.2], so the episode's max is in (0, 0.3] and

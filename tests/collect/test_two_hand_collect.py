@@ -149,54 +149,11 @@ def test_lerobot_eval_runs_a_policy_trained_on_two_hand_demos(handover_dataset: 
     """ACT trains 3 steps on the two-episode dataset, and `lerobot-eval` runs the checkpoint in
     `gym_oat/Handover-v0` (both arms) for 2 episodes; pc_success agrees with the per-episode
     results and the rewards are those the env can give."""
-    bindir = Path(sys.executable).parent
-    env = {**ENV, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
-    out = tmp_path / "train"
-    train = [
-        str(bindir / "lerobot-train"),
-        f"--dataset.repo_id={REPO_ID}",
-        f"--dataset.root={handover_dataset}",
-        "--dataset.video_backend=pyav",
-        "--policy.type=act",
-        "--policy.device=cpu",
-        "--policy.pretrained_backbone_weights=null",
-        "--policy.push_to_hub=false",
-        "--policy.chunk_size=10",
-        "--policy.n_action_steps=10",
-        "--steps=3",
-        "--batch_size=2",
-        "--num_workers=0",
-        "--save_freq=3",
-        "--wandb.enable=false",
-        f"--output_dir={out}",
-    ]
-    r = subprocess.run(train, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
-    ckpt = out / "checkpoints" / "last" / "pretrained_model"
-    eval_dir = tmp_path / "eval"
-    evaluate = [
-        str(bindir / "lerobot-eval"),
-        f"--policy.path={ckpt}",
-        "--policy.device=cpu",
-        "--env.discover_packages_path=gym_oat",
-        "--env.type=oat",
-        "--env.task=Handover-v0",
-        "--env.cameras=front",
-        "--env.camera_height=48",
-        "--env.camera_width=64",
-        "--env.episode_length=20",
-        "--eval.n_episodes=2",
-        "--eval.batch_size=1",
-        f"--output_dir={eval_dir}",
-    ]
-    r = subprocess.run(evaluate, cwd=REPO, env=env, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
-    info = json.loads((eval_dir / "eval_info.json").read_text())
-    overall = info["overall"]
-    (task,) = info["per_task"]
-    m = task["metrics"]
-    assert overall["n_episodes"] == 2 == len(m["successes"]) == len(m["max_rewards"])
-    assert overall["pc_success"] == 100.0 * np.mean(m["successes"])
+    from lerobot_cli import run_eval, train_toy_act
+
+    ckpt = train_toy_act(REPO_ID, handover_dataset, tmp_path / "train", 900)
+    cams = ["--env.cameras=front", "--env.camera_height=48", "--env.camera_width=64"]
+    overall, m = run_eval(ckpt, tmp_path / "eval", 2, ["--env.task=Handover-v0", *cams], 900)
     # Ground truth from the env: 20 steps (0.67 s) cannot hand the bar over (the expert needs
     # ~15 s), so no success; each step's reward is is_success + reach (0, 0.1] + place (0, 0.2]
     # (oat_envs/tasks/handover.py), so an episode's max is in (0, 0.3] and its sum within 20x.
