@@ -77,8 +77,8 @@ FIXTURES = {"bin": "bin_position", "pad": "pad_position"}
 
 
 def n_arms(env: Any) -> int:
-    """How many arms the env (unwrapped) has: a two-arm env lists them in `arms`."""
-    return len(getattr(env, "arms", ())) or 1
+    """How many arms the env (unwrapped) has: the blocks of its action layout."""
+    return len(env.layout.arms)
 
 
 @dataclass(frozen=True)
@@ -154,7 +154,7 @@ class Perception:
         for n in self._fixtures:
             pos = np.asarray(getattr(u.task, FIXTURES[n])(u), float)
             objects[n] = (pos, np.array([1.0, 0, 0, 0]))
-        arms = [u.ee_pose(i) for i in range(self._n_arms)] if self._n_arms > 1 else [u.ee_pose()]
+        arms = [u.ee_pose(i) for i in range(self._n_arms)]
         self._frames.append((arms, objects))
 
     def _seen(self) -> tuple[list[tuple[NDArray, NDArray]], dict]:

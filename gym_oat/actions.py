@@ -84,11 +84,8 @@ class RelativePosition(gym.ActionWrapper):
         if a.shape[-1:] != self.env.action_space.shape:
             return a  # the env's own check gives the message
         u = self.env.unwrapped
-        if len(self._slices) == 1:
-            a[self._slices[0]] += u.ee_pose()[0]
-        else:
-            for arm, s in enumerate(self._slices):
-                a[s] += u.ee_pose(arm)[0]
+        for arm, s in enumerate(self._slices):
+            a[s] += u.ee_pose(arm)[0]
         return a.astype(np.float32)
 
 

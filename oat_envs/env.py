@@ -257,8 +257,12 @@ class OatEnv(gym.Env):
         d = self._obj_dadr[name]
         return self.data.qvel[d : d + 3].copy()
 
-    def ee_pose(self) -> tuple[NDArray, NDArray]:
-        """Current ee site (position (3,) [m], rotation (3, 3)) in the robot base frame."""
+    def ee_pose(self, arm: int = 0) -> tuple[NDArray, NDArray]:
+        """Current ee site (position (3,) [m], rotation (3, 3)) in the robot base frame. `arm`
+        is there so one- and two-arm envs are read alike (`BimanualEnv.ee_pose(arm)`); this
+        env has arm 0 only."""
+        if arm != 0:
+            raise IndexError(f"arm {arm}: this env has one arm (arm 0)")
         s = self._ee_site
         return self.data.site_xpos[s].copy(), self.data.site_xmat[s].reshape(3, 3).copy()
 
