@@ -48,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.summarize is not None:
         d = json.loads(args.summarize.read_text())
-        series = {k: np.array(d[k]) for k in ("wall_s", "rss_mb", "frames")}
+        wall, rss, frames = (np.array(d[k]) for k in ("wall_s", "rss_mb", "frames"))
         load = np.array(d["load"]) if "load" in d else None
-        return _summarize(**series, nan=d["nan"], load=load, out=args.summarize, head=d["head"])
+        return _summarize(wall, rss, frames, d["nan"], load, args.summarize, d["head"])
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -94,12 +94,11 @@ def main(argv: list[str] | None = None) -> int:
     return _summarize(wall, rss, frames, nan, load, args.out, head)
 
 
-def _summarize(wall_s, rss_mb, frames, nan: int, load, out: Path, head: str) -> int:
+def _summarize(wall, rss, frames, nan: int, load, out: Path, head: str) -> int:
     """The table. RSS is sampled when an episode is logged, which is sometimes inside the next
     episode's save (a transient of ~+50 MB while LeRobot finalizes): so growth is judged on
     like phases, the resting level (25th percentile) and the peak level (90th percentile) of
     the first and the last quarter of the episodes, and the largest single sample is shown."""
-    wall, rss = wall_s, rss_mb
     hz = frames[1:] / np.diff(wall)
     q = max(2, len(rss) // 4)
     first, last = rss[1 : q + 1], rss[-q:]

@@ -11,6 +11,7 @@ which the caller runs in a `finally` (or through the context manager).
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
@@ -193,8 +194,9 @@ def check_root(root: Path, resume: bool) -> None:
         ) from e
 
 
+@functools.cache
 def _glibc():
-    """glibc's C library, or None elsewhere (musl, macOS, Windows)."""
+    """glibc's C library, or None elsewhere (musl, macOS, Windows); looked up once."""
     import ctypes
     import ctypes.util
 
