@@ -43,3 +43,25 @@ def test_only_refuses_a_page_without_markers_and_unknown_sections(tmp_path: Path
     assert out.read_text() == "# Benchmarks\n\nno markers\n"  # untouched
     r = _report("--only", "nope", "--out", str(out))
     assert r.returncode != 0 and "unknown section(s) ['nope']" in r.stderr
+
+
+def test_a_full_run_keeps_hand_written_text_and_appends_new_sections() -> None:
+    """`make bench` (no --only) replaces each marked section in place; the analyses written by
+    hand between sections stay, and a section the page lacks lands at the end."""
+    from benchmarks.report import merge_page
+
+    page = PAGE.replace("\ntail\n", "\n### Traces (hand-written)\nkept\n\ntail\n")
+    out = merge_page(page, [("env", "NEW ENV"), ("il", "IL TABLE")])
+    assert (
+        "ENV TABLE" not in out and "<!-- section: env -->\nNEW ENV\n<!-- /section: env -->" in out
+    )
+    assert "OLD ACCURACY" in out  # not regenerated: left as it was
+    assert "### Traces (hand-written)\nkept\n\ntail\n" in out
+    assert out.endswith("tail\n\n<!-- section: il -->\nIL TABLE\n<!-- /section: il -->\n")
+    # idempotent: a second run finds its own markers instead of appending again
+    again = merge_page(out, [("env", "NEW ENV"), ("il", "IL TABLE")])
+    assert again == out
+    assert (
+        merge_page("", [("header", "# B")])
+        == "<!-- section: header -->\n# B\n<!-- /section: header -->\n"
+    )
