@@ -11,11 +11,13 @@ which the caller runs in a `finally` (or through the context manager).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import logging
 import os
 import shutil
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -228,6 +230,32 @@ def release_free_memory() -> None:
         libc.malloc_trim(0)
 
 
+# What `LeRobotDataset.resume` loads (the episode metadata, ~12 KB per episode) is held in
+# memory up to this size instead of memory-mapped from the datasets cache.
+_RESUME_IN_MEMORY_MAX = 512 * 2**20  # bytes
+
+
+@contextlib.contextmanager
+def transient_datasets_cache():
+    """Hugging Face `datasets` writes an Arrow copy of every parquet file it loads into its
+    cache (~/.cache/huggingface/datasets), one new copy per load. The recorder reopens the
+    dataset after each kept episode, and each reopen loads all the episode metadata so far:
+    a long session would leave a cache that grows with the square of its episodes (~100 KB
+    + 12 KB per episode already recorded, per episode). Inside this block loads go to a
+    private temporary cache, are read into memory, and the cache is removed on exit."""
+    import datasets
+
+    cache, limit = datasets.config.HF_DATASETS_CACHE, datasets.config.IN_MEMORY_MAX_SIZE
+    tmp = tempfile.mkdtemp(prefix="oat-datasets-cache-")
+    datasets.config.HF_DATASETS_CACHE = Path(tmp)
+    datasets.config.IN_MEMORY_MAX_SIZE = max(limit or 0, _RESUME_IN_MEMORY_MAX)
+    try:
+        yield
+    finally:
+        datasets.config.HF_DATASETS_CACHE, datasets.config.IN_MEMORY_MAX_SIZE = cache, limit
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 class EpisodeRecorder:
     """Buffers one episode at a time; keeps or drops it; always leaves a loadable dataset."""
 
@@ -345,12 +373,13 @@ class EpisodeRecorder:
     def _reopen(self):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-        return LeRobotDataset.resume(
-            self.repo_id,
-            root=self.root,
-            video_backend="pyav",
-            streaming_encoding=self.streaming_encoding,
-        )
+        with transient_datasets_cache():
+            return LeRobotDataset.resume(
+                self.repo_id,
+                root=self.root,
+                video_backend="pyav",
+                streaming_encoding=self.streaming_encoding,
+            )
 
     def _backup_info(self) -> None:
         """Copy meta/info.json (written in place by LeRobot) for `collect repair`."""

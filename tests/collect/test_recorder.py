@@ -142,3 +142,32 @@ def test_two_arm_spec_stores_each_arms_hand_under_its_name(tmp_path: Path):
     item = ds[2]
     np.testing.assert_allclose(item["human.arm1.wrist_pose"].numpy()[:3], [0.01, 0.02, 0.5])
     assert not bool(item["human.arm0.valid"]) and bool(item["human.arm1.engaged"])
+
+
+def test_reopening_after_each_episode_leaves_no_datasets_cache(tmp_path: Path, monkeypatch):
+    """Each reopen loads the episode metadata through Hugging Face `datasets`, which would
+    write a new Arrow copy into its cache every time (a session's cache growing with the
+    square of its episodes). The recorder's loads leave the cache as they found it, and the
+    dataset still holds every episode."""
+    import datasets
+
+    cache = tmp_path / "hf_cache"
+    cache.mkdir()
+    monkeypatch.setattr(datasets.config, "HF_DATASETS_CACHE", cache)
+    root = tmp_path / "ds"
+    with EpisodeRecorder(root, "local/t", SPEC) as rec:
+        for k in range(3):  # three kept episodes: two reopens in this session
+            _record(rec, 4, float(k))
+            rec.save_episode()
+    with EpisodeRecorder(root, "local/t", SPEC, resume=True) as rec:
+        _record(rec, 4, 3.0)
+        rec.save_episode()
+    assert not any(cache.rglob("*")), sorted(cache.rglob("*"))[:5]
+    assert datasets.config.HF_DATASETS_CACHE is cache  # restored
+    # the control: a plain LeRobot load does write into this cache (the test can fail)
+    LeRobotDataset.resume("local/t", root=root, video_backend="pyav").finalize()
+    assert any(cache.rglob("*.arrow"))
+    ds = LeRobotDataset("local/t", root=root, video_backend="pyav")
+    assert ds.num_episodes == 4 and len(ds) == 16
+    firsts = [float(ds[i]["action"][0]) for i in range(0, 16, 4)]
+    assert firsts == [0.0, 1.0, 2.0, 3.0]
