@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 import oat_envs
+from collect.help_format import HelpFormatter
 from collect.loop import StepView, run_episode
 from collect.session import make_env
 
@@ -58,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="collect bench",
         description="Task-completion-time benchmark across interfaces (the paper's Fig. 10), "
         "with simulated operators (or a person at this machine: --operator human).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--trials", type=int, default=10, help="trials per task x interface")
     p.add_argument("--out", type=Path, default=Path("benchmarks/results/completion_time.json"))

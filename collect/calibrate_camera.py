@@ -22,6 +22,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from collect.help_format import HelpFormatter
+
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
@@ -30,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="collect calibrate-camera",
         description="Calibrate a camera from views of a printed checkerboard or ChArUco board "
         "(OpenCV) and write the intrinsics JSON that `collect --intrinsics` reads.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--source", default="webcam:0", help="webcam[:N], video:FILE or images:DIR")
     p.add_argument("--board", choices=("checkerboard", "charuco"), default="checkerboard")

@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from collect.help_format import HelpFormatter
+
 # The env, the interfaces and the loop import MuJoCo, which reads MUJOCO_GL on import: they
 # are imported inside the functions, after main() has chosen the GL backend.
 
@@ -76,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
             "`collect bench --help` runs the task-completion-time benchmark; `collect merge "
             "--help` merges datasets from several stations."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     import oat_envs  # the task names (registers the envs)
 
