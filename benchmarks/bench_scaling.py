@@ -93,6 +93,13 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()[0]
     lines = ["## Scaling: parallel collection on Ray and the merge", ""]
     tmp = Path(tempfile.mkdtemp(prefix="oat_scaling_"))
+    try:
+        return _run(a, lines, load0, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)  # also after --skip-merge or a failed run
+
+
+def _run(a: argparse.Namespace, lines: list[str], load0: float, tmp: Path) -> int:
     if not a.skip_collect:
         runs = []
         for i in range(a.pairs):
@@ -135,7 +142,6 @@ def main(argv: list[str] | None = None) -> int:
         dt = merge_time(episodes, shards, tmp / f"m{episodes}_{shards}")
         lines.append(f"| {episodes} | {shards} | {dt:.2f} | {1000 * dt / episodes:.1f} |")
         print(lines[-1], file=sys.stderr, flush=True)
-    shutil.rmtree(tmp, ignore_errors=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
