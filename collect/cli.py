@@ -338,25 +338,27 @@ def validate_args(args: argparse.Namespace) -> None:
 
 
 def _check_two_hand_args(args: argparse.Namespace, bad: Any) -> None:
-    """What a two-arm task cannot record yet: only the two-handed synthetic operator (through
-    one OAT pipeline per hand) demonstrates it."""
+    """What a two-arm task cannot record yet: it needs both hands, each through its own OAT
+    pipeline, from the two-handed synthetic operator or a camera that sees both."""
     if args.interface != "oat":
         bad(
             f"--task {args.task} has two arms: --interface {args.interface} drives one arm; "
-            "use --interface oat (the two-handed synthetic operator)"
+            "use --interface oat (both hands, from a camera or the synthetic operator)"
         )
-    if args.source not in ("auto", "synthetic"):
+    kind = args.source.partition(":")[0]
+    if kind not in ("auto", "synthetic", "webcam", "video", "images"):
         bad(
-            f"--task {args.task} has two arms: --source {args.source} gives one hand (no "
-            "two-hand camera source yet); use --source synthetic"
+            f"--task {args.task} has two arms: --source {args.source} gives one hand's stream; "
+            "use a camera (webcam[:N], video:PATH, images:DIR) or --source synthetic"
         )
     one_hand = {
         "--calibrate": args.calibrate,
         "--record-stream": args.record_stream is not None,
-        "--intrinsics": args.intrinsics is not None,
         "--wrist-refit": args.wrist_refit,
         "--hand-length": args.hand_length is not None,
     }
+    if kind == "synthetic":
+        one_hand["--intrinsics"] = args.intrinsics is not None
     given = [k for k, v in one_hand.items() if v]
     if given:
         bad(
@@ -587,7 +589,9 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
     else:  # a delta device: its own keys, then the episode keys
         device_keys = getattr(getattr(interface, "device", None), "key_help", "")
         status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()
-    view.update(image, step.frame, step.wrist, getattr(interface, "intrinsics", None), sim, status)
+    hands = [(h.frame, h.wrist) for h in step.hands]  # two hands: each with its estimate
+    intrinsics = getattr(interface, "intrinsics", None)
+    view.update(image, step.frame, step.wrist, intrinsics, sim, status, hands=hands)
 
 
 def _choose_gl_backend() -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from collections import Counter, deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -126,20 +126,24 @@ class LiveView:
         intrinsics: CameraIntrinsics | None,
         sim_image: NDArray | None,
         status: str,
+        hands: Sequence[tuple[HandFrame | None, WristPose | None]] = (),
     ) -> None:
+        """Draw the operator's image with the detected hand (`frame`) and its reprojection
+        from the wrist estimate; `hands` are further (frame, wrist) pairs (two hands)."""
         self._pump()
         self.screen.fill((24, 24, 28))
-        if operator_image is None and frame is not None:
-            w, h = frame.image_size
+        pairs = [(f, w) for f, w in ((frame, wrist), *hands) if f is not None]
+        if operator_image is None and pairs:
+            w, h = pairs[0][0].image_size
             operator_image = np.full((h, w, 3), 60, np.uint8)  # a virtual camera: no pixels
         if operator_image is not None:
             if operator_image.ndim == 2:
                 operator_image = np.repeat(operator_image[..., None], 3, axis=2)
             scale = self._blit_image(operator_image, 0)
-            if frame is not None:
-                self._draw_hand(frame.landmarks_2d, scale, DETECTED, 4)
-                if wrist is not None and wrist.valid and intrinsics is not None:
-                    self._draw_hand(reprojection(frame, wrist, intrinsics), scale, REPROJECTED, 3)
+            for f, w in pairs:
+                self._draw_hand(f.landmarks_2d, scale, DETECTED, 4)
+                if w is not None and w.valid and intrinsics is not None:
+                    self._draw_hand(reprojection(f, w, intrinsics), scale, REPROJECTED, 3)
         if sim_image is not None:
             self._blit_image(sim_image, self.size[0] // 2)
         legend = self.font.render(

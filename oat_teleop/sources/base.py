@@ -13,7 +13,9 @@ log = logging.getLogger(__name__)
 
 
 class HandSource(Iterator[HandFrame | None]):
-    """Iterator of `HandFrame | None` (None: no hand of the configured side in that frame).
+    """Iterator of `HandFrame | None` (None: no hand of the configured side in that frame);
+    with `DetectorConfig.all_hands` the detecting sources give `list[HandFrame]` instead,
+    every hand in view (empty: none).
 
     Attributes (valid after the first item):
         last_image: (H, W, 3) uint8 RGB image the last item came from, in the geometry the
@@ -60,9 +62,10 @@ class HandSource(Iterator[HandFrame | None]):
             self.close()
             raise
         self.frames_read += 1
-        if item is not None:
-            self.last_t = item.t
-            self.image_size = item.image_size
+        first = item[0] if isinstance(item, list) and item else item
+        if first is not None and not isinstance(first, list):
+            self.last_t = first.t
+            self.image_size = first.image_size
         return item
 
     def close(self) -> None:

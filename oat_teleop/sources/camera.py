@@ -50,7 +50,7 @@ class _CaptureSource(HandSource):
         # the detector un-mirrors the landmarks; show the image in the same geometry
         self.last_image = rgb[:, ::-1] if self._mirrored else rgb
         self.last_t = t
-        return self._detector.detect(rgb, t)
+        return self._detector.read(rgb, t)
 
     def _close(self) -> None:
         self._cap.release()

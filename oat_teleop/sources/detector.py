@@ -74,6 +74,9 @@ class DetectorConfig:
         detect_width: resize images to this width [px] before MediaPipe (aspect kept;
             landmarks are still reported in the input image's pixels); None = native size.
         live_timeout: how long `detect` waits for a live-stream result [s].
+        all_hands: the sources that detect (webcam, video, images) report every hand in view,
+            a `list[HandFrame]` per image (`detect_all`; two-handed teleoperation), instead of
+            the configured one; `hand` is then ignored.
     """
 
     model_path: str | None = None
@@ -89,6 +92,7 @@ class DetectorConfig:
     min_tracking_confidence: float = 0.5
     detect_width: int | None = None
     live_timeout: float = 2.0
+    all_hands: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in ("full", "lite"):
@@ -326,6 +330,15 @@ class HandDetector:
             raise RuntimeError("HandDetector is closed")
         mp_image, size, ms = self._prepare(image, t, color)
         return self._frames(self._run(self.config.num_hands, mp_image, ms, t), t, size)
+
+    def read(
+        self, image: NDArray, t: float = 0.0, color: ColorOrder = "rgb"
+    ) -> HandFrame | None | list[HandFrame]:
+        """What a source reports for one image: `detect_all` with `config.all_hands`, else
+        `detect`."""
+        if self.config.all_hands:
+            return self.detect_all(image, t, color)
+        return self.detect(image, t, color)
 
     def _frames(self, result: object | None, t: float, size: tuple[int, int]) -> list[HandFrame]:
         """MediaPipe result -> a `HandFrame` per valid hand (labels anatomical)."""

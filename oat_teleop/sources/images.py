@@ -63,7 +63,7 @@ class ImageFolderSource(HandSource):
         self.last_path, self.last_t = path, t
         self.image_size = (rgb.shape[1], rgb.shape[0])
         self.last_image = rgb[:, ::-1] if self._detector.config.mirrored else rgb
-        return self._detector.detect(rgb, t)
+        return self._detector.read(rgb, t)
 
     def _close(self) -> None:
         self._detector.close()
