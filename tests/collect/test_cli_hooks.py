@@ -99,11 +99,12 @@ def test_the_live_view_status_names_the_keys_of_the_interface_in_use():
     import numpy as np
 
     from collect import cli, devices
+    from collect.interfaces import Step
 
     shown = []
-    view = SimpleNamespace(update=lambda *a: shown.append(a[-1]))
+    view = SimpleNamespace(update=lambda *a, **k: shown.append(a[-1]))
     args = SimpleNamespace(episodes=3, fps=30)
-    step = SimpleNamespace(engaged=True, frame=None, wrist=None)
+    step = Step(action=np.zeros(10), engaged=True)
     keyboard = SimpleNamespace(device=devices.KeyboardDevice(SimpleNamespace(has_window=True)))
     cli._update_view(view, keyboard, step, {}, args, 0, 30, False, [1 / 30])
     words = shown[-1].split("|")[-1].replace("/", " ").split()
