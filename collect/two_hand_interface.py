@@ -24,6 +24,22 @@ from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
 from oat_teleop.types import CameraIntrinsics
 
 
+def two_hand_step(action: Any, frames: list, pipelines: list) -> Step:
+    """The `Step` of a two-hand interface: per arm the frame its pipeline got, that pipeline's
+    wrist estimate (None without a frame) and clutch; engaged when every arm's clutch is."""
+    hands = tuple(
+        HandSignal(frame, p.last_wrist if frame is not None else None, p.engaged)
+        for frame, p in zip(frames, pipelines, strict=True)
+    )
+    timings = {f"arm{i}": dict(p.timings) for i, p in enumerate(pipelines)}
+    return Step(
+        action=action,
+        engaged=all(h.engaged for h in hands),
+        info={"timings": timings},
+        hands=hands,
+    )
+
+
 class TwoHandInterface:
     """Two hands drive two arms (see the module docstring)."""
 
@@ -56,18 +72,7 @@ class TwoHandInterface:
 
     def act(self, obs: dict) -> Step:
         action = self.operator.act(obs)
-        frames = self.operator.oat.last_frames
-        hands = tuple(
-            HandSignal(frame, p.last_wrist if frame is not None else None, p.engaged)
-            for frame, p in zip(frames, self.pipelines, strict=True)
-        )
-        timings = {f"arm{i}": dict(p.timings) for i, p in enumerate(self.pipelines)}
-        return Step(
-            action=action,
-            engaged=all(h.engaged for h in hands),
-            info={"timings": timings},
-            hands=hands,
-        )
+        return two_hand_step(action, self.operator.oat.last_frames, self.pipelines)
 
     def settings(self) -> dict:
         """What goes into oat_settings.json: the source, which hand drives which arm, and
@@ -150,17 +155,9 @@ class TwoHandCameraInterface:
                     p.disengage()
         ee = [u.ee_pose(i) for i in range(len(self.pipelines))]
         action, frames = self.oat.step(detections, ee, u.layout)
-        hands = tuple(
-            HandSignal(frame, p.last_wrist if frame is not None else None, p.engaged)
-            for frame, p in zip(frames, self.pipelines, strict=True)
-        )
-        timings = {f"arm{i}": dict(p.timings) for i, p in enumerate(self.pipelines)}
-        return Step(
-            action=action,
-            engaged=all(h.engaged for h in hands),
-            info={"timings": timings, "hands_detected": len(detections)},
-            hands=hands,
-        )
+        step = two_hand_step(action, frames, self.pipelines)
+        step.info["hands_detected"] = len(detections)
+        return step
 
     def settings(self) -> dict:
         arms = self.env.unwrapped.layout.arm_names
