@@ -75,16 +75,21 @@ def operator_episode(task: str, seed: int, scale: float, exact: bool) -> tuple[b
 
 
 def operator_rows(
-    seeds: int, scale: float = OPERATOR_SCALE, exact: bool = False, workers: int = 1
+    seeds: int,
+    scale: float = OPERATOR_SCALE,
+    exact: bool = False,
+    workers: int = 1,
+    tasks: list[str] | None = None,
 ) -> list[str]:
     """The two-handed synthetic operator (`collect.two_hands`) through two OAT pipelines:
-    per two-arm task, success over seeds 0..N-1 (95 % Wilson interval), the mean time to
-    success and the median wrist error; `workers` processes share the episodes."""
+    per two-arm task (`tasks`, default all), success over seeds 0..N-1 (95 % Wilson
+    interval), the mean time to success and the median wrist error; `workers` processes
+    share the episodes."""
     from concurrent.futures import ProcessPoolExecutor
 
     from collect.bench import wilson_ci
 
-    tasks = list(oat_envs.TASKS.with_arms(2))
+    tasks = list(oat_envs.TASKS.with_arms(2)) if tasks is None else tasks
     jobs = [(t, s, scale, exact) for s in range(seeds) for t in tasks]  # both tasks advance
     results = []
     with ProcessPoolExecutor(max(1, workers)) as pool:
@@ -153,6 +158,7 @@ def section(
     operator_seeds: int | None = None,
     operator_intrinsics: str = "guess",
     workers: int = 1,
+    tasks: list[str] | None = None,
 ) -> str:
     """The markdown section; `operator_seeds` (default `seeds`; 0 skips) for the operator,
     whose pipelines get `operator_intrinsics` ("exact": the virtual camera's calibrated focal,
@@ -176,7 +182,12 @@ def section(
             "| task | pipeline intrinsics | scale | success [95 % CI] | mean time to success "
             "| wrist error median |",
             "| --- | --- | ---: | ---: | ---: | ---: |",
-            *operator_rows(operator_seeds, exact=operator_intrinsics == "exact", workers=workers),
+            *operator_rows(
+                operator_seeds,
+                exact=operator_intrinsics == "exact",
+                workers=workers,
+                tasks=tasks,
+            ),
             "",
         ]
     if ik_steps > 0:
@@ -209,8 +220,12 @@ def main() -> None:
         "default without --intrinsics) or the camera's calibrated focal",
     )
     ap.add_argument("--workers", type=int, default=1, help="processes for the operator episodes")
+    two_arm = list(oat_envs.TASKS.with_arms(2))
+    ap.add_argument(
+        "--tasks", nargs="+", choices=two_arm, default=None, help="operator tasks (default all)"
+    )
     a = ap.parse_args()
-    print(section(a.seeds, a.ik_steps, a.operator_seeds, a.operator_intrinsics, a.workers))
+    print(section(a.seeds, a.ik_steps, a.operator_seeds, a.operator_intrinsics, a.workers, a.tasks))
 
 
 if __name__ == "__main__":

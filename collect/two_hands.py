@@ -21,7 +21,6 @@ wrist rotation error move a 2F-85's fingers by centimetres).
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Any
 
 import numpy as np
@@ -33,14 +32,6 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
-#: anti-windup: a person stops pushing along an axis when the gripper they see has not followed
-#: the correction their hand added there (a finger on the box, the table): over
-#: `BLOCKED_WINDOW_S` the correction grew by more than `BLOCKED_PUSH_M` while the robot seen
-#: moved less than `BLOCKED_RESPONSE` of it (the 300 px focal guess still moves it 0.6x)
-BLOCKED_WINDOW_S = 0.5  # [s]
-BLOCKED_PUSH_M = 0.01  # [m, robot frame]
-BLOCKED_RESPONSE = 0.25
-PIPELINE_LAG_S = 0.1  # [s] besides the visual delay, until a hand motion shows on the robot
 
 
 class TwoHandOAT:
@@ -143,11 +134,6 @@ class SyntheticTwoHands:
         self._was_engaged = [False] * len(pipelines)
         self.wrist_errors: list[list[float]] = [[] for _ in pipelines]
         self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
-        dt = u.control_dt
-        self._lag = self.model.steps(self.model.visual_delay_s + PIPELINE_LAG_S, dt)
-        self._window = max(1, self.model.steps(BLOCKED_WINDOW_S, dt))
-        # per arm: (the hand's correction, the grasp centre seen) per step, for `_unblocked`
-        self._pushes = [deque(maxlen=self._lag + self._window + 1) for _ in pipelines]
 
     @property
     def expert(self) -> Any:
@@ -162,8 +148,6 @@ class SyntheticTwoHands:
         self.rng = np.random.default_rng(seed)
         self._was_engaged = [False] * len(self.operators)
         self.wrist_errors = [[] for _ in self.operators]
-        for h in self._pushes:
-            h.clear()
 
     def act(self, obs: dict) -> NDArray:
         del obs  # the person looks at the scene (`plan.perception`), not at the env's state
@@ -174,7 +158,6 @@ class SyntheticTwoHands:
         detections = []
         for i, (op, (pos, rot, closure)) in enumerate(zip(self.operators, intents, strict=True)):
             robot_pos, robot_rot = self._believed(i, pos, rot, then[i])
-            robot_pos = self._unblocked(i, op, pos, robot_pos)
             op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot)
             frame = next(op)
             if frame is not None:
@@ -190,29 +173,6 @@ class SyntheticTwoHands:
             if wrist is not None and wrist.valid and truth is not None:
                 self.wrist_errors[i].append(float(np.linalg.norm(wrist.position - truth.position)))
         return action
-
-    def _unblocked(self, arm: int, op: Any, target: NDArray, robot_pos: NDArray) -> NDArray:
-        """Anti-windup (see `BLOCKED_WINDOW_S`): `robot_pos`, the robot the hand corrects
-        towards `target`, with no error left along an axis where the correction the hand added
-        (what the person did: an efference copy) has not moved the robot it sees, and the
-        error would push further that way. A robot held up by the box or the table then no
-        longer winds the hand off below it; pulling back stays possible."""
-        seen_p, seen_r = self.plan.perception.ee_pose(arm)
-        h = self._pushes[arm]
-        h.append((op.correction, seen_p + seen_r @ self._tcp_offsets[arm]))
-        if len(h) < h.maxlen:
-            return robot_pos
-        pushed = h[-1 - self._lag][0] - h[0][0]  # the push that should show on the robot now
-        moved = h[-1][1] - h[-1 - self._window][1]
-        out = np.array(robot_pos, float)
-        err = np.asarray(target, float) - out
-        for k in range(3):
-            blocked = abs(pushed[k]) > BLOCKED_PUSH_M and moved[k] * np.sign(
-                pushed[k]
-            ) < BLOCKED_RESPONSE * abs(pushed[k])
-            if blocked and err[k] * pushed[k] > 0:
-                out[k] = target[k]
-        return out
 
     def _believed(
         self, arm: int, pos: NDArray, rot: NDArray, then: tuple[NDArray, NDArray, float]

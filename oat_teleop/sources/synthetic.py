@@ -335,11 +335,6 @@ class SyntheticOperator:
     def engaged(self) -> bool:
         return self._anchor is not None
 
-    @property
-    def correction(self) -> NDArray:
-        """(3,) [m, robot frame] the shift the operator's hand holds to correct the robot."""
-        return self._correction.copy()
-
     def truth_or_home(self) -> tuple[NDArray, NDArray]:
         if self.truth is not None:
             return self.truth.position, self.truth.rotation
