@@ -207,7 +207,14 @@ def run_bench(args: argparse.Namespace) -> list[dict]:
 
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     interfaces = [i.strip() for i in args.interfaces.split(",") if i.strip()]
+    two_arm = {e.slug for e in oat_envs.TASKS.with_arms(2).values()}
     for t in tasks:
+        if t in two_arm:
+            raise SystemExit(
+                f"collect bench: {t} has two arms and bench runs one-arm tasks only "
+                f"({', '.join(sorted(TASKS))}); benchmark the two-handed operator with "
+                "`python -m benchmarks.bench_bimanual`"
+            )
         if t not in TASKS:
             raise SystemExit(f"unknown task {t!r}; valid: {sorted(TASKS)}")
     for i in interfaces:

@@ -87,6 +87,16 @@ def test_bench_rejects_unknown_names(tmp_path: Path):
     assert r.returncode != 0 and "valid" in r.stderr
 
 
+def test_bench_refuses_a_two_arm_task_in_one_line(tmp_path: Path):
+    cmd = [sys.executable, "-m", "collect", "bench", "--task", "handover"]
+    cmd += ["--out", str(tmp_path / "x")]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode != 0 and len(lines) == 1, r.stderr
+    assert "handover has two arms" in lines[0] and "bench_bimanual" in lines[0]
+    assert not (tmp_path / "x").exists()
+
+
 def test_a_bench_success_is_the_knife_held_up_in_the_final_state():
     """The trial's success flag against an independent check of the final MuJoCo state: the
     knife's free-joint height >= 10 cm above its resting height and a gripper geom in contact
