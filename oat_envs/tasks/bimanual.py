@@ -77,19 +77,13 @@ class ArmGoal:
 @dataclass
 class DualPhase:
     """One goal per arm (None: hold the current command); ends when all have arrived and
-    `dwell` s have passed, or after `timeout` s. `redo`, asked when the phase ends, names an
-    earlier phase to go back to (a landing that missed: up and line up again) or None to go
-    on; at most `MAX_REDOS` times per plan."""
+    `dwell` s have passed, or after `timeout` s."""
 
     name: str
     goals: tuple[ArmGoal | None, ...]
     dwell: float = 0.0
     on_enter: Callable[[], None] | None = None
     timeout: float = np.inf
-    redo: Callable[[], str | None] | None = None
-
-
-MAX_REDOS = 4  # a plan goes back to an earlier phase (`DualPhase.redo`) at most this often
 
 
 class BimanualExpert(PhasedExpert):
@@ -193,14 +187,7 @@ class BimanualExpert(PhasedExpert):
             self.cmd[i] = (pos, rot_c, hand)
             near = np.linalg.norm(self.env.tcp_position(i) - tcp) <= goal.tol
             arrived = arrived and at_goal and bool(near)
-        index = self.index
         self.tick(arrived, ph.dwell, ph.timeout)
-        redos = int(self.memo.get("redos", 0))
-        if self.index != index and ph.redo is not None and redos < MAX_REDOS:
-            back = ph.redo()
-            if back is not None:
-                self.index = [p.name for p in self.phases[:index]].index(back)
-                self.memo["redos"] = redos + 1
 
     def offset_in_hand(self, obj: str, arm: int) -> NDArray:
         """Where object `obj`'s centre sits relative to arm `arm`'s tcp now (3,) [m]."""

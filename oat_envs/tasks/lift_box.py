@@ -24,8 +24,6 @@ MAX_TILT = np.deg2rad(8.0)  # rad
 LIFT_STEPS = 4  # the expert lifts in this many stages ...
 LIFT_STEP = (LIFT_HEIGHT + 0.05) / LIFT_STEPS  # ... of this height [m]
 ALIGN_HEIGHT = 0.05  # m: the tcp this far above its grasp point puts the fingertips above the top
-LAND_TOL = 0.015  # m: a gripper this far across its closing line from its grasp point ...
-LAND_HIGH = 0.025  # m: ... or this high above it after the descent goes back up (`missed`)
 
 
 def tilt(quat: NDArray) -> float:
@@ -96,15 +94,12 @@ class LiftBoxExpert(BimanualExpert):
             )
 
         self.memo["grasp_along"] = (-GRASP_ALONG, GRASP_ALONG)
-        self.memo["yaws"] = [y for _, y in goals]
         return [
             DualPhase("above", both(0.12, self.open, 0.02), timeout=3.0),
             # The fingers lined up just clear of the box top, then down in one short move: a
             # person does not slide open fingers down onto an edge they can land on.
             DualPhase("align", both(ALIGN_HEIGHT, self.open, 0.008), timeout=3.0),
-            # Down: a finger that landed on the box (the gripper seen off its grasp point
-            # across the closing line, or held up) goes back up and lines up again.
-            DualPhase("descend", both(0.0, self.open, 0.01), timeout=2.0, redo=self.missed),
+            DualPhase("descend", both(0.0, self.open, 0.01), timeout=2.0),
             DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
             # Up in steps, each waited for by both arms, so that the box stays level even
             # when one arm lags (a person lifts a bit, levels, lifts on).
@@ -114,21 +109,6 @@ class LiftBoxExpert(BimanualExpert):
             ),
             DualPhase("lift", both(LIFT_STEPS * LIFT_STEP, self.close, 0.03), dwell=1.0),
         ]
-
-    def missed(self) -> str | None:
-        """After the descent: "align" when a gripper is off its grasp point by more than
-        `LAND_TOL` across its closing line or `LAND_HIGH` above it (a finger on the box),
-        else None."""
-        pos, quat = self.env.object_pose("box")
-        for arm, along in enumerate(self.memo["grasp_along"]):
-            at = bar_point(pos, quat, along)
-            at[2] = BOX_HALF[2]
-            err = self.env.tcp_position(arm) - at
-            yaw = self.memo["yaws"][arm]
-            across = abs(err[0] * np.cos(yaw) + err[1] * np.sin(yaw))
-            if across > LAND_TOL or err[2] > LAND_HIGH:
-                return "align"
-        return None
 
     def needs_retry(self) -> bool:
         """Lifting, a hand came off its end of the box or the box tipped."""

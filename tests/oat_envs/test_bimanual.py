@@ -150,34 +150,3 @@ def test_one_arm_alone_cannot_lift_the_box_level(envs) -> None:
     from oat_envs.tasks.lift_box import tilt
 
     assert tilt(q) > np.deg2rad(8.0) or p[2] < 0.04 + 0.1
-
-
-def test_lift_box_plan_lines_up_again_after_a_missed_landing(envs) -> None:
-    """The box is moved 3 cm across the grippers' closing lines as they start down (the
-    fingers now come down off their grasp points): the descent ends in `missed` and the plan
-    goes back to "align"; the same episode unmoved never goes back."""
-    from oat_envs.tasks.lift_box import BOX_HALF, LAND_TOL
-
-    env = envs["LiftBox"]
-    u = env.unwrapped
-    for shift in (0.0, 0.03):
-        obs, _ = env.reset(seed=100)
-        expert = oat_envs.make_expert(env)
-        moved, back_at = False, None
-        for t in range(150):
-            obs, *_ = env.step(expert(obs))
-            if not moved and expert.phase_name == "descend":
-                p, q = u.object_pose("box")
-                yaw = expert.memo["yaws"][0]
-                u.set_object_pose("box", p + shift * np.array([np.cos(yaw), np.sin(yaw), 0]), q)
-                moved = True
-            if moved and back_at is None and expert.phase_name == "align":
-                back_at = t
-        assert moved
-        if shift == 0.0:
-            assert back_at is None and expert.memo.get("redos", 0) == 0
-        else:
-            assert shift > LAND_TOL + 0.01 and back_at is not None, expert.phase_name
-            assert expert.memo["redos"] >= 1
-            # it went back before closing: the box still rests where it was put
-            assert u.object_pose("box")[0][2] < BOX_HALF[2] + 0.01
