@@ -145,10 +145,12 @@ def four_finger_spec(
     grasp: dict,
     description: str,
     licence: str,
+    home_arm_q: tuple[float, ...] = UR5E_HOME,
 ) -> RobotSpec:
     """The RobotSpec of a UR5e + vendored four-finger hand (hand q = ctrl, one servo per
     joint, keypoints `KEYPOINTS["four_finger"]`); `grasp` holds the GraspProfile fields, with
-    `open_ctrl` / `close_ctrl` / `release_ctrl` as {joint: angle} (others 0, clipped to range)."""
+    `open_ctrl` / `close_ctrl` / `release_ctrl` as {joint: angle} (others 0, clipped to range);
+    `home_arm_q` the arm's home (a module's `HOME_ARM_Q`, else the UR5e's)."""
     hand = hand_only(hand_spec, name).compile()
     lo = tuple(float(hand.joint(j).range[0]) for j in joints)
     hi = tuple(float(hand.joint(j).range[1]) for j in joints)
@@ -173,7 +175,7 @@ def four_finger_spec(
         arm_actuator_names=UR5E_ACTUATORS,
         hand_joint_names=tuple(f"hand/{j}" for j in joints),
         hand_actuator_names=names,
-        home_arm_q=UR5E_HOME,
+        home_arm_q=home_arm_q,
         hand_q_matrix=tuple(tuple(float(i == k) for k in range(n)) for i in range(n)),
         hand_q_offset=(0.0,) * n,
         keypoint_sites=KEYPOINTS["four_finger"],
@@ -191,7 +193,8 @@ def four_finger_spec(
 def spec_of_module(module: ModuleType) -> RobotSpec:
     """`four_finger_spec` from a robot module's constants: NAME, ASSET, DESCRIPTION,
     HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, KNIFE_PINCH (TakeKnife's close), RELEASE,
-    PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT and its `hand(on_flange)` builder."""
+    PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT, optionally HOME_ARM_Q, and its `hand(on_flange)`
+    builder."""
     m = module
     grasp = dict(
         open_ctrl=m.PREGRASP,
@@ -205,5 +208,12 @@ def spec_of_module(module: ModuleType) -> RobotSpec:
     )
     licence = licence_file(m.ASSET)
     return four_finger_spec(
-        m.NAME, m.hand, m.HAND_JOINTS, m.HAND_ACTUATORS, grasp, m.DESCRIPTION, licence
+        m.NAME,
+        m.hand,
+        m.HAND_JOINTS,
+        m.HAND_ACTUATORS,
+        grasp,
+        m.DESCRIPTION,
+        licence,
+        home_arm_q=getattr(m, "HOME_ARM_Q", UR5E_HOME),
     )

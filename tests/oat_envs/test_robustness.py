@@ -249,3 +249,40 @@ def test_ik_hand_is_the_open_hand_and_its_fingers_are_kept_above_the_table(robot
     limited = {ik.model.body(ik.model.geom_bodyid[g]).name for g in ik.table_limit.geoms}
     assert finger_bodies <= limited
     env.close()
+
+
+HOME_CLEARANCE = 0.05  # m: every robot geom this far above the table top at home
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_home_keeps_the_whole_hand_clear_of_the_table_over_its_joint_range(robot: str) -> None:
+    """At the home arm q, whatever the hand's joints (each joint's range ends, all joints at
+    one end, and random draws inside the ranges; MuJoCo FK), no geom of the robot comes within
+    HOME_CLEARANCE of the table top: a home in the grasp orientation (the dexterous hands')
+    tilts the fingers down, and the robot must not start an episode touching the table."""
+    env = gym.make(oat_envs.ENV_IDS["Stack"], robot=robot)
+    u = env.unwrapped
+    m = u.model
+    d = mujoco.MjData(m)
+    rigid, fingers = _robot_geoms(u)
+    arm = {m.joint(n).id for n in u.robot.arm_joint_names}
+    hand = [
+        j for j in range(m.njnt) if j not in arm and m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE
+    ]
+    adr = np.array([m.jnt_qposadr[j] for j in hand])
+    lo, hi = m.jnt_range[hand, 0], m.jnt_range[hand, 1]
+    rng = np.random.default_rng(0)
+    draws = [lo, hi, *rng.uniform(lo, hi, (100, len(hand)))]
+    for k in range(len(hand)):  # one joint at each end of its range, the others mid-range
+        for end in (lo, hi):
+            q = (lo + hi) / 2
+            q[k] = end[k]
+            draws.append(q)
+    lowest = np.inf
+    for q in draws:
+        d.qpos[:] = u._home_qpos
+        d.qpos[adr] = q
+        mujoco.mj_kinematics(m, d)
+        lowest = min(lowest, min(lowest_point(m, d, g) for g in rigid + fingers))
+    env.close()
+    assert lowest >= HOME_CLEARANCE, f"{robot}: a geom {lowest * 1000:.0f} mm above the table"
