@@ -19,6 +19,7 @@ from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
 from oat_envs.robots.ur5e_2f85 import (
     UR5E_ACTUATORS,
+    UR5E_HOME,
     UR5E_JOINTS,
     UR5E_VEL_LIMITS,
     ur5e_arm_spec,
@@ -68,17 +69,17 @@ PINCH = dict(
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
 PINCH_CENTRE = (0.058, 0.05, 0.095)
 PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
-# Home: the hand already in its grasp orientation (PINCH_ROTVEC at the expert's home yaw, the
-# pinch centre where the UR5e home puts it), so that a task only turns the hand about the
-# vertical: a teleoperator's wrist cannot follow the ~2.4 rad from the UR5e home (fingers down)
-# to the grasp, and the synthetic person's hand turned that far wrecks the wrist depth under the
-# uncalibrated focal (benchmarks/README.md). Of the UR5e's 8 IK solutions of that pose, this
-# one (shoulder level, elbow below it) is the one from which the arm comes home after each of
-# tests/oat_envs/test_robustness.py's worst action sequences: from the elbow-up solution
-# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148) the IK ends at a joint's home +- pi
-# limit after the action-box corners (a local minimum 3 cm off home). The IK keeps the open
-# fingers above the table (`ik_fingers_above_table`), else the little finger goes through it.
-HOME_ARM_Q = (-1.8382, -0.0354, -0.7368, -2.9608, 1.1124, 2.6268)
+# Not the home yet (issue 12; benchmarks/README.md, "Grasp-oriented homes"): a home in the grasp
+# orientation lets the synthetic operator reach and lift the cube, but no arm q tried passes
+# tests/oat_envs/test_robustness.py. At the UR5e home's grasp yaw the elbow-up IK solution
+# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148), with the IK keeping the open fingers
+# above the table (`ik_fingers_above_table`, else the little finger goes through it), fails
+# only the action-box corners: the IK ends at a joint's home +- pi limit, a local minimum off
+# home. Turned +0.3 rad about z, (-1.7703, -0.9251, 0.6202, -0.2393, -1.3083, -0.648): experts
+# 10/10, 10/10, 9/10 (10 seeds), the IK comes home from every sequence, but after the position
+# corners the arm settles 6.5 mm / 2.2 deg off (another IK branch; tolerance 5 mm / 2 deg). The
+# elbow-down solution (-1.8382, -0.0354, -0.7368, -2.9608, 1.1124, 2.6268) passes the
+# robustness test but cannot reach the table's near half (experts 0/20).
 KNIFE_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
@@ -204,7 +205,7 @@ def make() -> RobotSpec:
         arm_actuator_names=UR5E_ACTUATORS,
         hand_joint_names=tuple(f"hand/{j}" for j in HAND_JOINTS),
         hand_actuator_names=tuple(_act(j) for j in HAND_JOINTS),
-        home_arm_q=HOME_ARM_Q,
+        home_arm_q=UR5E_HOME,
         hand_q_matrix=tuple(tuple(float(i == k) for k in range(n)) for i in range(n)),
         hand_q_offset=(0.0,) * n,
         keypoint_sites=tuple(f"{f}_{k}" for k in ("tip", "mid") for f in KEYPOINTS),
@@ -224,5 +225,4 @@ def make() -> RobotSpec:
         arm_joint_velocity_limits=UR5E_VEL_LIMITS,
         description="UR5e arm with the Shadow Dexterous Hand (five fingers, 18 actuators)",
         wrist_camera=((-0.02, -0.12, 0.0), PINCH_CENTRE),
-        ik_fingers_above_table=True,
     )
