@@ -173,8 +173,6 @@ class OatEnv(gym.Env):
         self._index_objects()
         self._home_qpos = m.qpos0.copy()
         self._home_qpos[self._arm_qadr] = r.home_arm_q
-        if ik_config is None and r.ik_posture_cost is not None:
-            ik_config = IKConfig(posture_cost=r.ik_posture_cost)
         self.ik = ArmIK(
             ik_model,
             r.ee_site,

@@ -143,11 +143,6 @@ class RobotSpec:
     ik_fingers_above_table: bool = False
     """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
-    ik_posture_cost: float | None = None
-    """This robot's IK posture weight (`oat_envs.ik.IKConfig.posture_cost`) when the env is not
-    given an IKConfig; None: IKConfig's default. A home in the grasp orientation (the Allegro)
-    needs a stronger pull towards home: with the default the IK ends against a joint's
-    home +- pi limit after far targets, a local minimum off home (`benchmarks/grasp_home.py`)."""
 
     def __post_init__(self) -> None:
         if self.end_effector not in END_EFFECTORS:

@@ -58,18 +58,18 @@ PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
 # Letting go: only the thumb goes back to its pre-grasp; the fingers keep the pinch (opening them
 # too while the cube sits on cube B flings it off the stack: 1/20 Stack with RELEASE = PREGRASP)
 RELEASE = PINCH | {j: PREGRASP[j] for j in ("thj0", "thj1", "thj2", "thj3")}
-# Home: the hand already in its grasp orientation (PINCH_ROTVEC at the expert's home yaw, the
-# pinch centre where the UR5e home puts it; the env's IK from UR5E_HOME), so that a task only
-# turns the hand about the vertical: a teleoperator's wrist cannot follow the ~2.4 rad from the
-# UR5e home (fingers down) to the grasp, and the synthetic person's hand turned that far wrecks
-# the wrist depth under the uncalibrated focal (benchmarks/README.md). With the IK's default
-# posture cost (1e-3) the arm does not come home after "far (10, 10, 10)" and "behind, low"
-# (tests/oat_envs/test_robustness.py): wrist 1 ends at its home +- pi limit, a local minimum
-# 14 cm off home; IK_POSTURE_COST pulls it out (`benchmarks/grasp_home.py`). Of the pose's
-# other IK solutions, yaws (+-0.15..0.6 rad) and heights (-6..+8 cm), none passes with the
-# default cost (benchmarks/README.md, "Grasp-oriented homes, second attempt").
-HOME_ARM_Q = (-1.9457, -0.896, 0.73, 0.2681, -0.4816, -0.055)
-IK_POSTURE_COST = 0.1
+# Not the home (issue 12, tried; benchmarks/README.md, "Grasp-oriented homes"): a home in the
+# grasp orientation (PINCH_ROTVEC at the expert's home yaw, the pinch centre where the UR5e home
+# puts it; the env's IK from UR5E_HOME gives arm q (-1.9457, -0.896, 0.73, 0.2681, -0.4816,
+# -0.055)) lets the synthetic operator reach the object on the uncalibrated focal, but fails
+# tests/oat_envs/test_robustness.py: after "far (10, 10, 10)" and "behind, low" the IK ends at
+# wrist 1's home +- pi limit, a local minimum 14 cm off home (`benchmarks/grasp_home.py`). Of
+# the pose's 8 IK solutions only the near-straight-elbow one (1.6074, -2.4231, -0.462, 2.2765,
+# 3.0589, -0.5714) brings the command home from every sequence, and the simulated arm then
+# switches elbow branch and blocks 9 cm off; turning the home +-0.15..0.6 rad about z or moving
+# it -4..+8 cm in z did not help. With the IK's posture cost at 0.1 (default 1e-3) the arm
+# comes home from every sequence (the whole robustness test passes), but the experts fail
+# (0/10 on each task): a pull that strong keeps the IK off its targets.
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 

@@ -146,13 +146,11 @@ def four_finger_spec(
     description: str,
     licence: str,
     home_arm_q: tuple[float, ...] = UR5E_HOME,
-    ik_posture_cost: float | None = None,
 ) -> RobotSpec:
     """The RobotSpec of a UR5e + vendored four-finger hand (hand q = ctrl, one servo per
     joint, keypoints `KEYPOINTS["four_finger"]`); `grasp` holds the GraspProfile fields, with
     `open_ctrl` / `close_ctrl` / `release_ctrl` as {joint: angle} (others 0, clipped to range);
-    `home_arm_q` the arm's home (a module's `HOME_ARM_Q`, else the UR5e's), `ik_posture_cost`
-    `RobotSpec.ik_posture_cost` (a module's `IK_POSTURE_COST`)."""
+    `home_arm_q` the arm's home (a module's `HOME_ARM_Q`, else the UR5e's)."""
     hand = hand_only(hand_spec, name).compile()
     lo = tuple(float(hand.joint(j).range[0]) for j in joints)
     hi = tuple(float(hand.joint(j).range[1]) for j in joints)
@@ -189,15 +187,14 @@ def four_finger_spec(
         description=description,
         wrist_camera=((-0.10, 0.0, 0.0), tuple(g["tcp_offset"])),
         ik_fingers_above_table=True,
-        ik_posture_cost=ik_posture_cost,
     )
 
 
 def spec_of_module(module: ModuleType) -> RobotSpec:
     """`four_finger_spec` from a robot module's constants: NAME, ASSET, DESCRIPTION,
     HAND_JOINTS, HAND_ACTUATORS, PREGRASP, PINCH, KNIFE_PINCH (TakeKnife's close), RELEASE,
-    PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT, optionally HOME_ARM_Q and IK_POSTURE_COST, and
-    its `hand(on_flange)` builder."""
+    PINCH_CENTRE, PINCH_ROTVEC, MIN_TCP_HEIGHT, optionally HOME_ARM_Q, and its `hand(on_flange)`
+    builder."""
     m = module
     grasp = dict(
         open_ctrl=m.PREGRASP,
@@ -219,5 +216,4 @@ def spec_of_module(module: ModuleType) -> RobotSpec:
         m.DESCRIPTION,
         licence,
         home_arm_q=getattr(m, "HOME_ARM_Q", UR5E_HOME),
-        ik_posture_cost=getattr(m, "IK_POSTURE_COST", None),
     )
