@@ -69,11 +69,17 @@ PINCH = dict(
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
 PINCH_CENTRE = (0.058, 0.05, 0.095)
 PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
-# A grasp-oriented home (tried in issue 12, as for `ur5e_allegro`; the env's IK gives
-# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148)) lets the synthetic operator reach the
-# object, but fails tests/oat_envs/test_robustness.py (upside down low: the little finger
-# through the table; the action-box corners: home not reached in 3 s, a link 35 mm under the
-# table top), so the Shadow hand keeps the UR5e home (benchmarks/README.md).
+# Not the home yet (issue 12; benchmarks/README.md, "Grasp-oriented homes"): a home in the grasp
+# orientation lets the synthetic operator reach and lift the cube, but no arm q tried passes
+# tests/oat_envs/test_robustness.py. At the UR5e home's grasp yaw the elbow-up IK solution
+# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148), with the IK keeping the open fingers
+# above the table (`ik_fingers_above_table`, else the little finger goes through it), fails
+# only the action-box corners: the IK ends at a joint's home +- pi limit, a local minimum off
+# home. Turned +0.3 rad about z, (-1.7703, -0.9251, 0.6202, -0.2393, -1.3083, -0.648): experts
+# 10/10, 10/10, 9/10 (10 seeds), the IK comes home from every sequence, but after the position
+# corners the arm settles 6.5 mm / 2.2 deg off (another IK branch; tolerance 5 mm / 2 deg). The
+# elbow-down solution (-1.8382, -0.0354, -0.7368, -2.9608, 1.1124, 2.6268) passes the
+# robustness test but cannot reach the table's near half (experts 0/20).
 KNIFE_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
