@@ -131,19 +131,23 @@ def as_rgb(image: NDArray, color: ColorOrder = "rgb") -> NDArray:
         raise ValueError(f"color must be 'rgb' or 'bgr', got {color!r}")
     if img.ndim == 3 and img.shape[2] == 1:
         img = img[:, :, 0]
-    if img.ndim == 2:
-        out = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_GRAY2RGB)
-    elif img.ndim == 3 and img.shape[2] == 3:
-        out = img[:, :, ::-1] if color == "bgr" else img
-    elif img.ndim == 3 and img.shape[2] == 4:
-        out = img[:, :, 2::-1] if color == "bgr" else img[:, :, :3]
-    else:
+    if img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] not in (3, 4)):
         raise ValueError(
             f"images must be (H, W), (H, W, 1), (H, W, 3) or (H, W, 4); got {img.shape}"
         )
-    if out.shape[0] < 16 or out.shape[1] < 16:
-        raise ValueError(f"image {out.shape[1]}x{out.shape[0]} is too small (need >= 16x16 px)")
-    return np.ascontiguousarray(out)
+    if img.shape[0] < 16 or img.shape[1] < 16:
+        raise ValueError(f"image {img.shape[1]}x{img.shape[0]} is too small (need >= 16x16 px)")
+    if img.ndim == 3 and img.shape[2] == 3 and color == "rgb":
+        return np.ascontiguousarray(img)
+    # OpenCV's conversions, not numpy's reversed-stride copy: for a 1280x720 frame
+    # `np.ascontiguousarray(bgr[:, :, ::-1])` costs ~6 ms of CPU, cv2.cvtColor ~0.5 ms
+    # (benchmarks/README.md, issue 13), on the detector thread that sets the loop rate.
+    code = {
+        2: cv2.COLOR_GRAY2RGB,
+        3: cv2.COLOR_BGR2RGB,
+        4: cv2.COLOR_BGRA2RGB if color == "bgr" else cv2.COLOR_RGBA2RGB,
+    }[img.shape[2] if img.ndim == 3 else 2]
+    return cv2.cvtColor(np.ascontiguousarray(img), code)
 
 
 class HandDetector:

@@ -54,6 +54,27 @@ def test_bgr_rgba_and_grayscale_input(still, keyframes, reference) -> None:
         assert f is not None and f.handedness == "right" and _px(f, ref) < 8.0
 
 
+def test_as_rgb_matches_channel_indexing() -> None:
+    """Every accepted layout -> the RGB that plain numpy indexing gives (the reference), as a
+    contiguous uint8 array, also from non-contiguous views."""
+    rgba = np.random.default_rng(0).integers(0, 256, (37, 53, 4), dtype=np.uint8)
+    rgb = rgba[:, :, :3]
+    cases = {
+        "rgb": (np.ascontiguousarray(rgb), "rgb", rgb),
+        "bgr": (np.ascontiguousarray(rgb[:, :, ::-1]), "bgr", rgb),
+        "bgr view": (rgb[:, :, ::-1], "bgr", rgb),
+        "rgba": (rgba, "rgb", rgb),
+        "bgra": (np.ascontiguousarray(rgba[:, :, [2, 1, 0, 3]]), "bgr", rgb),
+        "crop": (np.ascontiguousarray(rgb[:, :, ::-1])[1:-1, 2:-2], "bgr", rgb[1:-1, 2:-2]),
+        "gray": (rgba[:, :, 0], "rgb", np.repeat(rgba[:, :, :1], 3, axis=2)),
+        "gray 1ch": (rgba[:, :, :1], "bgr", np.repeat(rgba[:, :, :1], 3, axis=2)),
+    }
+    for name, (img, color, want) in cases.items():
+        out = as_rgb(img, color)
+        assert out.dtype == np.uint8 and out.flags.c_contiguous, name
+        np.testing.assert_array_equal(out, want, err_msg=name)
+
+
 def test_odd_sized_and_downscaled_frames(still, keyframes, reference) -> None:
     rgb, ref = keyframes[300], reference[300]
     crop = rgb[:719, :1279]  # odd width and height, a non-contiguous view
