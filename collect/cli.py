@@ -123,6 +123,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="HxW of the recorded cameras (env default; at least 32x32, the encoder's minimum)",
     )
     p.add_argument(
+        "--vcodec",
+        choices=("libsvtav1", "h264"),
+        default="libsvtav1",
+        help="video codec of the recorded cameras (LeRobot's RGBEncoderConfig; libsvtav1 = "
+        "AV1, LeRobot's default; --resume keeps the dataset's own)",
+    )
+    p.add_argument(
+        "--encoder-threads",
+        type=int,
+        default=1,
+        help="threads per camera encoder (LeRobot's encoder_threads; 0 = the codec's default). "
+        "1 costs the least CPU beside the hand detector (benchmarks/README.md)",
+    )
+    p.add_argument(
         "--max-steps",
         type=int,
         default=None,
@@ -319,6 +333,8 @@ def validate_args(args: argparse.Namespace) -> None:
             f"(it crashes on frames under {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]} HxW); "
             f"give at least {MIN_CAMERA_HW[0]}x{MIN_CAMERA_HW[1]}"
         )
+    if args.encoder_threads < 0:
+        bad(f"--encoder-threads must be >= 0 (0: the codec's default), got {args.encoder_threads}")
     if not [c for c in args.cameras.split(",") if c.strip()]:
         bad("--cameras names no camera; give e.g. front,wrist")
     if args.intrinsics is not None:
@@ -369,7 +385,7 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
     (collect/distributed.py) runs on its part of the seed list."""
     from collect.interfaces import StreamEnded
     from collect.loop import DISCARD, SAVE, StepView, run_episode
-    from collect.recorder import DatasetSpec, EpisodeRecorder, check_root
+    from collect.recorder import DatasetSpec, EpisodeRecorder, VideoEncoding, check_root
     from collect.session import build_interface, make_env
 
     validate_args(args)
@@ -405,7 +421,11 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
             **interface.settings(),
             "versions": _versions(),
         }
-        recorder = EpisodeRecorder(root, repo_id, spec, resume=args.resume, settings=settings)
+        video = VideoEncoding(args.vcodec, threads=args.encoder_threads or None)
+        settings["video"] = video.to_dict()
+        recorder = EpisodeRecorder(
+            root, repo_id, spec, resume=args.resume, settings=settings, video=video
+        )
         episodes_log = Path(root) / "oat_episodes.jsonl"
         first_seed = args.seed if args.seed is not None else _next_seed(episodes_log)
         first_index = len(_logged(episodes_log))  # --resume continues the log's numbering

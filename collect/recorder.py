@@ -57,6 +57,34 @@ os.environ.setdefault("SVT_LOG", "1")
 
 
 @dataclass(frozen=True)
+class VideoEncoding:
+    """How the cameras are encoded while recording: LeRobot's own settings (its
+    `RGBEncoderConfig` codec, preset and crf, and the `encoder_threads` of its streaming encoder;
+    None = LeRobot's default). The defaults are measured in benchmarks/README.md (issue 13):
+    the collect loop shares two cores with the hand detector, and one encoder thread per camera
+    costs less CPU per frame than the codec's own thread pool."""
+
+    vcodec: str = "libsvtav1"
+    preset: int | str | None = None
+    crf: int | None = None
+    threads: int | None = 1
+
+    def rgb_encoder(self):
+        from lerobot.configs.video import RGBEncoderConfig
+
+        opts = {"preset": self.preset, "crf": self.crf}
+        return RGBEncoderConfig(self.vcodec, **{k: v for k, v in opts.items() if v is not None})
+
+    def to_dict(self) -> dict:
+        return {
+            "vcodec": self.vcodec,
+            "preset": self.preset,
+            "crf": self.crf,
+            "threads": self.threads,
+        }
+
+
+@dataclass(frozen=True)
 class DatasetSpec:
     """What the dataset holds: derived from the env, never typed in twice."""
 
@@ -239,6 +267,7 @@ class EpisodeRecorder:
         resume: bool = False,
         streaming_encoding: bool = True,
         settings: dict | None = None,
+        video: VideoEncoding | None = None,
     ) -> None:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -248,6 +277,9 @@ class EpisodeRecorder:
         check_root(self.root, resume)
         self.repo_id = repo_id
         self.streaming_encoding = streaming_encoding
+        self.video = video or VideoEncoding()
+        self._rgb_encoder = self.video.rgb_encoder()
+        self._resume_encoder = None  # the dataset's own encoder, once read (`_reopen`)
         if resume:
             from collect.repair import repair
 
@@ -277,6 +309,8 @@ class EpisodeRecorder:
                 use_videos=True,
                 video_backend="pyav",
                 streaming_encoding=streaming_encoding,
+                rgb_encoder=self._rgb_encoder,
+                encoder_threads=self.video.threads,
             )
         self.frames_in_episode = 0
         self.episodes_saved = 0
@@ -350,7 +384,31 @@ class EpisodeRecorder:
             root=self.root,
             video_backend="pyav",
             streaming_encoding=self.streaming_encoding,
+            rgb_encoder=self._recorded_encoder(),
+            encoder_threads=self.video.threads,
         )
+
+    def _recorded_encoder(self):
+        """The encoder the dataset's videos were made with (LeRobot appends each episode to the
+        camera's current mp4 by stream copy, so a resumed session must encode alike); this
+        session's `video` settings for a dataset with no video yet."""
+        if self._resume_encoder is not None:
+            return self._resume_encoder
+        from lerobot.configs.video import RGBEncoderConfig
+
+        features = json.loads((self.root / "meta" / "info.json").read_text())["features"]
+        infos = [f.get("info") or {} for f in features.values() if f.get("dtype") == "video"]
+        info = next((i for i in infos if "video.codec" in i), None)
+        enc = self._rgb_encoder if info is None else RGBEncoderConfig.from_video_info(info)
+        if enc.vcodec != self._rgb_encoder.vcodec:
+            log.warning(
+                "%s was recorded with %s: appending with it, not %s",
+                self.root,
+                enc.vcodec,
+                self._rgb_encoder.vcodec,
+            )
+        self._resume_encoder = enc
+        return enc
 
     def _backup_info(self) -> None:
         """Copy meta/info.json (written in place by LeRobot) for `collect repair`."""
