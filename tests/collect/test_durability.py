@@ -118,6 +118,7 @@ def test_bad_arguments_fail_in_one_line_before_anything_is_created(tmp_path):
         "is a file": ["--root", str(afile)],
         "unknown --robot": ["--robot", "nope"],
         "too small for the AV1 video encoder": ["--cameras", "front", "--camera-size", "16x16"],
+        "--encoder-threads must be >= 0": ["--encoder-threads", "-2"],
         "640x480 px images but": ["--source", f"video:{video}", "--intrinsics", str(bad_k)],
     }
     for expect, extra in cases.items():
