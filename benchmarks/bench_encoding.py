@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 SETTINGS = {
-    "AV1 (libsvtav1), codec's threads (LeRobot's default)": ("libsvtav1", None),
-    "AV1 (libsvtav1), 1 thread (collect's default)": ("libsvtav1", 1),
+    "AV1 (libsvtav1), codec's threads (LeRobot's and collect's default)": ("libsvtav1", None),
+    "AV1 (libsvtav1), 1 thread": ("libsvtav1", 1),
     "h264 (libx264), 1 thread": ("h264", 1),
 }
 

@@ -127,14 +127,15 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("libsvtav1", "h264"),
         default="libsvtav1",
         help="video codec of the recorded cameras (LeRobot's RGBEncoderConfig; libsvtav1 = "
-        "AV1, LeRobot's default; --resume keeps the dataset's own)",
+        "AV1, LeRobot's default; h264 costs less CPU, at lower quality: benchmarks/README.md; "
+        "--resume keeps the dataset's own)",
     )
     p.add_argument(
         "--encoder-threads",
         type=int,
-        default=1,
-        help="threads per camera encoder (LeRobot's encoder_threads; 0 = the codec's default). "
-        "1 costs the least CPU beside the hand detector (benchmarks/README.md)",
+        default=0,
+        help="threads per camera encoder (LeRobot's encoder_threads; 0, the default: the "
+        "codec's own choice)",
     )
     p.add_argument(
         "--max-steps",

@@ -60,14 +60,13 @@ os.environ.setdefault("SVT_LOG", "1")
 class VideoEncoding:
     """How the cameras are encoded while recording: LeRobot's own settings (its
     `RGBEncoderConfig` codec, preset and crf, and the `encoder_threads` of its streaming encoder;
-    None = LeRobot's default). The defaults are measured in benchmarks/README.md (issue 13):
-    the collect loop shares two cores with the hand detector, and one encoder thread per camera
-    costs less CPU per frame than the codec's own thread pool."""
+    None = LeRobot's default, which these defaults keep). Their cost per frame, size and quality
+    beside h264's: `benchmarks/bench_encoding.py` (benchmarks/README.md, issue 13)."""
 
     vcodec: str = "libsvtav1"
     preset: int | str | None = None
     crf: int | None = None
-    threads: int | None = 1
+    threads: int | None = None
 
     def rgb_encoder(self):
         from lerobot.configs.video import RGBEncoderConfig
