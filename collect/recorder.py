@@ -388,9 +388,10 @@ class EpisodeRecorder:
         )
 
     def _recorded_encoder(self):
-        """The encoder the dataset's videos were made with (LeRobot appends each episode to the
-        camera's current mp4 by stream copy, so a resumed session must encode alike); this
-        session's `video` settings for a dataset with no video yet."""
+        """The encoder the dataset's videos were made with: its info.json holds one codec per
+        camera (written with the first episode), which readers and `aggregate_datasets` trust,
+        so a resumed session encodes alike; this session's `video` settings for a dataset
+        with no video yet."""
         if self._resume_encoder is not None:
             return self._resume_encoder
         from lerobot.configs.video import RGBEncoderConfig

@@ -93,9 +93,8 @@ def test_resume_appends_and_existing_root_is_refused(tmp_path: Path):
 
 
 def test_codec_is_recorded_and_a_resumed_session_keeps_the_datasets_own(tmp_path: Path, caplog):
-    """An h264 dataset resumed by a session set to AV1 (LeRobot appends each episode to the
-    camera's mp4 by stream copy): every episode stays h264, and every frame decodes to the grey
-    level that was recorded."""
+    """An h264 dataset resumed by a session set to AV1 (info.json holds one codec per camera):
+    every episode's video stays h264, and every frame decodes to the grey level recorded."""
     import av
 
     from collect.recorder import VideoEncoding
@@ -107,7 +106,6 @@ def test_codec_is_recorded_and_a_resumed_session_keeps_the_datasets_own(tmp_path
     with EpisodeRecorder(root, "local/t", SPEC, resume=True, video=VideoEncoding()) as rec:
         _record(rec, 5, 2.0)
         rec.save_episode()
-    assert "recorded with h264" in caplog.text
     ds = LeRobotDataset("local/t", root=root, video_backend="pyav")
     assert ds.num_episodes == 2 and len(ds) == 11
     assert ds.meta.features["observation.images.front"]["info"]["video.codec"] == "h264"
@@ -119,6 +117,7 @@ def test_codec_is_recorded_and_a_resumed_session_keeps_the_datasets_own(tmp_path
     grey = [(i * 10) % 255 for i in range(6)] + [(i * 10) % 255 for i in range(5)]
     got = [255 * float(ds[k]["observation.images.front"].mean()) for k in range(len(ds))]
     np.testing.assert_allclose(got, grey, atol=3.0)
+    assert "recorded with h264" in caplog.text
 
 
 def test_resume_without_dataset_and_unwritable_root_fail_early(tmp_path: Path):
