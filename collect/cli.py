@@ -35,7 +35,7 @@ import numpy as np
 log = logging.getLogger("collect")
 
 
-INTERFACES = ("oat", "keyboard", "spacemouse")
+INTERFACES = ("oat", "keyboard", "spacemouse", "expert")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
 EPISODE_KEYS = "enter save  backspace discard  n reset  q quit"
 # Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
@@ -95,7 +95,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="hand source for --interface oat: auto (the webcam if one opens, else the "
         "synthetic operator), webcam[:N], video:PATH, replay:PATH, images:DIR or synthetic",
     )
-    p.add_argument("--interface", choices=INTERFACES, default="oat", help="control interface")
+    p.add_argument(
+        "--interface",
+        choices=INTERFACES,
+        default="oat",
+        help="control interface (expert: the task's scripted expert drives the env directly, "
+        "no person and no OAT pipeline; the clean-data control for imitation learning)",
+    )
     p.add_argument("--episodes", type=int, default=3, help="episodes to keep")
     p.add_argument(
         "--max-attempts",

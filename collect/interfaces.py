@@ -1,6 +1,7 @@
 """Teleoperation interfaces: what turns an operator into env actions, one step at a time.
 
     OAT:        HandSource ─HandFrame─▶ TeleopPipeline ─TeleopCommand─▶ action
+    expert:     the task's scripted expert (privileged state) ─▶ action, no person in the loop
     keyboard:   one key at a time ─Δpose, gripper toggle─▶ DeltaController ─▶ action
     SpaceMouse: 6-D velocity      ─Δpose, gripper toggle─▶ DeltaController ─▶ action
 
@@ -148,3 +149,27 @@ class DeltaController:
         close = getattr(self.device, "close", None)
         if close is not None:
             close()
+
+
+class ExpertInterface:
+    """The task's scripted expert driving the env directly (`collect --interface expert`): the
+    clean-data control for imitation learning (no detector noise, no operator latency, no
+    clutch). Its actions are the expert's absolute commands, the same layout as every other
+    interface's; its frames carry no human signal (`human.valid` false)."""
+
+    name = "expert"
+    operated_by_person = False
+
+    def __init__(self) -> None:
+        self.expert: Any = None
+
+    def reset(self, env: Any, obs: dict, seed: int | None = None) -> None:
+        from oat_envs import make_expert
+
+        self.expert = make_expert(env)  # plans from the state at the first act
+
+    def act(self, obs: dict) -> Step:
+        return Step(np.asarray(self.expert(obs), dtype=np.float32))
+
+    def settings(self) -> dict:
+        return {"interface": self.name, "device": "scripted expert (oat_envs.make_expert)"}

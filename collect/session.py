@@ -263,6 +263,11 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
     from collect.interfaces import DeltaController
 
     layout = env.unwrapped.layout
+    if args.interface == "expert":
+        from collect.interfaces import ExpertInterface
+
+        iface = ExpertInterface()
+        return iface, bool(args.realtime)
     if args.interface in ("keyboard", "spacemouse"):
         from collect.devices import KeyboardDevice, SpaceMouseDevice
 

@@ -89,15 +89,21 @@ class RelativePosition(gym.ActionWrapper):
         return a.astype(np.float32)
 
 
-def make_env(task: str, action_mode: str = "absolute", **kwargs: Any) -> gym.Env:
+def make_env(
+    task: str, action_mode: str = "absolute", state_velocity: bool = False, **kwargs: Any
+) -> gym.Env:
     """The env for `task` with actions in `action_mode` (the gym_oat/<Task>-v0 entry point):
     `OatEnv` for a one-arm task, `BimanualEnv` for a two-arm one (the task's `TaskEntry`
-    decides, as for `oat_envs/<Task>-v0`)."""
+    decides, as for `oat_envs/<Task>-v0`); `state_velocity` appends velocities to agent_pos
+    (`gym_oat.state`)."""
     from gymnasium.envs.registration import load_env_creator
 
     import oat_envs
+    from gym_oat.state import StateVelocity
 
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; valid: {list(ACTION_MODES)}")
     env = load_env_creator(oat_envs.TASKS.resolve(task).entry_point)(task=task, **kwargs)
+    if state_velocity:
+        env = StateVelocity(env)
     return env if action_mode == "absolute" else RelativePosition(env)

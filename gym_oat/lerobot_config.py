@@ -38,6 +38,7 @@ class OatEnvConfig(EnvConfig):
     camera_width: int = 128
     episode_length: int | None = None  # control steps; None = the task's own time limit
     action_mode: str = "absolute"  # or "relative" (gym_oat.actions): how the policy acts
+    state_velocity: bool = False  # agent_pos + finite-difference velocities (gym_oat.state)
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -79,6 +80,7 @@ class OatEnvConfig(EnvConfig):
             extra["cameras"] = tuple(c.strip() for c in self.cameras.split(",") if c.strip())
         return extra | {
             "action_mode": self.action_mode,
+            "state_velocity": self.state_velocity,
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,
             "camera_height": self.camera_height,

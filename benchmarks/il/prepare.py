@@ -36,20 +36,30 @@ def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
     return changed
 
 
-def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:
-    """A copy of the dataset at `src` whose actions are relative (`gym_oat.actions`): the
-    wrist position minus the ee position of the frame's own observation.state. Written with
-    LeRobot's own create -> add_frame -> save_episode -> finalize; stats recomputed."""
+def training_copy(
+    src: Path, dst: Path, repo_id: str, relative: bool = True, velocity: bool = False
+) -> Path:
+    """A copy of the dataset at `src` for training, written with LeRobot's own create ->
+    add_frame -> save_episode -> finalize (stats recomputed):
+    - `relative`: the actions are relative (`gym_oat.actions`): the wrist position minus the
+      ee position of the frame's own observation.state;
+    - `velocity`: observation.state gets its finite-difference velocities (`gym_oat.state`),
+      as `gym_oat/<Task>-v0` computes them with `state_velocity=True`."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from gym_oat.actions import ee_position_index, to_relative
+    from gym_oat.state import velocity_names, with_velocity
 
     source = LeRobotDataset(repo_id, root=src)
     meta = source.meta
-    index = ee_position_index(meta.features["observation.state"]["names"])
+    state_names = list(meta.features["observation.state"]["names"])
+    index = ee_position_index(state_names)
     defaults = {"timestamp", "frame_index", "episode_index", "index", "task_index"}
-    features = {k: v for k, v in meta.features.items() if k not in defaults}
+    features = {k: dict(v) for k, v in meta.features.items() if k not in defaults}
+    if velocity:
+        names = state_names + velocity_names(state_names)
+        features["observation.state"] |= {"shape": (len(names),), "names": names}
     out = LeRobotDataset.create(
         repo_id,
         fps=meta.fps,
@@ -64,13 +74,24 @@ def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:
     task_index = np.asarray(data["task_index"])
     tasks = meta.tasks
     for e in np.unique(episode):
-        rows = np.flatnonzero(episode == e)
-        actions = to_relative(columns["action"][rows], columns["observation.state"][rows], index)
+        rows = np.flatnonzero(episode == e)  # in frame order
+        states = columns["observation.state"][rows]
+        actions = columns["action"][rows]
+        if relative:
+            actions = to_relative(actions, states, index)
+        if velocity:
+            states = with_velocity(states, state_names, 1.0 / meta.fps)
         for j, i in enumerate(rows):
             frame = {k: np.asarray(columns[k][i]).reshape(features[k]["shape"]) for k in features}
             frame["action"] = actions[j]
+            frame["observation.state"] = states[j]
             frame["task"] = tasks.index[int(task_index[i])]
             out.add_frame(frame)
         out.save_episode()
     out.finalize()
     return Path(dst)
+
+
+def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:
+    """`training_copy` with relative actions and the recorded state."""
+    return training_copy(src, dst, repo_id, relative=True, velocity=False)

@@ -26,13 +26,20 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.il.prepare import STD_FLOOR, floor_std, relative_copy
+from benchmarks.il.prepare import STD_FLOOR, floor_std, training_copy
 
 REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / "benchmarks" / "results" / "il"
 BIN = Path(sys.executable).parent
 TASK_IDS = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "TakeKnife-v0"}
-SOURCES = ("synthetic",)  # the operators `collect` can record without a person
+# Who demonstrates, as `collect` records it without a person: the synthetic operator through
+# the OAT pipeline, or the task's scripted expert driving the env directly (the clean control).
+SOURCES = {
+    "synthetic": ["--interface", "oat", "--source", "synthetic"],
+    "expert": ["--interface", "expert"],
+}
+# The cameras are dropped before training: record the smallest one to save render time.
+RECORD_CAMERAS = ["--cameras", "front", "--camera-size", "32x32"]
 # Dropped from the training copy: the cameras (a state-based policy never sees them) and the
 # human signal (never a policy input; every extra column costs per-sample decode time).
 DROPPED = (
@@ -136,7 +143,8 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
 def _collect(
     task: str, source: str, n: int, root: Path, env: dict, resume: bool, log: Path
 ) -> None:
-    cmd = [str(BIN / "collect"), "--task", task, "--source", source, "--episodes", str(n)]
+    cmd = [str(BIN / "collect"), "--task", task, *SOURCES[source], "--episodes", str(n)]
+    cmd += RECORD_CAMERAS
     cmd += ["--root", str(root), "--view", "none", "--quiet"]
     if resume:
         cmd.append("--resume")
@@ -164,9 +172,22 @@ def main(argv: list[str] | None = None) -> int:
         help="train on the recorded absolute wrist positions or on offsets from the current "
         "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative)",
     )
+    p.add_argument(
+        "--state-velocity",
+        action="store_true",
+        help="train on observation.state + its finite-difference velocities (gym_oat.state; "
+        "eval then runs with --env.state_velocity=true)",
+    )
     p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
     p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
     p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument(
+        "--save-freq",
+        type=int,
+        default=None,
+        help="also checkpoint every this many steps (default: only at the end)",
+    )
+    p.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
     p.add_argument(
         "--policy-arg",
         action="append",
@@ -234,7 +255,10 @@ def main(argv: list[str] | None = None) -> int:
     # from source: ~30 s of CPU per process. Let the first one write the bytecode.
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     a.work.mkdir(parents=True, exist_ok=True)
-    name = a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}_{a.demos}demos_{a.steps}steps"
+    vel = "_vel" if a.state_velocity else ""
+    name = (
+        a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
+    )
     if a.fit_check:
         name += "_fitcheck"
     run_dir = a.work / "runs" / name
@@ -243,19 +267,21 @@ def main(argv: list[str] | None = None) -> int:
     run_dir.mkdir(parents=True)
 
     dataset = record(a.task, a.source, a.demos, a.work, env)
-    if a.actions == "relative":
-        rel = dataset.with_name(dataset.name + "_rel")
+    relative = a.actions == "relative"
+    if relative or a.state_velocity:
+        suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
+        copy = dataset.with_name(dataset.name + suffix)
         have = (
-            json.loads((rel / "meta" / "info.json").read_text())["total_episodes"]
-            if (rel / "meta" / "info.json").is_file()
+            json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
+            if (copy / "meta" / "info.json").is_file()
             else 0
         )
         if have < a.demos:  # none yet, or made from fewer demos than this run needs
-            if rel.exists():
-                shutil.rmtree(rel)
-            relative_copy(dataset, rel, f"local/{rel.name}")
-            shutil.copy(dataset / "oat_episodes.jsonl", rel / "oat_episodes.jsonl")
-        dataset = rel
+            if copy.exists():
+                shutil.rmtree(copy)
+            training_copy(dataset, copy, f"local/{copy.name}", relative, a.state_velocity)
+            shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
+        dataset = copy
     floored = floor_std(dataset)  # idempotent
     print(f"il: {dataset.name}: std floored at {STD_FLOOR} for {floored}", file=sys.stderr)
     train_seeds = kept_seeds(dataset)[: a.demos]
@@ -285,8 +311,8 @@ def main(argv: list[str] | None = None) -> int:
         *(f"--policy.{k}={_arg(v)}" for k, v in overrides.items()),
         f"--steps={a.steps}",
         f"--batch_size={a.batch_size}",
-        "--num_workers=2",
-        f"--save_freq={a.steps}",
+        f"--num_workers={a.num_workers}",
+        f"--save_freq={a.save_freq or a.steps}",
         "--log_freq=100",
         "--wandb.enable=false",
         f"--output_dir={run_dir / 'train'}",
@@ -317,6 +343,7 @@ def main(argv: list[str] | None = None) -> int:
         f"--env.robot={a.robot}",
         "--env.obs_type=state",
         f"--env.action_mode={a.actions}",
+        f"--env.state_velocity={str(a.state_velocity).lower()}",
         f"--eval.n_episodes={n_eval}",
         f"--eval.batch_size={a.eval_batch}",
         *([f"--env.episode_length={a.eval_steps}"] if a.eval_steps else []),
@@ -336,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         "policy": a.policy,
         "obs": "state",
         "actions": a.actions,
+        "state_velocity": a.state_velocity,
         "source": a.source,
         "demos": a.demos,
         "train_seeds": train_seeds,

@@ -1,0 +1,93 @@
+"""The clean-data control of the IL recipe: `collect --interface expert` records the scripted
+expert driving the env directly, and `benchmarks.il.prepare.training_copy` turns a recording
+into what a policy trains on (relative actions, state + velocities) in sync with what
+`gym_oat/<Task>-v0` shows the policy at evaluation."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
+import oat_envs
+
+REPO = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "OMP_NUM_THREADS": "1"}
+
+
+@pytest.fixture(scope="module")
+def expert_dataset(tmp_path_factory) -> tuple[Path, int]:
+    root = tmp_path_factory.mktemp("expert") / "stack_expert"
+    cmd = [sys.executable, "-m", "collect", "--view", "none", "--quiet", "--task", "stack"]
+    cmd += ["--interface", "expert", "--episodes", "1", "--seed", "7", "--root", str(root)]
+    cmd += ["--cameras", "front", "--camera-size", "32x32"]
+    r = subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = [json.loads(x) for x in (root / "oat_episodes.jsonl").read_text().splitlines()]
+    assert [(e["seed"], e["kept"], e["success"]) for e in rows] == [(7, True, True)]
+    return root, 7
+
+
+def _columns(root: Path) -> dict[str, np.ndarray]:
+    hf = LeRobotDataset("local/x", root=root, video_backend="pyav").hf_dataset
+    hf = hf.with_format("numpy")
+    keys = ("observation.state", "action", "episode_index", "human.valid")
+    return {k: np.asarray(hf[k]) for k in keys if k in hf.column_names}
+
+
+def test_expert_interface_records_the_experts_own_actions(expert_dataset):
+    root, seed = expert_dataset
+    cols = _columns(root)
+    # Reference: the scripted expert driving a fresh env from the same seed, no collect.
+    env = gym.make("oat_envs/Stack-v0", obs_type="state")
+    obs, _ = env.reset(seed=seed)
+    expert = oat_envs.make_expert(env)
+    want, success = [], False
+    for _ in range(len(cols["action"])):
+        a = expert(obs)
+        want.append(a)
+        obs, _, term, trunc, info = env.step(a)
+        success |= bool(info["is_success"])
+    np.testing.assert_allclose(cols["action"], np.array(want), atol=1e-6)
+    assert success
+    assert not cols["human.valid"].any()  # no person, no hand: no human signal
+    settings = json.loads((root / "oat_settings.json").read_text())
+    assert settings["sessions"][-1]["interface"] == "expert"
+
+
+def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp_path):
+    from benchmarks.il.prepare import training_copy
+    from gym_oat.actions import ee_position_index
+
+    root, seed = expert_dataset
+    copy = training_copy(root, tmp_path / "copy", "local/copy", relative=True, velocity=True)
+    raw, out = _columns(root), _columns(copy)
+    info = json.loads((copy / "meta" / "info.json").read_text())
+    names = info["features"]["observation.state"]["names"]
+    n = raw["observation.state"].shape[1]
+    assert len(names) == out["observation.state"].shape[1] > n
+    assert names[n] == names[0] + ".vel"
+    ee = ee_position_index(names[:n])
+    np.testing.assert_allclose(
+        out["action"][:, :3], raw["action"][:, :3] - raw["observation.state"][:, ee], atol=1e-6
+    )
+    # Replaying the recorded actions in the env a policy is evaluated in (relative actions,
+    # state velocities) reproduces the copy's states, velocities included, frame by frame.
+    env = gym.make(
+        "gym_oat/Stack-v0", obs_type="state", action_mode="relative", state_velocity=True
+    )
+    obs, _ = env.reset(seed=seed)
+    err = []
+    for state, action in zip(out["observation.state"], out["action"], strict=True):
+        err.append(np.abs(obs["agent_pos"] - state).max())
+        obs, *_ = env.step(action)
+    assert max(err) < 2e-3, f"max deviation {max(err):.2e}"
+    assert np.abs(out["observation.state"][:, n:]).max() > 0.1  # the velocities are not zero
