@@ -40,7 +40,7 @@ def training_copy(
     src: Path, dst: Path, repo_id: str, relative: bool = True, velocity: bool = False
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
-    add_frame -> save_episode -> finalize (stats recomputed):
+    add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
     - `relative`: the actions are relative (`gym_oat.actions`): the wrist position minus the
       ee position of the frame's own observation.state;
     - `velocity`: observation.state gets its finite-difference velocities (`gym_oat.state`),
@@ -56,7 +56,11 @@ def training_copy(
     state_names = list(meta.features["observation.state"]["names"])
     index = ee_position_index(state_names)
     defaults = {"timestamp", "frame_index", "episode_index", "index", "task_index"}
-    features = {k: dict(v) for k, v in meta.features.items() if k not in defaults}
+    features = {  # cameras stay behind: the copy is for a state-based policy
+        k: dict(v)
+        for k, v in meta.features.items()
+        if k not in defaults and v["dtype"] not in ("video", "image")
+    }
     if velocity:
         names = state_names + velocity_names(state_names)
         features["observation.state"] |= {"shape": (len(names),), "names": names}
@@ -82,7 +86,11 @@ def training_copy(
         if velocity:
             states = with_velocity(states, state_names, 1.0 / meta.fps)
         for j, i in enumerate(rows):
-            frame = {k: np.asarray(columns[k][i]).reshape(features[k]["shape"]) for k in features}
+            frame = {
+                k: np.asarray(columns[k][i]).reshape(features[k]["shape"])
+                for k in features
+                if k not in ("action", "observation.state")
+            }
             frame["action"] = actions[j]
             frame["observation.state"] = states[j]
             frame["task"] = tasks.index[int(task_index[i])]

@@ -126,6 +126,8 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
     if have < demos:
         raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
     # LeRobot's own tool makes the state-only copy (the policy never sees the cameras).
+    present = json.loads((raw / "meta" / "info.json").read_text())["features"]
+    dropped = [k for k in DROPPED if k in present]
     cmd = [
         str(BIN / "lerobot-edit-dataset"),
         f"--repo_id=local/{raw.name}",
@@ -133,7 +135,7 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
         f"--new_repo_id=local/{state.name}",
         f"--new_root={state}",
         "--operation.type=remove_feature",
-        f"--operation.feature_names=[{','.join(DROPPED)}]",
+        f"--operation.feature_names=[{','.join(dropped)}]",
     ]
     _run(cmd, work / f"{state.name}.log", env)
     shutil.copy(raw / "oat_episodes.jsonl", state / "oat_episodes.jsonl")
