@@ -50,6 +50,7 @@ DROPPED = (
     "human.wrist_pose",
     "human.valid",
 )
+LOG_FREQ = 100  # lerobot-train steps between logged losses
 EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attempts
 
 # The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
@@ -158,6 +159,23 @@ def final_loss(train_log: Path) -> float | None:
     return float(losses[-1]) if losses else None
 
 
+def checkpoint_info(run: Path, checkpoint: Path) -> tuple[int, dict]:
+    """(training steps, {train_wall_s, loss}) of a checkpoint of the run at `run`: the run's
+    own record if it finished at that checkpoint, else the checkpoint's step, the wall time
+    from the run's start to the checkpoint's weights, and the last loss logged by then."""
+    state = checkpoint.parent / "training_state" / "training_step.json"
+    step = int(json.loads(state.read_text())["step"])
+    done = run / "train_info.json"
+    if done.is_file() and (run / "train" / "checkpoints" / "last").resolve() == checkpoint.parent:
+        return step, json.loads(done.read_text())
+    start = float((run / "train_start.txt").read_text())
+    wall = (checkpoint / "model.safetensors").stat().st_mtime - start
+    # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
+    losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / "train.log").read_text())
+    losses = [float(v) for v in losses[: step // LOG_FREQ]]
+    return step, {"train_wall_s": round(wall, 1), "loss": losses[-1] if losses else None}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__.splitlines()[0],
@@ -207,8 +225,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--from-run",
         default=None,
-        metavar="NAME",
-        help="skip training: evaluate the policy of the earlier run NAME (under --work/runs)",
+        metavar="NAME[:STEP]",
+        help="skip training: evaluate the policy of the earlier run NAME (under --work/runs); "
+        "NAME:STEP takes its checkpoint at STEP (of a run still training, or stopped)",
     )
     p.add_argument("--eval-episodes", type=int, default=50)
     p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed")
@@ -315,11 +334,13 @@ def main(argv: list[str] | None = None) -> int:
         f"--batch_size={a.batch_size}",
         f"--num_workers={a.num_workers}",
         f"--save_freq={a.save_freq or a.steps}",
-        "--log_freq=100",
+        f"--log_freq={LOG_FREQ}",
         "--wandb.enable=false",
         f"--output_dir={run_dir / 'train'}",
     ]
+    steps = a.steps
     if a.from_run is None:
+        (run_dir / "train_start.txt").write_text(f"{time.time():.1f}\n")
         train_wall = _run(train, run_dir / "train.log", env)
         train_info = {
             "train_wall_s": round(train_wall, 1),
@@ -327,13 +348,14 @@ def main(argv: list[str] | None = None) -> int:
         }
         (run_dir / "train_info.json").write_text(json.dumps(train_info))
         checkpoint = run_dir / "train" / "checkpoints" / "last" / "pretrained_model"
-    else:  # evaluate another run's policy (e.g. with other inference settings)
-        src = a.work / "runs" / a.from_run
-        checkpoint = src / "train" / "checkpoints" / "last" / "pretrained_model"
+    else:  # evaluate another run's policy (other inference settings, an earlier checkpoint)
+        src_name, _, at = a.from_run.partition(":")
+        src = a.work / "runs" / src_name
+        folder = f"{int(at):06d}" if at else "last"
+        checkpoint = src / "train" / "checkpoints" / folder / "pretrained_model"
         if not checkpoint.is_dir():
             raise SystemExit(f"il: --from-run {a.from_run}: no checkpoint at {checkpoint}")
-        train_info = json.loads((src / "train_info.json").read_text())
-
+        steps, train_info = checkpoint_info(src, checkpoint)
     evaluate = [
         str(BIN / "lerobot-eval"),
         f"--policy.path={checkpoint}",
@@ -371,7 +393,7 @@ def main(argv: list[str] | None = None) -> int:
         "train_seeds": train_seeds,
         "eval_seeds": eval_seeds,
         "eval_on": "training seeds (fit check)" if a.fit_check else "held-out seeds",
-        "train_steps": a.steps,
+        "train_steps": steps,
         "batch_size": a.batch_size,
         "train_wall_s": train_info["train_wall_s"],
         "final_loss": train_info["loss"],
@@ -391,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(result, indent=1) + "\n")
     wall = train_info["train_wall_s"]
     print(
-        f"il: {a.task} {a.policy} {a.demos} demos, {a.steps} steps ({wall:.0f} s): "
+        f"il: {a.task} {a.policy} {a.demos} demos, {steps} steps ({wall:.0f} s): "
         f"{result['pc_success']:.0f} % of {len(eval_seeds)} episodes -> {out}"
     )
     return 0
