@@ -1,0 +1,97 @@
+"""Closed-loop check of a trained policy on one of its own training seeds: step the policy in
+`gym_oat/<Task>-v0` from the demo's seed and print, side by side with the demo at the same
+frame, what the policy sees (state difference, gripper joint and velocity) and what it does
+(wrist offset, hand command). Where the rollout leaves the demo is where the recipe breaks.
+
+    uv run python -m benchmarks.il.closedloop_check CHECKPOINT DATASET_ROOT [--episode 0]
+        [--state-velocity] [--steps 60]
+
+CHECKPOINT is a `pretrained_model` folder of a `benchmarks.il.run` run (relative actions);
+DATASET_ROOT the copy it trained on (its `oat_episodes.jsonl` gives the seed). The policy's
+first action of each predicted chunk is applied every step (receding horizon).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("checkpoint", type=Path, help="a pretrained_model folder")
+    p.add_argument("dataset", type=Path, help="the dataset copy it trained on")
+    p.add_argument("--episode", type=int, default=0)
+    p.add_argument("--task", default="Stack-v0")
+    p.add_argument("--state-velocity", action="store_true", help="the policy saw velocities")
+    p.add_argument("--steps", type=int, default=60, help="control steps to print")
+    a = p.parse_args(argv)
+    if not (a.checkpoint / "model.safetensors").is_file():
+        raise SystemExit(f"closedloop_check: no model.safetensors in {a.checkpoint}")
+    log = a.dataset / "oat_episodes.jsonl"
+    if not log.is_file():
+        raise SystemExit(f"closedloop_check: no oat_episodes.jsonl in {a.dataset}")
+    import gymnasium as gym
+    import torch
+    from lerobot.policies.act.modeling_act import ACTPolicy
+    from lerobot.policies.factory import make_pre_post_processors
+
+    import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
+    from benchmarks.il.inspect_demos import load
+    from gym_oat.state import velocity_names
+
+    policy = ACTPolicy.from_pretrained(a.checkpoint)
+    policy.eval()
+    pre, post = make_pre_post_processors(policy.config, pretrained_path=str(a.checkpoint))
+    d = load(a.dataset)
+    rows = [json.loads(x) for x in log.read_text().splitlines() if x.strip()]
+    seeds = [r["seed"] for r in rows if r["kept"]]
+    m = d["episode_index"] == a.episode
+    if not m.any():
+        raise SystemExit(f"closedloop_check: no episode {a.episode} in {a.dataset}")
+    states, actions = d["observation.state"][m], d["action"][m]
+    env = gym.make(
+        f"gym_oat/{a.task}",
+        obs_type="state",
+        action_mode="relative",
+        state_velocity=a.state_velocity,
+    )
+    names = list(env.unwrapped.agent_pos_names)
+    grip = next(i for i, n in enumerate(names) if n.startswith(("gripper", "hand")))
+    n = len(names)
+    labels = names + (velocity_names(names) if a.state_velocity else [])
+    obs, _ = env.reset(seed=seeds[a.episode])
+    for t in range(a.steps):
+        batch = pre(
+            {
+                "observation.state": torch.tensor(obs["agent_pos"][None], dtype=torch.float32),
+                "observation.environment_state": torch.tensor(
+                    obs["environment_state"][None], dtype=torch.float32
+                ),
+            }
+        )
+        with torch.no_grad():
+            act = post(policy.predict_action_chunk(batch))[0, 0].numpy()
+        k = min(t, len(actions) - 1)
+        diff = np.abs(obs["agent_pos"] - states[k])
+        i = int(diff.argmax())
+        vel = f" vel {obs['agent_pos'][n + grip]:+.2f}" if a.state_velocity else ""
+        print(
+            f"t{t:3d} |state-demo| max {diff.max():.3f} ({labels[i]})"
+            f" | offset mm {np.round(act[:3] * 1000).astype(int)} demo "
+            f"{np.round(actions[k, :3] * 1000).astype(int)} | hand {act[-1]:.0f} demo "
+            f"{actions[k, -1]:.0f} | gripper q {obs['agent_pos'][grip]:.2f}{vel}"
+        )
+        obs, _, term, trunc, info = env.step(act)
+        if info.get("is_success") or term or trunc:
+            print(f"ended at t{t}: success {bool(info.get('is_success'))}")
+            break
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
