@@ -356,6 +356,11 @@ def main(argv: list[str] | None = None) -> int:
         if not checkpoint.is_dir():
             raise SystemExit(f"il: --from-run {a.from_run}: no checkpoint at {checkpoint}")
         steps, train_info = checkpoint_info(src, checkpoint)
+        # the JSON describes the policy that was trained, not this command's defaults
+        trained = json.loads((checkpoint / "train_config.json").read_text())
+        a.batch_size = int(trained["batch_size"])
+        config = json.loads((checkpoint / "config.json").read_text())
+        overrides = {k: config.get(k, v) for k, v in overrides.items()}
     evaluate = [
         str(BIN / "lerobot-eval"),
         f"--policy.path={checkpoint}",

@@ -139,7 +139,11 @@ def _settings(r: dict) -> str:
         return f"horizon {a.get('horizon', '?')}/{a.get('n_action_steps', '?')}"
     vae = "no VAE" if str(a.get("use_vae", True)).lower() == "false" else "VAE"
     chunk = f"chunk {a.get('chunk_size', '?')}/{a.get('n_action_steps', '?')}"
-    return f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}"
+    out = f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}, batch {r.get('batch_size', '?')}"
+    if r.get("state_velocity"):
+        out += ", state + velocities"
+    te = r.get("eval_policy_args", {}).get("temporal_ensemble_coeff")
+    return out + (f", eval: temporal ensemble {te}" if te else "")
 
 
 def load(results: Path = RESULTS) -> list[dict]:
