@@ -360,7 +360,8 @@ def main(argv: list[str] | None = None) -> int:
         trained = json.loads((checkpoint / "train_config.json").read_text())
         a.batch_size = int(trained["batch_size"])
         config = json.loads((checkpoint / "config.json").read_text())
-        overrides = {k: config.get(k, v) for k, v in overrides.items()}
+        keys = set(overrides) | {"use_vae", "temporal_ensemble_coeff"}
+        overrides = {k: config[k] for k in sorted(keys) if k in config}
     evaluate = [
         str(BIN / "lerobot-eval"),
         f"--policy.path={checkpoint}",

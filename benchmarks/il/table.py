@@ -17,6 +17,60 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 3 (2026-12-21): the clean-data control, and a feedback loop through the gripper
+
+Machine: the 2-core VM shared with ~6 other engineers' jobs, load average 11-25 throughout
+(Linux autogroups share the CPU per session, so `nice` ranks jobs only within one session; each
+training ran in its own session at nice 0 with `OMP_NUM_THREADS=1` and got ~0.3-0.5 of a core:
+1.1-4 s per lerobot-train step at batch 128, half of it the data loader). Every figure below is
+from these runs, none from an idle machine.
+
+- **Clean data: `collect --interface expert`** (new): the task's scripted expert drives the env
+  directly (no hand, no OAT pipeline, no operator latency). `collect --task stack --interface
+  expert --episodes 60 --cameras front --camera-size 32x32` kept 30 of 30 attempts (seeds 0-29,
+  stopped at 30 for CPU; 213 frames per demo vs 437 for the synthetic operator; idle frames
+  47 %: the expert dwells at each waypoint). `inspect_demos`: relative offset std 6 / 23 / 23 mm.
+- **The env, the seeds, the obs keys and success detection agree with the data**: replaying a
+  recorded episode's actions in `gym_oat/Stack-v0` from its logged seed reproduces every recorded
+  state (max difference 0.0000 over 428 and 432 frames, synthetic demos 0 and 1) and succeeds;
+  `tests/benchmarks/test_il_expert_data.py` checks the same for the training copy with relative
+  actions and velocities against the env a policy is evaluated in.
+- **Velocities in the state make it worse, not better** (`--state-velocity`, new:
+  `gym_oat.state`, the same finite differences in the dataset copy and in the env). Expert, 30
+  demos, 500 steps (10 epochs, loss 0.127): **0 of 10 on its own training seeds**, though open
+  loop on the demo frames the predicted offsets are within ~2 mm and the hand command within a
+  few units. `uv run python -m benchmarks.il.closedloop_check <ckpt> <copy> --state-velocity`
+  shows why: from the demo's own first state the policy's first action is right, but a small
+  rotation error puts wrist_3's velocity 0.1 rad/s off the demo's at step 1 and 1.5 rad/s at
+  step 6; the hand command drifts to 26 of 255 by step 7, the gripper starts to move, and its
+  velocity (+0.2-0.8 rad/s) is an input the policy has only seen while the demonstrator was
+  closing it: it commands harder closing (65 at step 11, 119 at step 15, >255 by step 30) and
+  closes on nothing. The same demo state with the gripper joints 0.1 rad more closed moves the
+  predicted hand command by +25-45. This is the copycat problem: the gripper's own state (and
+  even more its velocity) predicts the gripper command in the demos, so the policy copies it,
+  and any error feeds back. The synthetic-operator run (19 demos, velocities, 750 steps, loss
+  0.202) fails the same way (hand 28 at step 0 where the demo says 0, gripper fully closed on
+  nothing, 0.78 rad vs 0.45 on a cube, by step 30): **0 of 50 held-out**.
+- Without velocities (the same expert data, 250 steps) the rollout follows the demo's route for
+  the first 60 steps (offsets within a few mm, but a steady 7 mm x bias against the demo's),
+  then commands the close ~10 steps before the demo does (hand 105 at step 74, demo 0) and ends
+  fully closed (0.78 rad): it missed cube A.
+- **Without velocities it is the same loop, through the gripper's position**: the same expert
+  data, 500 steps (loss 0.17): **0 of 10 on its own training seeds** (best reward 0-0.09 per
+  episode). In `closedloop_check` on demo 0 the hand command is 25 at step 9 (demo: 0), the
+  gripper is half closed by step 19 and fully closed (0.78 rad) by step 29; from then on the
+  policy does what the demos do with a closed gripper: it carries, heading for cube B (+y
+  offsets of 40-70 mm) with nothing in the hand. So the first fix to try is in the state, not
+  in the training length: keep the gripper's own joints out of the policy's input (or noise
+  them in training), so that the hand command has to come from where the arm and the cubes are.
+- What this says about making the data learnable: the recorded state is exact and in sync
+  with the env; what breaks closed loop, on clean expert data as on OAT data, is the feedback
+  through the hand's own state, on top of under-training (10-25 epochs are all this CPU gave).
+  Next, in order: the gripper joints (and any velocities) out of the policy's state, or noised
+  in training; far longer training (the loss was still falling: 0.338 / 0.230 / 0.201 / 0.170
+  at 100 / 200 / 300 / 500 steps); then the synthetic data again. The demo-count sweep, the
+  operator comparison, Diffusion Policy and the image recipe were not reached.
+
 #### What the recorded stack demos ask a policy to learn (2026-12-21)
 
 `uv run python -m benchmarks.il.inspect_demos DATASET --episodes 0,3,6 --png
