@@ -12,6 +12,12 @@ The demos are recorded once per (task, source) into `--work` and reused by later
 training seeds are the seeds `collect` logged for the episodes it kept; the eval seeds start at
 `--eval-seed` and must not overlap them (refused otherwise, unless `--fit-check`, which
 evaluates on the training seeds on purpose to see whether the policy can fit its data at all).
+
+`--source expert` records the task's scripted expert driving the env (`collect --interface
+expert`, the clean-data control); `--state-velocity` trains and evaluates on the state plus its
+finite-difference velocities (`gym_oat.state`); `--from-run NAME:STEP` evaluates checkpoint
+STEP of an earlier (or stopped) run. `benchmarks.il.closedloop_check` steps a checkpoint on
+one of its demo's seeds beside the demo, to see where a rollout leaves it.
 """
 
 from __future__ import annotations
