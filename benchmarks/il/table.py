@@ -63,13 +63,15 @@ from these runs, none from an idle machine.
   offsets of 40-70 mm) with nothing in the hand. So the first fix to try is in the state, not
   in the training length: keep the gripper's own joints out of the policy's input (or noise
   them in training), so that the hand command has to come from where the arm and the cubes are.
+  Training on to 1000 steps (20 epochs, loss 0.126, 24 min) does not change it: **0 of 10** on
+  the training seeds (best reward 0.04-0.24).
 - What this says about making the data learnable: the recorded state is exact and in sync
   with the env; what breaks closed loop, on clean expert data as on OAT data, is the feedback
   through the hand's own state, on top of under-training (10-25 epochs are all this CPU gave).
   Next, in order: the gripper joints (and any velocities) out of the policy's state, or noised
-  in training; far longer training (the loss was still falling: 0.338 / 0.230 / 0.201 / 0.170
-  at 100 / 200 / 300 / 500 steps); then the synthetic data again. The demo-count sweep, the
-  operator comparison, Diffusion Policy and the image recipe were not reached.
+  in training; far longer training (the loss was still falling: 0.338 / 0.230 / 0.201 / 0.170 /
+  0.126 at 100 / 200 / 300 / 500 / 1000 steps); then the synthetic data again. The demo-count
+  sweep, the operator comparison, Diffusion Policy and the image recipe were not reached.
 
 #### What the recorded stack demos ask a policy to learn (2026-12-21)
 
