@@ -12,6 +12,12 @@ The demos are recorded once per (task, source) into `--work` and reused by later
 training seeds are the seeds `collect` logged for the episodes it kept; the eval seeds start at
 `--eval-seed` and must not overlap them (refused otherwise, unless `--fit-check`, which
 evaluates on the training seeds on purpose to see whether the policy can fit its data at all).
+
+`--source expert` records the task's scripted expert driving the env (`collect --interface
+expert`, the clean-data control); `--state-velocity` trains and evaluates on the state plus its
+finite-difference velocities (`gym_oat.state`); `--from-run NAME:STEP` evaluates checkpoint
+STEP of an earlier (or stopped) run. `benchmarks.il.closedloop_check` steps a checkpoint on
+one of its demo's seeds beside the demo, to see where a rollout leaves it.
 """
 
 from __future__ import annotations
@@ -26,13 +32,20 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.il.prepare import STD_FLOOR, floor_std, relative_copy
+from benchmarks.il.prepare import STD_FLOOR, floor_std, training_copy
 
 REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / "benchmarks" / "results" / "il"
 BIN = Path(sys.executable).parent
 TASK_IDS = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "TakeKnife-v0"}
-SOURCES = ("synthetic",)  # the operators `collect` can record without a person
+# Who demonstrates, as `collect` records it without a person: the synthetic operator through
+# the OAT pipeline, or the task's scripted expert driving the env directly (the clean control).
+SOURCES = {
+    "synthetic": ["--interface", "oat", "--source", "synthetic"],
+    "expert": ["--interface", "expert"],
+}
+# The cameras are dropped before training: record the smallest one to save render time.
+RECORD_CAMERAS = ["--cameras", "front", "--camera-size", "32x32"]
 # Dropped from the training copy: the cameras (a state-based policy never sees them) and the
 # human signal (never a policy input; every extra column costs per-sample decode time).
 DROPPED = (
@@ -43,6 +56,7 @@ DROPPED = (
     "human.wrist_pose",
     "human.valid",
 )
+LOG_FREQ = 100  # lerobot-train steps between logged losses
 EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attempts
 
 # The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
@@ -119,6 +133,8 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
     if have < demos:
         raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
     # LeRobot's own tool makes the state-only copy (the policy never sees the cameras).
+    present = json.loads((raw / "meta" / "info.json").read_text())["features"]
+    dropped = [k for k in DROPPED if k in present]
     cmd = [
         str(BIN / "lerobot-edit-dataset"),
         f"--repo_id=local/{raw.name}",
@@ -126,7 +142,7 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
         f"--new_repo_id=local/{state.name}",
         f"--new_root={state}",
         "--operation.type=remove_feature",
-        f"--operation.feature_names=[{','.join(DROPPED)}]",
+        f"--operation.feature_names=[{','.join(dropped)}]",
     ]
     _run(cmd, work / f"{state.name}.log", env)
     shutil.copy(raw / "oat_episodes.jsonl", state / "oat_episodes.jsonl")
@@ -136,7 +152,8 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
 def _collect(
     task: str, source: str, n: int, root: Path, env: dict, resume: bool, log: Path
 ) -> None:
-    cmd = [str(BIN / "collect"), "--task", task, "--source", source, "--episodes", str(n)]
+    cmd = [str(BIN / "collect"), "--task", task, *SOURCES[source], "--episodes", str(n)]
+    cmd += RECORD_CAMERAS
     cmd += ["--root", str(root), "--view", "none", "--quiet"]
     if resume:
         cmd.append("--resume")
@@ -146,6 +163,23 @@ def _collect(
 def final_loss(train_log: Path) -> float | None:
     losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", train_log.read_text())
     return float(losses[-1]) if losses else None
+
+
+def checkpoint_info(run: Path, checkpoint: Path) -> tuple[int, dict]:
+    """(training steps, {train_wall_s, loss}) of a checkpoint of the run at `run`: the run's
+    own record if it finished at that checkpoint, else the checkpoint's step, the wall time
+    from the run's start to the checkpoint's weights, and the last loss logged by then."""
+    state = checkpoint.parent / "training_state" / "training_step.json"
+    step = int(json.loads(state.read_text())["step"])
+    done = run / "train_info.json"
+    if done.is_file() and (run / "train" / "checkpoints" / "last").resolve() == checkpoint.parent:
+        return step, json.loads(done.read_text())
+    start = float((run / "train_start.txt").read_text())
+    wall = (checkpoint / "model.safetensors").stat().st_mtime - start
+    # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
+    losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / "train.log").read_text())
+    losses = [float(v) for v in losses[: step // LOG_FREQ]]
+    return step, {"train_wall_s": round(wall, 1), "loss": losses[-1] if losses else None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,9 +198,22 @@ def main(argv: list[str] | None = None) -> int:
         help="train on the recorded absolute wrist positions or on offsets from the current "
         "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative)",
     )
+    p.add_argument(
+        "--state-velocity",
+        action="store_true",
+        help="train on observation.state + its finite-difference velocities (gym_oat.state; "
+        "eval then runs with --env.state_velocity=true)",
+    )
     p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
     p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
     p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument(
+        "--save-freq",
+        type=int,
+        default=None,
+        help="also checkpoint every this many steps (default: only at the end)",
+    )
+    p.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
     p.add_argument(
         "--policy-arg",
         action="append",
@@ -184,8 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--from-run",
         default=None,
-        metavar="NAME",
-        help="skip training: evaluate the policy of the earlier run NAME (under --work/runs)",
+        metavar="NAME[:STEP]",
+        help="skip training: evaluate the policy of the earlier run NAME (under --work/runs); "
+        "NAME:STEP takes its checkpoint at STEP (of a run still training, or stopped)",
     )
     p.add_argument("--eval-episodes", type=int, default=50)
     p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed")
@@ -234,7 +282,10 @@ def main(argv: list[str] | None = None) -> int:
     # from source: ~30 s of CPU per process. Let the first one write the bytecode.
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     a.work.mkdir(parents=True, exist_ok=True)
-    name = a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}_{a.demos}demos_{a.steps}steps"
+    vel = "_vel" if a.state_velocity else ""
+    name = (
+        a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
+    )
     if a.fit_check:
         name += "_fitcheck"
     run_dir = a.work / "runs" / name
@@ -243,19 +294,21 @@ def main(argv: list[str] | None = None) -> int:
     run_dir.mkdir(parents=True)
 
     dataset = record(a.task, a.source, a.demos, a.work, env)
-    if a.actions == "relative":
-        rel = dataset.with_name(dataset.name + "_rel")
+    relative = a.actions == "relative"
+    if relative or a.state_velocity:
+        suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
+        copy = dataset.with_name(dataset.name + suffix)
         have = (
-            json.loads((rel / "meta" / "info.json").read_text())["total_episodes"]
-            if (rel / "meta" / "info.json").is_file()
+            json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
+            if (copy / "meta" / "info.json").is_file()
             else 0
         )
         if have < a.demos:  # none yet, or made from fewer demos than this run needs
-            if rel.exists():
-                shutil.rmtree(rel)
-            relative_copy(dataset, rel, f"local/{rel.name}")
-            shutil.copy(dataset / "oat_episodes.jsonl", rel / "oat_episodes.jsonl")
-        dataset = rel
+            if copy.exists():
+                shutil.rmtree(copy)
+            training_copy(dataset, copy, f"local/{copy.name}", relative, a.state_velocity)
+            shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
+        dataset = copy
     floored = floor_std(dataset)  # idempotent
     print(f"il: {dataset.name}: std floored at {STD_FLOOR} for {floored}", file=sys.stderr)
     train_seeds = kept_seeds(dataset)[: a.demos]
@@ -285,13 +338,15 @@ def main(argv: list[str] | None = None) -> int:
         *(f"--policy.{k}={_arg(v)}" for k, v in overrides.items()),
         f"--steps={a.steps}",
         f"--batch_size={a.batch_size}",
-        "--num_workers=2",
-        f"--save_freq={a.steps}",
-        "--log_freq=100",
+        f"--num_workers={a.num_workers}",
+        f"--save_freq={a.save_freq or a.steps}",
+        f"--log_freq={LOG_FREQ}",
         "--wandb.enable=false",
         f"--output_dir={run_dir / 'train'}",
     ]
+    steps = a.steps
     if a.from_run is None:
+        (run_dir / "train_start.txt").write_text(f"{time.time():.1f}\n")
         train_wall = _run(train, run_dir / "train.log", env)
         train_info = {
             "train_wall_s": round(train_wall, 1),
@@ -299,13 +354,20 @@ def main(argv: list[str] | None = None) -> int:
         }
         (run_dir / "train_info.json").write_text(json.dumps(train_info))
         checkpoint = run_dir / "train" / "checkpoints" / "last" / "pretrained_model"
-    else:  # evaluate another run's policy (e.g. with other inference settings)
-        src = a.work / "runs" / a.from_run
-        checkpoint = src / "train" / "checkpoints" / "last" / "pretrained_model"
+    else:  # evaluate another run's policy (other inference settings, an earlier checkpoint)
+        src_name, _, at = a.from_run.partition(":")
+        src = a.work / "runs" / src_name
+        folder = f"{int(at):06d}" if at else "last"
+        checkpoint = src / "train" / "checkpoints" / folder / "pretrained_model"
         if not checkpoint.is_dir():
             raise SystemExit(f"il: --from-run {a.from_run}: no checkpoint at {checkpoint}")
-        train_info = json.loads((src / "train_info.json").read_text())
-
+        steps, train_info = checkpoint_info(src, checkpoint)
+        # the JSON describes the policy that was trained, not this command's defaults
+        trained = json.loads((checkpoint / "train_config.json").read_text())
+        a.batch_size = int(trained["batch_size"])
+        config = json.loads((checkpoint / "config.json").read_text())
+        keys = set(overrides) | {"use_vae", "temporal_ensemble_coeff"}
+        overrides = {k: config[k] for k in sorted(keys) if k in config}
     evaluate = [
         str(BIN / "lerobot-eval"),
         f"--policy.path={checkpoint}",
@@ -317,6 +379,7 @@ def main(argv: list[str] | None = None) -> int:
         f"--env.robot={a.robot}",
         "--env.obs_type=state",
         f"--env.action_mode={a.actions}",
+        f"--env.state_velocity={str(a.state_velocity).lower()}",
         f"--eval.n_episodes={n_eval}",
         f"--eval.batch_size={a.eval_batch}",
         *([f"--env.episode_length={a.eval_steps}"] if a.eval_steps else []),
@@ -336,12 +399,13 @@ def main(argv: list[str] | None = None) -> int:
         "policy": a.policy,
         "obs": "state",
         "actions": a.actions,
+        "state_velocity": a.state_velocity,
         "source": a.source,
         "demos": a.demos,
         "train_seeds": train_seeds,
         "eval_seeds": eval_seeds,
         "eval_on": "training seeds (fit check)" if a.fit_check else "held-out seeds",
-        "train_steps": a.steps,
+        "train_steps": steps,
         "batch_size": a.batch_size,
         "train_wall_s": train_info["train_wall_s"],
         "final_loss": train_info["loss"],
@@ -361,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(result, indent=1) + "\n")
     wall = train_info["train_wall_s"]
     print(
-        f"il: {a.task} {a.policy} {a.demos} demos, {a.steps} steps ({wall:.0f} s): "
+        f"il: {a.task} {a.policy} {a.demos} demos, {steps} steps ({wall:.0f} s): "
         f"{result['pc_success']:.0f} % of {len(eval_seeds)} episodes -> {out}"
     )
     return 0
