@@ -16,8 +16,10 @@ from oat_envs.robots.spec import RobotSpec
 TABLE_SIZE = (0.45, 0.6, 0.02)  # half extents [m]
 TABLE_CENTRE = (0.45, 0.0, -0.02)  # the top face is at z = 0
 CAMERA_NAMES = ("front", "wrist")
-TIMESTEP = 1.0 / 480.0  # s; 16 physics steps per 30 Hz control step
-N_SUBSTEPS = 16
+# 8 physics steps of 1/240 s per 30 Hz control step (16 of 1/480 s before issue 15: the same
+# expert success, IK and grasps, half the physics cost; benchmarks/README.md, env step).
+TIMESTEP = 1.0 / 240.0  # s
+N_SUBSTEPS = 8
 
 
 def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -> NDArray:

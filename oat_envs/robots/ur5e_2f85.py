@@ -65,6 +65,13 @@ def _build_robot() -> mujoco.MjSpec:
     arm.body("gripper/base_mount").add_site(
         name="ee_site", pos=[0.0, 0.0, -0.007], quat=list(EE_QUAT_IN_MOUNT), group=4
     )
+    # Each side's driver and spring link (two parallel bars of the four-bar, both hinged on
+    # the base) have overlapping bounding boxes at every opening, so the broad phase hands
+    # their two convex meshes to the narrow phase at every substep, yet they never touch
+    # (none in 2 x 300 expert and 2 x 150 random-action steps): excluded like Menagerie's
+    # other linkage pairs, ~5 % of the physics step (benchmarks/README.md, env step).
+    for side in ("left", "right"):
+        arm.add_exclude(bodyname1=f"gripper/{side}_driver", bodyname2=f"gripper/{side}_spring_link")
     return arm
 
 
