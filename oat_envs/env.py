@@ -32,7 +32,6 @@ from numpy.typing import NDArray
 
 from oat_envs.action import ActionLayout
 from oat_envs.ik import ArmIK, IKConfig, arm_only_model
-from oat_envs.render import CulledRenderer
 from oat_envs.robots import ROBOTS
 from oat_envs.scene import CAMERA_NAMES, N_SUBSTEPS, TIMESTEP, build_scene, subtree_geoms
 from oat_envs.tasks import make_task
@@ -235,7 +234,7 @@ class OatEnv(gym.Env):
                 }
             )
         self.observation_space = gym.spaces.Dict(obs_spaces)
-        self._renderers: dict[tuple[int, int], CulledRenderer] = {}
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._viewer = None
 
     # ------------------------------------------------------------------ state access
@@ -390,12 +389,13 @@ class OatEnv(gym.Env):
     # ------------------------------------------------------------------ rendering
 
     def render_camera(self, camera: str, height: int, width: int) -> NDArray:
-        """(height, width, 3) uint8 image from `camera`; one renderer per size, reused; geoms
-        outside the camera's view are culled (oat_envs/render.py: the same image, cheaper)."""
+        """(height, width, 3) uint8 image from `camera`; one Renderer per size, reused."""
         key = (int(height), int(width))
         if key not in self._renderers:
-            self._renderers[key] = CulledRenderer(self.model, height=key[0], width=key[1])
-        return self._renderers[key].render(self.data, camera)
+            self._renderers[key] = mujoco.Renderer(self.model, height=key[0], width=key[1])
+        r = self._renderers[key]
+        r.update_scene(self.data, camera=camera)
+        return r.render().copy()
 
     def render(self) -> NDArray | None:
         """rgb_array: the front camera image (H, W, 3) uint8; human: sync a passive viewer."""
