@@ -2,7 +2,7 @@
 
     action ──layout.unpack──▶ (wrist pos, wrist rot, hand ctrl)
         wrist pose ──mink IK (ArmIK)──▶ arm joint targets ─┐
-        hand ctrl ──────────────────────────────────────────┴▶ position servos ─▶ 16 x mj_step
+        hand ctrl ──────────────────────────────────────────┴▶ position servos ─▶ n x mj_step
 
 Observation (dict): `agent_pos` = [arm q, hand q, ee pos (3), ee quat (4, w x y z)] with names
 in `agent_pos_names`; `environment_state` = object poses (+ task extras), names in
@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from oat_envs.action import ActionLayout
 from oat_envs.ik import ArmIK, IKConfig, arm_only_model
 from oat_envs.robots import ROBOTS
-from oat_envs.scene import CAMERA_NAMES, N_SUBSTEPS, TIMESTEP, build_scene, subtree_geoms
+from oat_envs.scene import CAMERA_NAMES, CONTROL_DT, build_scene, subtree_geoms
 from oat_envs.tasks import make_task
 from oat_envs.tasks.base import Task
 
@@ -131,8 +131,8 @@ class OatEnv(gym.Env):
         self.render_mode = render_mode
         self.layout = ActionLayout((self.robot.action_layout,))  # one arm: arm0
         self.task_description = task.description
-        self.control_dt = TIMESTEP * N_SUBSTEPS  # s (30 Hz)
-        self.n_substeps = N_SUBSTEPS
+        self.control_dt = CONTROL_DT  # s (30 Hz)
+        self.n_substeps = self.robot.physics_substeps  # MuJoCo steps of CONTROL_DT / this
 
         spec = build_scene(
             self.robot, max_render_size=(max(480, camera_height), max(640, camera_width))

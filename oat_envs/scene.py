@@ -16,10 +16,9 @@ from oat_envs.robots.spec import RobotSpec
 TABLE_SIZE = (0.45, 0.6, 0.02)  # half extents [m]
 TABLE_CENTRE = (0.45, 0.0, -0.02)  # the top face is at z = 0
 CAMERA_NAMES = ("front", "wrist")
-# 8 physics steps of 1/240 s per 30 Hz control step (16 of 1/480 s before issue 15: the same
-# expert success, IK and grasps, half the physics cost; benchmarks/README.md, env step).
-TIMESTEP = 1.0 / 240.0  # s
-N_SUBSTEPS = 8
+CONTROL_DT = 1.0 / 30.0  # s; one env step
+N_SUBSTEPS = 16  # physics steps per control step, unless the robot says otherwise
+TIMESTEP = CONTROL_DT / N_SUBSTEPS  # s (1/480)
 
 
 def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -> NDArray:
@@ -38,7 +37,9 @@ def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -
     return quat
 
 
-RENDER_LOD_MAX_FACES = 600  # faces per visual mesh copy (see oat_envs/lod.py)
+# Faces per visual mesh copy (see oat_envs/lod.py); 600 before issue 15: 300 renders two
+# 224x224 cameras ~1.3x faster and looks the same at these sizes (benchmarks/README.md).
+RENDER_LOD_MAX_FACES = 300
 
 
 def build_scene(
@@ -52,6 +53,7 @@ def build_scene(
     spec = robot.build_spec()
     add_wrist_camera(spec, robot)
     configure_scene(spec, f"oat_{robot.name}", max_render_size, render_lod)
+    spec.option.timestep = CONTROL_DT / robot.physics_substeps
     return spec
 
 

@@ -143,6 +143,11 @@ class RobotSpec:
     ik_fingers_above_table: bool = False
     """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
+    physics_substeps: int = 16
+    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) unless the
+    robot's grasps were shown to hold with fewer: the 2F-85 runs 8 (1/240 s, half the physics
+    cost, its experts and the synthetic operator unchanged); the Shadow and the Allegro lose
+    grasps at 8 (benchmarks/README.md, env step)."""
 
     def __post_init__(self) -> None:
         if self.end_effector not in END_EFFECTORS:

@@ -8,7 +8,6 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import oat_envs
-from oat_envs.scene import N_SUBSTEPS
 
 ROBOT_NAMES = tuple(oat_envs.ROBOTS)
 TASK_NAMES = tuple(oat_envs.TASKS.with_arms(1))  # two-arm tasks: test_bimanual.py
@@ -66,7 +65,8 @@ def test_random_actions_one_second_no_warnings(task: str, robot: str, env_cache)
             assert k in info
     assert u.data.warning.number.sum() == 0, u.data.warning.number
     assert np.all(np.isfinite(u.data.qpos)) and np.all(np.isfinite(u.data.qvel))
-    assert u.data.time == pytest.approx(31 * 3 * 0 + (30 + 3) * N_SUBSTEPS * u.model.opt.timestep)
+    # 3 settling control steps at reset + 30 steps of 1/30 s, whatever the robot's substeps
+    assert u.data.time == pytest.approx((30 + 3) / 30)
 
 
 @pytest.mark.parametrize("robot", ROBOT_NAMES)
