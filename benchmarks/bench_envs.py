@@ -80,7 +80,9 @@ def _reference_env(robot: str, task: str) -> gym.Env:
     return env
 
 
-def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str:
+def step_markdown(
+    rounds: int = 5, steps: int = 150, task: str = "Stack", robots: tuple[str, ...] | None = None
+) -> str:
     """Markdown: state-only env-step cost per robot, ours vs the previous IK, interleaved.
 
     Both replay the same expert actions (recorded once) from the same reset; only `env.step`
@@ -95,11 +97,11 @@ def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str
         "`MUJOCO_GL=egl uv run python benchmarks/bench_envs.py --step-only`",
         "",
         "| robot | IK | steps/s (CPU time) | steps/s (wall) | ms/step (CPU) | IK ms"
-        " | 16 x mj_step ms | task + obs ms | IK iterations/step | IK error median / max [mm] |",
+        " | physics ms | task + obs ms | IK iterations/step | IK error median / max [mm] |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     ratios = []
-    for robot in oat_envs.ROBOTS:
+    for robot in robots or tuple(oat_envs.ROBOTS):
         actions = _expert_actions(robot, task, steps, seed=0)
         envs = {"previous (mink solve_ik x 4)": _reference_env(robot, task),
                 "ours": gym.make(oat_envs.ENV_IDS[task], robot=robot)}  # fmt: skip
@@ -127,7 +129,7 @@ def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str
         for name, st in stats.items():
             n = st["n"]
             ms = 1e3 / n
-            mj = st["cpu"] - st["ik"] - st["task"]  # the rest: 16 mj_step + clipping/unpack
+            mj = st["cpu"] - st["ik"] - st["task"]  # the rest: n mj_step + clipping/unpack
             err = 1e3 * np.asarray(st["err"])
             lines.append(
                 f"| {robot} | {name} | {n / st['cpu']:.0f} | {n / st['wall']:.0f} | "
@@ -142,8 +144,8 @@ def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str
     lines += [
         "",
         f"Speed-up, ours over previous (CPU time, same run): {', '.join(ratios)}. "
-        '"16 x mj_step" is the step\'s remainder (physics plus action clipping and '
-        "unpacking); \"IK error\" is `info['ik_position_error']` (the commanded pose's "
+        '"physics" is the step\'s remainder (the robot\'s `n_substeps` mj_step plus action '
+        "clipping and unpacking); \"IK error\" is `info['ik_position_error']` (the commanded pose's "
         "distance from the target) along the expert's trajectory. Load avg at the end "
         f"{os.getloadavg()[0]:.1f}.",
     ]
@@ -151,7 +153,10 @@ def step_markdown(rounds: int = 5, steps: int = 150, task: str = "Stack") -> str
 
 
 def render_markdown(
-    steps: int = 150, size: tuple[int, int] = (224, 224), task: str = "Stack"
+    steps: int = 150,
+    size: tuple[int, int] = (224, 224),
+    task: str = "Stack",
+    robots: tuple[str, ...] | None = None,
 ) -> str:
     """Markdown: env steps/s with two cameras at `size` per robot (expert actions replayed)."""
     h, w = size
@@ -164,7 +169,7 @@ def render_markdown(
         "| robot | steps/s, step + 2 cameras (CPU time) | steps/s (wall) |",
         "| --- | ---: | ---: |",
     ]
-    for robot in oat_envs.ROBOTS:
+    for robot in robots or tuple(oat_envs.ROBOTS):
         actions = _expert_actions(robot, task, steps, seed=0)
         env = gym.make(oat_envs.ENV_IDS[task], robot=robot, obs_type="pixels_agent_pos",
                        camera_height=h, camera_width=w)  # fmt: skip
@@ -352,14 +357,15 @@ def main() -> None:
     ap.add_argument("--robots", nargs="+", choices=list(oat_envs.ROBOTS), help="default: all")
     ap.add_argument("--tasks", nargs="+", choices=list(oat_envs.ENV_IDS), help="default: all")
     args = ap.parse_args()
+    robots = None if args.robots is None else tuple(args.robots)
     if args.step_only:
-        print(step_markdown(args.rounds, args.steps))
+        print(step_markdown(args.rounds, args.steps, robots=robots))
         return
     if args.compare:
         print(compare_markdown())
         return
     if args.render:
-        print(render_markdown(args.steps))
+        print(render_markdown(args.steps, robots=robots))
         return
     if not args.no_speed:
         print(step_markdown(args.rounds, args.steps))
@@ -367,7 +373,6 @@ def main() -> None:
         print(compare_markdown())
         print(speed_markdown(args.steps))
     if args.expert_seeds > 0:
-        robots = None if args.robots is None else tuple(args.robots)
         tasks = None if args.tasks is None else tuple(args.tasks)
         print(expert_markdown(args.expert_seeds, robots, tasks))
 
