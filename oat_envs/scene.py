@@ -38,7 +38,7 @@ def look_at_quat(eye: NDArray, target: NDArray, up: NDArray = (0.0, 0.0, 1.0)) -
 
 
 # Faces per visual mesh copy (see oat_envs/lod.py); 600 before issue 15: 300 renders two
-# 224x224 cameras ~1.3x faster and looks the same at these sizes (benchmarks/README.md).
+# 224x224 cameras ~1.4x faster and looks the same at these sizes (benchmarks/README.md).
 RENDER_LOD_MAX_FACES = 300
 
 

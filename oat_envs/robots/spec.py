@@ -145,11 +145,13 @@ class RobotSpec:
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
     physics_substeps: int = 16
     """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) unless the
-    robot's grasps were shown to hold with fewer: the 2F-85 runs 8 (1/240 s, half the physics
-    cost, its experts and the synthetic operator unchanged); the Shadow and the Allegro lose
-    grasps at 8 (benchmarks/README.md, env step)."""
+    robot's grasps were shown to hold with fewer: the 2F-85 runs 8 (1/240 s, 0.6x the physics
+    cost, its experts 20/20 as before); the Shadow and the Allegro lose grasps at 8
+    (benchmarks/README.md, env step). The two-arm env keeps 16 for every robot."""
 
     def __post_init__(self) -> None:
+        if self.physics_substeps < 1:
+            raise ValueError(f"physics_substeps must be >= 1, got {self.physics_substeps}")
         if self.end_effector not in END_EFFECTORS:
             raise ValueError(
                 f"end_effector must be one of {END_EFFECTORS}, got {self.end_effector!r}"
