@@ -144,9 +144,9 @@ def step_markdown(
     lines += [
         "",
         f"Speed-up, ours over previous (CPU time, same run): {', '.join(ratios)}. "
-        '"physics" is the step\'s remainder (the robot\'s `n_substeps` mj_step plus action '
-        "clipping and unpacking); \"IK error\" is `info['ik_position_error']` (the commanded pose's "
-        "distance from the target) along the expert's trajectory. Load avg at the end "
+        "\"physics\" is the step's remainder (the robot's `n_substeps` mj_step plus action "
+        "clipping and unpacking); \"IK error\" is `info['ik_position_error']` (the commanded "
+        "pose's distance from the target) along the expert's trajectory. Load avg at the end "
         f"{os.getloadavg()[0]:.1f}.",
     ]
     return "\n".join(lines) + "\n"
