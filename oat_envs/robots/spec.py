@@ -144,10 +144,10 @@ class RobotSpec:
     """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
     physics_substeps: int = 16
-    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) unless the
-    robot's grasps were shown to hold with fewer: the 2F-85 runs 8 (1/240 s, 0.6x the physics
-    cost, its experts 20/20 as before); the Shadow and the Allegro lose grasps at 8
-    (benchmarks/README.md, env step). The two-arm env keeps 16 for every robot."""
+    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) for every
+    robot today: 8 (1/240 s, 0.6x the physics cost) kept the 2F-85's experts at 20/20 but
+    lowered the synthetic operator's Stack (53 vs 68 of 100) and lost the Shadow's and the
+    Allegro's grasps (benchmarks/README.md, env step). The two-arm env always uses 16."""
 
     def __post_init__(self) -> None:
         if self.physics_substeps < 1:

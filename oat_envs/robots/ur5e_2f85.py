@@ -126,5 +126,4 @@ def make() -> RobotSpec:
         build_hand_spec=_build_hand,
         arm_joint_velocity_limits=UR5E_VEL_LIMITS,
         description="UR5e arm with a Robotiq 2F-85 parallel gripper (MuJoCo Menagerie)",
-        physics_substeps=8,
     )

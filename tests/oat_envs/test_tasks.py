@@ -173,8 +173,6 @@ def test_reward_terms_from_the_object_poses(env_cache) -> None:
     for env, info, want, goal_term, truth in cases:
         for k, v in want.items():
             assert info[k] == pytest.approx(v, abs=1e-9), (env.spec.id, k)
-        # the placement's ground truth, up to one step of settling / falling: a free fall over
-        # T = 1/30 s is g T^2 / 2 = 5.5 mm, and n semi-implicit Euler substeps make it
-        # (n + 1) / (2 n) g T^2 = 6.1 mm at the 2F-85's 8 (0.0123 of the lift reward)
-        assert info[goal_term] == pytest.approx(truth, abs=0.013), (env.spec.id, info)
+        # the placement's ground truth, up to one step of settling / falling (< 6 mm)
+        assert info[goal_term] == pytest.approx(truth, abs=0.012), (env.spec.id, info)
         assert not info["is_success"]  # one step: no hold count reached
