@@ -143,8 +143,15 @@ class RobotSpec:
     ik_fingers_above_table: bool = False
     """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
+    physics_substeps: int = 16
+    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) for every
+    robot today: 8 (1/240 s, 0.6x the physics cost) kept the 2F-85's experts at 20/20 but
+    lowered the synthetic operator's Stack (53 vs 68 of 100) and lost the Shadow's and the
+    Allegro's grasps (benchmarks/README.md, env step). The two-arm env always uses 16."""
 
     def __post_init__(self) -> None:
+        if self.physics_substeps < 1:
+            raise ValueError(f"physics_substeps must be >= 1, got {self.physics_substeps}")
         if self.end_effector not in END_EFFECTORS:
             raise ValueError(
                 f"end_effector must be one of {END_EFFECTORS}, got {self.end_effector!r}"
