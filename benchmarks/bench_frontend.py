@@ -38,10 +38,21 @@ from oat_teleop.sources import HandDetector
 from oat_teleop.types import CameraIntrinsics
 from oat_teleop.wrist import WristEstimator
 
-VIDEO = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "human_hand_video.mp4"
+_NAME = "human_hand_video.mp4"
+_DIRS = [
+    *([Path(os.environ["OAT_TEST_DATA"])] if os.environ.get("OAT_TEST_DATA") else []),
+    Path(__file__).resolve().parents[1] / "tests" / "data",
+    Path(__file__).resolve().parents[2] / "shared" / "data",
+]  # where the tests look for their data (tests/conftest.py), in the same order
+VIDEO = next((d / _NAME for d in _DIRS if (d / _NAME).is_file()), _DIRS[-1] / _NAME)
 
 
 def detect(frames: int) -> tuple[dict, dict, tuple[int, int]]:
+    if not VIDEO.is_file():
+        raise SystemExit(
+            f"bench_frontend: the real hand video {_NAME} is in none of "
+            f"{[str(d) for d in _DIRS]}; put it there or set OAT_TEST_DATA to its folder"
+        )
     cap = cv2.VideoCapture(str(VIDEO))
     dets = {m: HandDetector(mode="video", model=m) for m in ("full", "lite")}
     out = {m: [] for m in dets}
