@@ -211,23 +211,11 @@ def make_oat_interface(
     else:
         opts = {} if kind.own_intrinsics else {"hand": hand, "mirrored": mirrored}
         src = open_source(source, intrinsics=intrinsics, model=hand_model, **opts)
-        size = src.image_size
-        want = None if intrinsics is None else (intrinsics.width, intrinsics.height)
-        if want is not None and size is not None and size != want:
-            src.close()
-            raise ValueError(
-                f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
-                f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
-                "drop --intrinsics (default guess)"
-            )
+        cam = source_intrinsics(src, source, intrinsics)
         if detector_thread and not kind.own_intrinsics:
             from oat_teleop.sources import PrefetchSource
 
             src = PrefetchSource(src, latest_only=kind.operated_by_person)
-        cam = intrinsics or src.intrinsics
-        if cam is None:
-            src.close()
-            raise ValueError(f"--source {source}: image size unknown; pass --intrinsics FILE")
         if intrinsics is None and not kind.own_intrinsics:  # a replay records its own
             log.warning(
                 "no --intrinsics: using the default guess fx=fy=%.0f px, principal point at the "
@@ -245,6 +233,29 @@ def make_oat_interface(
         closed_loop=closed_loop,
         **extra,
     )
+
+
+def source_intrinsics(src: Any, source: str, intrinsics: CameraIntrinsics | None):
+    """The intrinsics an opened camera source is used with: `intrinsics` (--intrinsics) when
+    they are for its image size, else its own (the default guess for its size). ValueError,
+    after closing `src`, when they are for another size or the size is unknown."""
+    size = src.image_size
+    if (
+        intrinsics is not None
+        and size is not None
+        and size != (intrinsics.width, intrinsics.height)
+    ):
+        src.close()
+        raise ValueError(
+            f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
+            f"--source {source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
+            "drop --intrinsics (default guess)"
+        )
+    cam = intrinsics or src.intrinsics
+    if cam is None:
+        src.close()
+        raise ValueError(f"--source {source}: image size unknown; pass --intrinsics FILE")
+    return cam
 
 
 def _wrist_options(args: Any) -> dict:

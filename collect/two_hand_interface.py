@@ -181,7 +181,7 @@ class TwoHandCameraInterface:
 def open_two_hand_camera(args: Any, env: Any) -> TwoHandCameraInterface:
     """`TwoHandCameraInterface` on `args.source` (webcam, video or images); raises ValueError
     or RuntimeError (the camera does not open) with a one-line message."""
-    from collect.session import load_intrinsics
+    from collect.session import load_intrinsics, source_intrinsics
     from oat_teleop.sources import PrefetchSource, open_source, source_kind
 
     kind = source_kind(args.source)
@@ -193,22 +193,7 @@ def open_two_hand_camera(args: Any, env: Any) -> TwoHandCameraInterface:
         mirrored=getattr(args, "mirrored", False),
         all_hands=True,
     )
-    size = src.image_size
-    if (
-        intrinsics is not None
-        and size is not None
-        and size != (intrinsics.width, intrinsics.height)
-    ):
-        src.close()
-        raise ValueError(
-            f"--intrinsics are for {intrinsics.width}x{intrinsics.height} px images but "
-            f"--source {args.source} gives {size[0]}x{size[1]}; calibrate at this resolution or "
-            "drop --intrinsics (default guess)"
-        )
-    cam = intrinsics or src.intrinsics
-    if cam is None:
-        src.close()
-        raise ValueError(f"--source {args.source}: image size unknown; pass --intrinsics FILE")
+    cam = source_intrinsics(src, args.source, intrinsics)
     if getattr(args, "detector_thread", True):
         src = PrefetchSource(src, latest_only=kind.operated_by_person)
     return TwoHandCameraInterface(
@@ -226,8 +211,8 @@ def build_two_hand_interface(args: Any, env: Any) -> tuple[Any, bool]:
     in `collect.two_hands` and its benchmark."""
     from collect.session import VIRTUAL_CAMERA
 
-    source = args.source
-    if source == "auto":
+    iface: Any = None
+    if args.source == "auto":
         try:
             iface = open_two_hand_camera(_with(args, source="webcam:0"), env)
             print("collect: --source auto -> webcam:0 (both hands)", file=sys.stderr)
@@ -237,14 +222,11 @@ def build_two_hand_interface(args: Any, env: Any) -> tuple[Any, bool]:
                 f"synthetic operator demonstrates): {e}",
                 file=sys.stderr,
             )
-            source = "synthetic"
-        else:
-            return iface, iface.operated_by_person if args.realtime is None else args.realtime
-    if source != "synthetic":
+    elif args.source != "synthetic":
         iface = open_two_hand_camera(args, env)
-        return iface, iface.operated_by_person if args.realtime is None else args.realtime
-    iface = TwoHandInterface(env, VIRTUAL_CAMERA, args.camera_placement, args.scale)
-    return iface, bool(args.realtime)
+    if iface is None:
+        iface = TwoHandInterface(env, VIRTUAL_CAMERA, args.camera_placement, args.scale)
+    return iface, iface.operated_by_person if args.realtime is None else args.realtime
 
 
 def _with(args: Any, **changes: Any) -> Any:

@@ -62,10 +62,10 @@ class HandSource(Iterator[HandFrame | None]):
             self.close()
             raise
         self.frames_read += 1
-        first = item[0] if isinstance(item, list) and item else item
-        if first is not None and not isinstance(first, list):
-            self.last_t = first.t
-            self.image_size = first.image_size
+        frames = item if isinstance(item, list) else [item]  # all_hands: every hand seen
+        if frames and frames[0] is not None:
+            self.last_t = frames[0].t
+            self.image_size = frames[0].image_size
         return item
 
     def close(self) -> None:
