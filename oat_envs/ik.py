@@ -10,6 +10,14 @@ rigid at its zero pose or, with its fingers kept, the open one; no object is pre
 Limited arm joints with more than a turn of range are kept within home +- pi
 (`IKConfig.max_turn_from_home`).
 
+Such a joint window (or a joint's own limit) can trap the local QP: a far target winds a joint
+onto its bound, and a later target whose short way round runs through that bound leaves the arm
+stuck there, centimetres off (seen with grasp-oriented homes, issue 12). So when the target is
+not reached, a joint is at a bound and the error has stopped falling for `IKConfig.stall_steps`
+steps, the IK solves the target afresh from home (inside every window, on home's IK branch) and
+moves the arm there in joint space (velocity- and table-limited, no frame task), then tracks
+from there. Away from a bound nothing changes: the posture pull stays weak.
+
 The QP is mink's (`mink.build_ik` with the same tasks and limits gives the same step, tested)
 but assembled here for speed: the arm's joints are hinges, so the configuration and velocity
 limits are one box on dq (built from arrays fixed at construction), and the QP goes straight
@@ -47,6 +55,14 @@ class IKConfig:
             can end at a pose a whole turn from home on some joint, kinematically the same, but
             the simulated arm would have to unwind it. Unlimited joints (the Jaco's continuous
             ones) are left free: narrowing them slowed the Jaco's way home past 3 s.
+        stall_steps, stall_fraction: the target counts as stuck behind a bound once a joint is
+            within `bound_margin` [rad] of its (window) bound, the target is not reached and the
+            error (position [m] + 0.1 m/rad x rotation) has fallen by less than this fraction
+            of itself over `stall_steps` control steps (an arm creeping along a bound at a few
+            mm per step from half a metre away is stuck too); the arm is then re-seeded if a
+            fresh solve from home gets closer than it by `stall_progress` [m] (else it stays).
+        reseed_steps: control steps of the fresh solve from home (at the velocity limits) that
+            gives the re-seed configuration.
     """
 
     iterations: int = 4
@@ -58,10 +74,20 @@ class IKConfig:
     reach_tolerance: tuple[float, float] = (0.005, np.deg2rad(2.0))
     converged_tolerance: tuple[float, float] = (1e-5, np.deg2rad(0.005))
     max_turn_from_home: float = np.pi
+    stall_steps: int = 5
+    stall_fraction: float = 0.1
+    stall_progress: float = 1e-3
+    bound_margin: float = 0.05
+    reseed_steps: int = 90
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
             raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+        if self.stall_steps < 1 or self.reseed_steps < 1:
+            raise ValueError(
+                f"stall_steps and reseed_steps must be >= 1, got {self.stall_steps}, "
+                f"{self.reseed_steps}"
+            )
 
 
 @dataclass(frozen=True)
@@ -268,6 +294,16 @@ class ArmIK:
         self._eye_nv = np.eye(model.nv)
         self.iterations_run = 0  # QP solves since construction (benchmarks read it)
         self.failed_solves = 0  # QPs daqp found infeasible (the step then holds still)
+        self.reseeds = 0  # times the arm was re-seeded from home (stuck at a bound)
+        self._clear_stall()
+
+    def _clear_stall(self) -> None:
+        self._stall_ref = math.inf  # error at the start of the current no-progress run
+        self._stall_count = 0
+        self._reseed_target: tuple[NDArray, NDArray] | None = None  # target last re-seeded for
+        self._escape_q: NDArray | None = None  # joint-space goal while re-seeding
+        self._escape_ref = math.inf
+        self._escape_count = 0
 
     def _limit_turns(self, arm_joint_names: NDArray, turn: float) -> None:
         """Narrow the IK model's wider joint ranges to home +- `turn` (see IKConfig)."""
@@ -287,6 +323,7 @@ class ArmIK:
         posture = np.zeros(self.model.nq)
         posture[self.arm_qpos_adr] = self.home_arm_q
         self.posture_task.set_target(posture)
+        self._clear_stall()
 
     def reachability(
         self, position: NDArray, rotation: NDArray, dt: float, steps: int = 60
@@ -297,10 +334,11 @@ class ArmIK:
         can actually reach within its limits and clear of the table.
         """
         saved = self._q.copy()
-        self.reset(self.home_arm_q)
+        self._q = np.zeros(self.model.nq)
+        self._q[self.arm_qpos_adr] = self.home_arm_q
         res = None
         for _ in range(steps):
-            res = self.solve(position, rotation, dt)
+            res = self._track(position, rotation, dt)
         self._q = saved
         return res.position_error + 0.1 * res.rotation_error
 
@@ -322,19 +360,25 @@ class ArmIK:
             3, 3
         ).copy()
 
-    def qp_step(self, dt: float) -> NDArray:
+    def qp_step(self, dt: float, joint_target: NDArray | None = None) -> NDArray:
         """One QP iteration at the current configuration: the displacement dq (nv,) [rad].
 
         min |W_f (J_f dq + e_f)|^2 + |W_p (dq + e_p)|^2 + damping |dq|^2
         s.t. box(config limits, velocity limits * dt), table-plane rows.
+        With `joint_target` (nq,): min |dq - (joint_target - q)|^2 under the same constraints
+        (the re-seed's joint-space move; no frame task).
         """
         conf = self.configuration
-        w_jac, w_err, mu = self.frame_task.compute_qp_residual(conf)  # (6, nv), (6,), float
         q = conf.data.qpos
-        post_err = self._posture_w * (q - self.posture_task.target_q)  # weighted e_p, gain 1
-        h_mat = w_jac.T @ w_jac + (self.config.damping + mu) * self._eye_nv
-        h_mat.flat[:: self.model.nv + 1] += self._posture_w**2
-        c = -(w_err @ w_jac) + self._posture_w * post_err
+        if joint_target is None:
+            w_jac, w_err, mu = self.frame_task.compute_qp_residual(conf)  # (6, nv), (6,), float
+            post_err = self._posture_w * (q - self.posture_task.target_q)  # weighted e_p, gain 1
+            h_mat = w_jac.T @ w_jac + (self.config.damping + mu) * self._eye_nv
+            h_mat.flat[:: self.model.nv + 1] += self._posture_w**2
+            c = -(w_err @ w_jac) + self._posture_w * post_err
+        else:
+            h_mat = (1.0 + self.config.damping) * self._eye_nv
+            c = q - joint_target
         step = self._v_max * dt
         upper = np.minimum(step, self._limit_gain * (self._q_high - q))
         lower = np.maximum(-step, -self._limit_gain * (q - self._q_low))
@@ -385,7 +429,29 @@ class ArmIK:
             position: (3,) target ee position [m], robot base (= world) frame.
             rotation: (3, 3) target ee rotation.
             dt: control period [s]; the velocity limits bound the motion within it.
+
+        Normally a few QP iterations of the frame task (`_track`); while re-seeding (the arm
+        was stuck at a joint bound short of the target, module docstring) a joint-space move
+        towards the configuration a fresh solve from home reaches.
         """
+        if self._escape_q is not None:
+            return self._escape_step(position, rotation, dt)
+        res = self._track(position, rotation, dt)
+        self._watch_stall(res, position, rotation, dt)
+        return res
+
+    def _result(self, position: NDArray, rotation: NDArray) -> IKResult:
+        pos_err, rot_err = self._pose_error(position, rotation)
+        tol_p, tol_r = self.config.reach_tolerance
+        return IKResult(
+            arm_q=self.arm_q,
+            position_error=pos_err,
+            rotation_error=rot_err,
+            reachable=bool(pos_err <= tol_p and rot_err <= tol_r),
+        )
+
+    def _track(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
+        """Up to `iterations` frame-task QP iterations from the last command."""
         conf = self.configuration
         conf.update(self._q)
         target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
@@ -400,10 +466,67 @@ class ArmIK:
             self.iterations_run += 1
             pos_err, rot_err = self._pose_error(position, rotation)
         self._q = conf.data.qpos.copy()
-        tol_p, tol_r = self.config.reach_tolerance
-        return IKResult(
-            arm_q=self.arm_q,
-            position_error=pos_err,
-            rotation_error=rot_err,
-            reachable=bool(pos_err <= tol_p and rot_err <= tol_r),
-        )
+        return self._result(position, rotation)
+
+    def _at_bound(self) -> bool:
+        """Whether an arm joint of the command is within `bound_margin` of its (window) bound."""
+        q, m = self._q, self.config.bound_margin
+        return bool(np.any((q - self._q_low < m) | (self._q_high - q < m)))
+
+    def _watch_stall(self, res: IKResult, position: NDArray, rotation: NDArray, dt: float) -> None:
+        """Count steps stuck at a bound short of the target; re-seed after `stall_steps`."""
+        c = self.config
+        err = res.position_error + 0.1 * res.rotation_error
+        if res.reachable or not self._at_bound():
+            self._stall_ref, self._stall_count = err, 0
+            return
+        if err < (1.0 - c.stall_fraction) * self._stall_ref:
+            self._stall_ref, self._stall_count = err, 0
+            return
+        self._stall_count += 1
+        if self._stall_count < c.stall_steps:
+            return
+        self._stall_count, self._stall_ref = 0, err
+        last = self._reseed_target
+        if (
+            last is not None
+            and np.allclose(last[0], position, atol=1e-3)
+            and np.allclose(last[1], rotation, atol=1e-3)
+        ):
+            return  # this target was re-seeded for already: the fresh solve is no better
+        self._reseed_target = (np.array(position, float), np.array(rotation, float))
+        saved = self._q.copy()
+        self._q = np.zeros(self.model.nq)
+        self._q[self.arm_qpos_adr] = self.home_arm_q
+        conv_p, conv_r = c.converged_tolerance
+        fresh = None
+        for _ in range(c.reseed_steps):
+            fresh = self._track(position, rotation, dt)
+            if fresh.position_error <= conv_p and fresh.rotation_error <= conv_r:
+                break
+        goal, self._q = self._q, saved
+        if fresh.position_error + 0.1 * fresh.rotation_error < err - c.stall_progress:
+            self._escape_q = goal
+            self._escape_ref, self._escape_count = math.inf, 0
+            self.reseeds += 1
+
+    def _escape_step(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
+        """One control step of the joint-space move to the re-seed configuration; it ends there,
+        or after `stall_steps` steps without getting `stall_progress` rad closer."""
+        conf, goal, c = self.configuration, self._escape_q, self.config
+        conf.update(self._q)
+        sub_dt = dt / c.iterations
+        for _ in range(c.iterations):
+            conf.update(conf.data.qpos + self.qp_step(sub_dt, joint_target=goal))
+            self.iterations_run += 1
+        self._q = conf.data.qpos.copy()
+        left = float(np.max(np.abs(self._q - goal)))
+        if left < 1e-3:
+            self._escape_q = None
+        elif left < self._escape_ref - c.stall_progress:
+            self._escape_ref, self._escape_count = left, 0
+        else:
+            self._escape_count += 1
+            if self._escape_count >= c.stall_steps:
+                self._escape_q = None
+        return self._result(position, rotation)

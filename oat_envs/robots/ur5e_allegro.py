@@ -58,18 +58,14 @@ PINCH_ROTVEC = (1.0311, -1.3789, 1.0297)
 # Letting go: only the thumb goes back to its pre-grasp; the fingers keep the pinch (opening them
 # too while the cube sits on cube B flings it off the stack: 1/20 Stack with RELEASE = PREGRASP)
 RELEASE = PINCH | {j: PREGRASP[j] for j in ("thj0", "thj1", "thj2", "thj3")}
-# Not the home (issue 12, tried; benchmarks/README.md, "Grasp-oriented homes"): a home in the
-# grasp orientation (PINCH_ROTVEC at the expert's home yaw, the pinch centre where the UR5e home
-# puts it; the env's IK from UR5E_HOME gives arm q (-1.9457, -0.896, 0.73, 0.2681, -0.4816,
-# -0.055)) lets the synthetic operator reach the object on the uncalibrated focal, but fails
-# tests/oat_envs/test_robustness.py: after "far (10, 10, 10)" and "behind, low" the IK ends at
-# wrist 1's home +- pi limit, a local minimum 14 cm off home (`benchmarks/grasp_home.py`). Of
-# the pose's 8 IK solutions only the near-straight-elbow one (1.6074, -2.4231, -0.462, 2.2765,
-# 3.0589, -0.5714) brings the command home from every sequence, and the simulated arm then
-# switches elbow branch and blocks 9 cm off; turning the home +-0.15..0.6 rad about z or moving
-# it -4..+8 cm in z did not help. With the IK's posture cost at 0.1 (default 1e-3) the arm
-# comes home from every sequence (the whole robustness test passes), but the experts fail
-# (0/10 on each task): a pull that strong keeps the IK off its targets.
+# Home in the grasp orientation (issue 12): PINCH_ROTVEC at the expert's home yaw, the pinch
+# centre where the UR5e home puts it (arm q from the env's IK from UR5E_HOME), so that the
+# synthetic operator turns its wrist little to grasp. Tried before the IK re-seed (oat_envs/ik.py)
+# and not shipped then: after "far (10, 10, 10)" and "behind, low" of
+# tests/oat_envs/test_robustness.py the IK ended at wrist 1's home +- pi limit, 14 cm off home;
+# a posture cost of 0.1 freed it but spoiled the experts (benchmarks/README.md, "Grasp-oriented
+# homes"). With the re-seed the command comes home from every sequence (`benchmarks/grasp_home.py`).
+HOME_ARM_Q = (-1.9457, -0.896, 0.73, 0.2681, -0.4816, -0.055)
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 
