@@ -19,7 +19,6 @@ from oat_envs.robots import assets
 from oat_envs.robots.spec import GraspProfile, RobotSpec, enable_gravcomp
 from oat_envs.robots.ur5e_2f85 import (
     UR5E_ACTUATORS,
-    UR5E_HOME,
     UR5E_JOINTS,
     UR5E_VEL_LIMITS,
     ur5e_arm_spec,
@@ -69,17 +68,14 @@ PINCH = dict(
 RELEASE = dict(PINCH, THJ4=-0.84, THJ3=0.11, THJ2=-0.17, THJ1=0.09, THJ0=-1.31)
 PINCH_CENTRE = (0.058, 0.05, 0.095)
 PINCH_ROTVEC = (1.1985, 0.5093, 2.0758)
-# Not the home yet (issue 12; benchmarks/README.md, "Grasp-oriented homes"): a home in the grasp
-# orientation lets the synthetic operator reach and lift the cube, but no arm q tried passes
-# tests/oat_envs/test_robustness.py. At the UR5e home's grasp yaw the elbow-up IK solution
-# (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148), with the IK keeping the open fingers
-# above the table (`ik_fingers_above_table`, else the little finger goes through it), fails
-# only the action-box corners: the IK ends at a joint's home +- pi limit, a local minimum off
-# home. Turned +0.3 rad about z, (-1.7703, -0.9251, 0.6202, -0.2393, -1.3083, -0.648): experts
-# 10/10, 10/10, 9/10 (10 seeds), the IK comes home from every sequence, but after the position
-# corners the arm settles 6.5 mm / 2.2 deg off (another IK branch; tolerance 5 mm / 2 deg). The
-# elbow-down solution (-1.8382, -0.0354, -0.7368, -2.9608, 1.1124, 2.6268) passes the
-# robustness test but cannot reach the table's near half (experts 0/20).
+# Home in the grasp orientation (issue 12): PINCH_ROTVEC at the UR5e home's grasp yaw, the pinch
+# centre where the UR5e home puts it, the elbow-up IK solution, with the IK keeping the open
+# fingers above the table (`ik_fingers_above_table`, else the little finger goes through it in
+# "upside down, low"). Not shipped before the IK re-seed (oat_envs/ik.py): after the action-box
+# corners the IK ended at a joint's home +- pi limit, a local minimum off home
+# (benchmarks/README.md, "Grasp-oriented homes"); with it the command comes home from every
+# sequence of tests/oat_envs/test_robustness.py (`benchmarks/grasp_home.py`).
+HOME_ARM_Q = (-1.8382, -1.0497, 0.8286, -0.3703, -1.1124, -0.5148)
 KNIFE_ROTVEC = (1.5986, 0.6358, 1.9058)
 
 
@@ -205,7 +201,8 @@ def make() -> RobotSpec:
         arm_actuator_names=UR5E_ACTUATORS,
         hand_joint_names=tuple(f"hand/{j}" for j in HAND_JOINTS),
         hand_actuator_names=tuple(_act(j) for j in HAND_JOINTS),
-        home_arm_q=UR5E_HOME,
+        home_arm_q=HOME_ARM_Q,
+        ik_fingers_above_table=True,
         hand_q_matrix=tuple(tuple(float(i == k) for k in range(n)) for i in range(n)),
         hand_q_offset=(0.0,) * n,
         keypoint_sites=tuple(f"{f}_{k}" for k in ("tip", "mid") for f in KEYPOINTS),
