@@ -17,7 +17,8 @@ entry (NaN, inf), a wrong shape or a degenerate rotation (a zero or a parallel c
 ValueError naming it. The IK keeps every arm link and the hand base (and, for the
 Allegro and LEAP, the fingers at their open pose) above the table plane (z = 0, extended
 beyond the table), so no action sequence drives the arm under the table, and each limited arm
-joint within home +- pi (`IKConfig.max_turn_from_home`).
+joint within home +- pi (`IKConfig.max_turn_from_home`); an arm stuck at such a bound short
+of its target is re-seeded from home (`oat_envs/ik.py`), so it always finds its way back.
 """
 
 from __future__ import annotations
