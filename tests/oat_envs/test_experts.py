@@ -39,7 +39,7 @@ EXPERT_KNOWN = {
     (
         "ur5e_allegro",
         "TakeKnife",
-    ): "the Allegro pinch misses the handle on seeds 100-101 (15/20 on 0-19)",
+    ): "the Allegro pinch misses the handle on seeds 100-101 (17/20 on 0-19, grasp home)",
 }
 
 
