@@ -31,21 +31,28 @@ def run_task(
     exact: bool = False,
     error_model: str = "mild",
     refit: bool = False,
+    error_overrides: dict[str, float] | None = None,
+    refit_rotation: bool = False,
 ) -> dict:
     """error_model: "mild" (`ErrorModel.mild()`, what collect's operator uses) or "realistic"
-    (`ErrorModel()`, MediaPipe's measured errors, issue 13); refit: `WristEstimator(refit=True)`."""
+    (`ErrorModel()`, MediaPipe's measured errors, issue 13), with `error_overrides` (field ->
+    value) replaced in it; refit: `WristEstimator(refit=True)`, refit_rotation: the wrist
+    rotation from the refit too (`WristEstimator(refit_rotation=True)`)."""
+    import dataclasses
+
     from collect.bench import run_trial, wilson_ci
     from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
     from oat_teleop.sources.synthetic import ErrorModel
 
     env = make_env(task, robot, ("front",), None, obs_type="state")
     model = ErrorModel() if error_model == "realistic" else ErrorModel.mild()
+    model = dataclasses.replace(model, **(error_overrides or {}))
     iface = make_oat_interface(
         env,
         "synthetic",
         intrinsics=VIRTUAL_CAMERA if exact else None,
         errors=model,
-        wrist={"refit": refit},
+        wrist={"refit": refit or refit_rotation, "refit_rotation": refit_rotation},
     )
     errors: list[float] = []
     results = []
@@ -101,20 +108,51 @@ def section(seeds: int = 20) -> str:
 
 
 if __name__ == "__main__":
+    import dataclasses
+
+    from oat_teleop.sources.synthetic import ErrorModel
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--tasks", default=",".join(TASKS))
+    p.add_argument("--intrinsics", choices=("both", "guess", "exact"), default="both")
     p.add_argument("--robot", default="ur5e_2f85", help="a robot of oat_envs.ROBOTS")
     p.add_argument("--errors", choices=("mild", "realistic"), default="mild")
     p.add_argument("--refit", action="store_true", help="WristEstimator(refit=True)")
+    p.add_argument(
+        "--refit-rotation",
+        action="store_true",
+        help="the wrist rotation from the refit as well (implies --refit)",
+    )
+    p.add_argument(
+        "--error",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one field of the detector error model (repeatable), e.g. "
+        "rotation_error_deg=0 to see what one error costs",
+    )
     a = p.parse_args()
-    print(f"robot {a.robot}; detector error model: {a.errors}; wrist refit: {a.refit}")
+    fields = {f.name for f in dataclasses.fields(ErrorModel)}
+    overrides = {}
+    for item in a.error:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep or key not in fields:
+                raise ValueError
+            overrides[key] = float(value)
+        except ValueError:
+            p.error(f"--error {item!r}: want FIELD=NUMBER with FIELD one of {sorted(fields)}")
+    print(
+        f"robot {a.robot}; detector error model: {a.errors} {overrides or ''}; "
+        f"wrist refit: {a.refit or a.refit_rotation}, its rotation: {a.refit_rotation}"
+    )
     print(
         markdown(
             [
-                run_task(t, a.seeds, a.robot, exact=x, error_model=a.errors, refit=a.refit)
+                run_task(t, a.seeds, a.robot, x, a.errors, a.refit, overrides, a.refit_rotation)
                 for t in a.tasks.split(",")
-                for x in (0, 1)
+                for x in {"both": (0, 1), "guess": (0,), "exact": (1,)}[a.intrinsics]
             ]
         )
     )

@@ -12,10 +12,12 @@ and a few iteratively reweighted Gauss-Newton steps solve it (about 0.1-0.2 ms i
 
 With `refit=True` the detector's 3D hand is first refitted to its own 2D landmarks
 (`oat_teleop.refit`, issue 13): MediaPipe's 3D rotation and shape are its main error, and the
-refitted hand, not MediaPipe's, goes into Eq. 2. It is not the default yet: on single images
+refitted hand, not MediaPipe's, goes into Eq. 2. It is not the default: on single images
 under the realistic error model it cuts the wrist error ~3x and on the real video it halves the
-wrist jitter, but in closed loop the synthetic operator's task success did not improve
-(benchmarks/README.md, "Synthetic operator").
+frame-to-frame jitter, but within an episode its depth wanders about twice as much as Eq. 2's
+(its depth follows the hand's image size), and through the clutch mapping only that motion
+reaches the robot: the synthetic operator's stack success drops (benchmarks/README.md,
+"Synthetic operator under the realistic detector model"; `benchmarks/wrist_wander.py`).
 """
 
 from __future__ import annotations
