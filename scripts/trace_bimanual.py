@@ -1,0 +1,127 @@
+"""Per-seed failure phases of the two-handed synthetic operator (issue 14).
+
+    MUJOCO_GL=egl uv run python scripts/trace_bimanual.py --task LiftBox --seeds 0-9 [--workers 2]
+
+For each seed: success, the plan phase the operator was in when the episode ended (its
+horizon), the phases where a retry started, and per arm the true grasp centre's distance to
+its grasp point when the hand began to close (lateral across the closing line and vertical).
+Prints a markdown table and the phase counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+#: which step of the task each plan phase belongs to (the brief's failure phases)
+STAGE = {
+    "above": "approach", "align": "approach", "descend": "approach", "close": "grasp close",
+    "lift": "lift", "let_go": "retry", "hop": "approach",
+    "arm0_above": "approach", "arm0_align": "approach", "arm0_descend": "approach",
+    "arm0_close": "grasp close", "arm0_lift": "lift", "arm0_carry": "lift",
+    "arm1_above": "transfer", "arm1_align": "transfer", "arm1_descend": "transfer",
+    "arm1_close": "transfer", "arm0_release": "transfer", "arm0_up": "transfer",
+    "arm1_carry": "place", "arm1_lower": "place", "arm1_release": "place",
+    "arm1_retreat": "place", "done": "done",
+}  # fmt: skip
+
+
+def seeds_of(text: str) -> list[int]:
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def grasp_points(u, task: str) -> list[np.ndarray]:
+    from oat_envs.tasks.handover import GRASP_ALONG as HG
+    from oat_envs.tasks.handover import bar_point
+    from oat_envs.tasks.lift_box import GRASP_ALONG as LG
+
+    if task == "LiftBox":
+        p, q = u.object_pose("box")
+        return [bar_point(p, q, -LG), bar_point(p, q, LG)]
+    p, q = u.object_pose("bar")
+    return [bar_point(p, q, -HG), bar_point(p, q, HG)]
+
+
+def episode(task: str, seed: int) -> dict:
+    from collect.session import VIRTUAL_CAMERA
+    from collect.two_hands import SyntheticTwoHands
+    import oat_envs
+
+    env = oat_envs.make(task)
+    u = env.unwrapped
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5)
+    env.reset(seed=seed)
+    op.reset(seed)
+    plan = op.plan
+    phases, retries, closes = [], [], {}
+    last, last_retries = None, 0
+    ok, steps = False, env.spec.max_episode_steps
+    for t in range(env.spec.max_episode_steps):
+        _, _, _, _, info = env.step(op.act(None))
+        name, r = plan.expert.phase_name, plan.expert.retries
+        if r != last_retries:
+            retries.append(last)  # the phase in which the retry was decided
+            last_retries = r
+        if name != last:
+            phases.append((name, round(t / 30, 1)))
+            if name.endswith("close") and name not in closes:
+                pts = grasp_points(u, task)
+                arm = 1 if name == "arm1_close" else 0
+                arms = [0, 1] if name == "close" else [arm]
+                d = {}
+                for a in arms:
+                    tcp = u.tcp_position(a)
+                    _, rot = u.ee_pose(a)
+                    g = rot @ plan.expert.r_grasp_ee[a].T  # gripper frame: y = closing line
+                    e = g.T @ (tcp - pts[a])
+                    d[a] = (round(100 * float(e[1]), 1), round(100 * float(e[2]), 1))
+                closes[name] = d
+            last = name
+        if info["is_success"]:
+            ok, steps = True, t + 1
+            break
+    env.close()
+    return dict(task=task, seed=seed, ok=ok, steps=steps, end=last, retries=retries,
+                phases=phases, closes=closes)  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", nargs="+", default=["LiftBox", "Handover"])
+    ap.add_argument("--seeds", default="0-19")
+    ap.add_argument("--workers", type=int, default=1)
+    a = ap.parse_args()
+    jobs = [(t, s) for s in seeds_of(a.seeds) for t in a.task]
+    with ProcessPoolExecutor(max(1, a.workers)) as pool:
+        results = []
+        for r in pool.map(episode, *zip(*jobs, strict=True)):
+            results.append(r)
+            print(r, file=sys.stderr, flush=True)
+    print("| task | seed | success | time | phase at the end (stage) | retries decided in "
+          "| grasp centre − grasp point at close, per arm (across, up) [cm] |")
+    print("| --- | ---: | --- | ---: | --- | --- | --- |")
+    for r in results:
+        stage = "—" if r["ok"] else f"{r['end']} ({STAGE.get(r['end'], '?')})"
+        closes = "; ".join(
+            f"{k}: " + ", ".join(f"arm{a} {v[0]:+.1f}/{v[1]:+.1f}" for a, v in d.items())
+            for k, d in r["closes"].items()
+        )
+        print(f"| {r['task']} | {r['seed']} | {'yes' if r['ok'] else 'no'} | "
+              f"{r['steps'] / 30:.1f} s | {stage} | {', '.join(map(str, r['retries'])) or '—'} "
+              f"| {closes} |")  # fmt: skip
+    for t in a.task:
+        mine = [r for r in results if r["task"] == t]
+        fails = Counter(STAGE.get(r["end"], "?") for r in mine if not r["ok"])
+        print(f"\n{t}: {sum(r['ok'] for r in mine)}/{len(mine)}; failures by stage: {dict(fails)}")
+
+
+if __name__ == "__main__":
+    main()
