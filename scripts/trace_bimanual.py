@@ -51,9 +51,9 @@ def grasp_points(u, task: str) -> list[np.ndarray]:
 
 
 def episode(task: str, seed: int) -> dict:
+    import oat_envs
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands
-    import oat_envs
 
     env = oat_envs.make(task)
     u = env.unwrapped
@@ -105,8 +105,10 @@ def main() -> None:
         for r in pool.map(episode, *zip(*jobs, strict=True)):
             results.append(r)
             print(r, file=sys.stderr, flush=True)
-    print("| task | seed | success | time | phase at the end (stage) | retries decided in "
-          "| grasp centre − grasp point at close, per arm (across, up) [cm] |")
+    print(
+        "| task | seed | success | time | phase at the end (stage) | retries decided in "
+        "| grasp centre − grasp point at close, per arm (across, up) [cm] |"
+    )
     print("| --- | ---: | --- | ---: | --- | --- | --- |")
     for r in results:
         stage = "—" if r["ok"] else f"{r['end']} ({STAGE.get(r['end'], '?')})"
