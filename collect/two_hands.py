@@ -32,6 +32,13 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
+#: the human grasp each hand makes per kind of robot hand, where it differs from the one-handed
+#: operator's (`collect.session.HUMAN_GRASP`): a relaxed flat hand (thumb-index ~10.4 cm, the
+#: 2F-85 retarget's full-open spread is ~10.5 cm) leaves the jaws at ctrl 31/255, and with the
+#: detector's shape error 30-70/255, pads ~1 cm inside their full opening: on LiftBox's box that
+#: leaves 2-6 mm each side instead of 12.5 mm. A person sees the jaws half open on the live view
+#: and opens the hand wide ("wide": thumb spread, ~13.4 cm).
+TWO_HAND_GRASP = {"parallel_gripper": "wide"}
 
 
 class TwoHandOAT:
@@ -96,7 +103,7 @@ class SyntheticTwoHands:
         operator_model: Any = None,
     ) -> None:
         from collect.operators import OperatorModel, Planner
-        from collect.session import make_synthetic_operator, robot_pipeline
+        from collect.session import HUMAN_GRASP, make_synthetic_operator, robot_pipeline
         from oat_teleop.mapping import base_R_camera_for
         from oat_teleop.sources.synthetic import ErrorModel
 
@@ -126,6 +133,9 @@ class SyntheticTwoHands:
                     handedness=hand,
                     home_offset=tuple(side),
                     home_depth=HOME_DEPTH,
+                    grasp=TWO_HAND_GRASP.get(
+                        arm.robot.end_effector, HUMAN_GRASP[arm.robot.end_effector]
+                    ),
                 )
             )
             pipelines.append(robot_pipeline(arm.robot, self.intrinsics, placement, scale))

@@ -104,7 +104,10 @@ def grasp_pose(closure: float, scale: float = 1.0, spread: float = 0.0) -> HandP
 
 
 #: the human grasps the synthetic operator can make (`SyntheticOperator(grasp=...)`)
-HUMAN_GRASPS = ("power", "pinch")
+HUMAN_GRASPS = ("power", "pinch", "wide")
+#: [rad] thumb abduction (away from the index) of the "wide" grasp's open hand: a thumb-index
+#: spread of ~13.4 cm instead of the flat hand's ~10.4 cm
+WIDE_THUMB_ABDUCTION = 0.3
 
 
 @dataclass(frozen=True)
@@ -153,12 +156,19 @@ def pinch_pose(closure: float, scale: float = 1.0, shape: PinchShape | None = No
 
 
 def human_grasp(name: str, closure: float, pinch: PinchShape | None = None) -> HandPose:
-    """The `HUMAN_GRASPS` pose `name` at `closure`: "power" (`grasp_pose`) or "pinch"
-    (`pinch_pose` of shape `pinch`)."""
+    """The `HUMAN_GRASPS` pose `name` at `closure`: "power" (`grasp_pose`), "pinch"
+    (`pinch_pose` of shape `pinch`) or "wide" (the power grasp from a wide-open hand)."""
     if name == "power":
         return grasp_pose(closure)
     if name == "pinch":
         return pinch_pose(closure, shape=pinch)
+    if name == "wide":
+        # the power grasp from a hand opened wide, thumb spread away from the index: what a
+        # person does to open a parallel gripper fully (its jaws follow the thumb-index spread)
+        pose = grasp_pose(closure)
+        abduction = np.array(pose.abduction, dtype=float)
+        abduction[0] -= WIDE_THUMB_ABDUCTION * (1.0 - min(max(float(closure), 0.0), 1.0))
+        return HandPose(pose.flexion, abduction, pose.thumb_opposition, pose.scale)
     raise ValueError(f"unknown human grasp {name!r}; valid: {list(HUMAN_GRASPS)}")
 
 

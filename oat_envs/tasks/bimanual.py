@@ -66,12 +66,15 @@ class BimanualExpertScene(BimanualScene, Protocol):
 
 @dataclass
 class ArmGoal:
-    """Move one arm's tcp to `tcp` (3,) [m] at hand yaw `yaw` with hand ctrl `hand`."""
+    """Move one arm's tcp to `tcp` (3,) [m] at hand yaw `yaw` with hand ctrl `hand`; arrived
+    within `tol` [m] of it, or, given `z_tol`, within `tol` horizontally and `z_tol` in height
+    (what a person judges separately: lined up above an object, or down at its height)."""
 
     tcp: NDArray | Callable[[], NDArray]
     yaw: float
     hand: NDArray
     tol: float = ARRIVE_TOL
+    z_tol: float | None = None
 
 
 @dataclass
@@ -185,7 +188,11 @@ class BimanualExpert(PhasedExpert):
                 self.hand_step[i],
             )
             self.cmd[i] = (pos, rot_c, hand)
-            near = np.linalg.norm(self.env.tcp_position(i) - tcp) <= goal.tol
+            err = self.env.tcp_position(i) - tcp
+            if goal.z_tol is None:
+                near = np.linalg.norm(err) <= goal.tol
+            else:
+                near = np.linalg.norm(err[:2]) <= goal.tol and abs(err[2]) <= goal.z_tol
             arrived = arrived and at_goal and bool(near)
         self.tick(arrived, ph.dwell, ph.timeout)
 

@@ -24,6 +24,9 @@ MAX_TILT = np.deg2rad(8.0)  # rad
 LIFT_STEPS = 4  # the expert lifts in this many stages ...
 LIFT_STEP = (LIFT_HEIGHT + 0.05) / LIFT_STEPS  # ... of this height [m]
 ALIGN_HEIGHT = 0.05  # m: the tcp this far above its grasp point puts the fingertips above the top
+LANDED_HIGH = 0.012  # m: a tcp seen this far above its grasp point after the descent has a
+# finger on the box's top edge (the fingers straddle the box only below it)
+MAX_HOPS = 2  # per attempt: the hand lifted off the edge, lined up again and lowered
 
 
 def tilt(quat: NDArray) -> float:
@@ -87,19 +90,26 @@ class LiftBoxExpert(BimanualExpert):
             at[2] = z
             goals.append((at, self.grasp_yaw(arm, yaw, np.pi)))
 
-        def both(dz: float, hands: list[NDArray], tol: float) -> tuple[ArmGoal, ...]:
+        def both(
+            dz: float, hands: list[NDArray], tol: float, z_tol: float | None = None
+        ) -> tuple[ArmGoal, ...]:
             return tuple(
-                ArmGoal(at + np.array([0.0, 0.0, dz]), y, h, tol)
+                ArmGoal(at + np.array([0.0, 0.0, dz]), y, h, tol, z_tol)
                 for (at, y), h in zip(goals, hands, strict=True)
             )
 
         self.memo["grasp_along"] = (-GRASP_ALONG, GRASP_ALONG)
+        self._goals = goals
+        # The fingers lined up just clear of the box top (judged across, not in height), then
+        # down in one short move until they are seen at the grasp height: a person does not
+        # slide open fingers down onto an edge they can land on.
+        self._landing = (
+            DualPhase("align", both(ALIGN_HEIGHT, self.open, 0.008, 0.02), timeout=3.0),
+            DualPhase("descend", both(0.0, self.open, 0.015, 0.008), timeout=2.0),
+        )
         return [
-            DualPhase("above", both(0.12, self.open, 0.02), timeout=3.0),
-            # The fingers lined up just clear of the box top, then down in one short move: a
-            # person does not slide open fingers down onto an edge they can land on.
-            DualPhase("align", both(ALIGN_HEIGHT, self.open, 0.008), timeout=3.0),
-            DualPhase("descend", both(0.0, self.open, 0.01), timeout=2.0),
+            DualPhase("above", both(0.12, self.open, 0.02, 0.03), timeout=3.0),
+            *self._landing,
             DualPhase("close", both(0.0, self.close, 0.05), dwell=0.6),
             # Up in steps, each waited for by both arms, so that the box stays level even
             # when one arm lags (a person lifts a bit, levels, lifts on).
@@ -109,6 +119,30 @@ class LiftBoxExpert(BimanualExpert):
             ),
             DualPhase("lift", both(LIFT_STEPS * LIFT_STEP, self.close, 0.03), dwell=1.0),
         ]
+
+    def _advance(self, ph: DualPhase) -> None:
+        """Before closing: a hand still high after the descent has a finger on the box's top
+        edge (closing there grips the edge and slips when lifted). As a person does, that hand
+        lifts off, lines up again and lowers (at most MAX_HOPS times), the other one waits."""
+        if ph.name == "close" and self.timer == 0.0 and self.elapsed == 0.0:
+            high = [
+                self.env.tcp_position(arm)[2] - at[2] > LANDED_HIGH
+                for arm, (at, _) in enumerate(self._goals)
+            ]
+            hops = self.memo.get("hops", 0)
+            if any(high) and hops < MAX_HOPS:
+                self.memo["hops"] = hops + 1
+
+                def only_high(goals: tuple[ArmGoal, ...]) -> tuple[ArmGoal | None, ...]:
+                    return tuple(g if h else None for g, h in zip(goals, high, strict=True))
+
+                align, descend = self._landing
+                self.phases[self.index : self.index] = [
+                    DualPhase("hop", only_high(align.goals), timeout=align.timeout),
+                    DualPhase("descend", only_high(descend.goals), timeout=descend.timeout),
+                ]
+                ph = self.phases[self.index]
+        super()._advance(ph)
 
     def needs_retry(self) -> bool:
         """Lifting, a hand came off its end of the box or the box tipped."""
