@@ -105,3 +105,29 @@ def test_the_operator_sees_each_arm_late() -> None:
         assert np.linalg.norm(seen - then) < 0.002  # the jitter averages out
         assert np.linalg.norm(now - then) > 0.01  # the arms moved since: now is not seen
     env.close()
+
+
+def test_open_hands_open_the_grippers_fully() -> None:
+    """The two-handed operator's open hands (the "wide" grasp) give each 2F-85 its fully open
+    ctrl through the real retargeting, as the robot spec defines it; the one-handed operator's
+    relaxed flat hand ("power") leaves it partly closed (the LiftBox failures' cause)."""
+    from oat_teleop.sources.synthetic import ErrorModel
+
+    env = oat_envs.make("LiftBox")
+    u = env.unwrapped
+    hand = {}
+    for grasp in ("wide", "power"):
+        op = SyntheticTwoHands(env, VIRTUAL_CAMERA, errors=ErrorModel.perfect())
+        for o in op.operators:
+            o.grasp = grasp
+        obs, _ = env.reset(seed=0)
+        op.reset(0)
+        for _ in range(30):  # 1 s: both clutches engaged, the hands open, the arms moving
+            a = op.act(obs)
+            obs, *_ = env.step(a)
+        hand[grasp] = [float(np.ravel(c[2])[0]) for c in u.layout.unpack_arms(a)]
+    env.close()
+    open_ctrl = [float(a.robot.grasp.open_ctrl[0]) for a in u.arms]
+    span = [float(a.robot.grasp.close_ctrl[0]) - o for a, o in zip(u.arms, open_ctrl, strict=True)]
+    assert np.allclose(hand["wide"], open_ctrl, atol=0.01 * span[0]), hand
+    assert min(h - o for h, o in zip(hand["power"], open_ctrl, strict=True)) > 0.05 * span[0], hand
