@@ -24,7 +24,6 @@ import numpy as np  # noqa: E402
 STAGE = {
     "above": "approach", "align": "approach", "descend": "approach", "close": "grasp close",
     "lift": "lift", "let_go": "retry", "hop": "approach",
-    "arm0_hop": "approach", "arm1_hop": "transfer",
     "arm0_above": "approach", "arm0_align": "approach", "arm0_descend": "approach",
     "arm0_close": "grasp close", "arm0_lift": "lift", "arm0_carry": "lift",
     "arm1_above": "transfer", "arm1_align": "transfer", "arm1_descend": "transfer",

@@ -22,10 +22,6 @@ PAD_HALF = (0.06, 0.13, 0.002)  # m: the target pad (visual only)
 PAD_TOL = 0.03  # m
 HANDOVER_POINT = (0.48, 0.0, 0.22)  # m: the bar's centre while it changes hands
 ALIGN_HEIGHT = 0.05  # m: a tcp this far above its grasp point has the fingertips above the bar
-LANDED_OFF = 0.012  # m: a tcp seen this far from its grasp point in height after the descent ...
-ACROSS_OFF = 0.015  # m: ... or this far across the bar has a finger on the bar, or the bar
-# outside its fingers (the open 2F-85 clears the bar by ~2.5 cm each side)
-MAX_HOPS = 2  # per hand and attempt: lifted off, lined up again and lowered
 
 
 def bar_point(pos: NDArray, quat: NDArray, along: float) -> NDArray:
@@ -154,7 +150,6 @@ class HandoverExpert(BimanualExpert):
         retreat0 = np.array([0.35, -0.35, 0.30])
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
-        self._at0, self._yaw0 = at0, yaw0
         return [
             DualPhase(
                 "arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0, tol=0.02), None), timeout=3.0
@@ -162,12 +157,10 @@ class HandoverExpert(BimanualExpert):
             # lined up just clear of the bar's top, then down in one short move
             DualPhase(
                 "arm0_align",
-                (ArmGoal(at0 + [0, 0, ALIGN_HEIGHT], yaw0, o0, tol=0.008, z_tol=0.02), None),
+                (ArmGoal(at0 + [0, 0, ALIGN_HEIGHT], yaw0, o0, tol=0.008), None),
                 timeout=3.0,
             ),
-            DualPhase(
-                "arm0_descend", (ArmGoal(at0, yaw0, o0, tol=0.015, z_tol=0.008), None), timeout=2.0
-            ),
+            DualPhase("arm0_descend", (ArmGoal(at0, yaw0, o0, tol=0.01), None), timeout=2.0),
             DualPhase("arm0_close", (ArmGoal(at0, yaw0, c0, tol=0.05), None), dwell=0.6),
             DualPhase(
                 "arm0_lift",
@@ -194,13 +187,13 @@ class HandoverExpert(BimanualExpert):
             ),
             DualPhase(
                 "arm1_align",
-                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01, z_tol=0.02)),
+                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
                 on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
                 timeout=3.0,
             ),
             DualPhase(
                 "arm1_descend",
-                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.015, z_tol=0.008)),
+                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
                 on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
                 timeout=2.0,
             ),
@@ -240,48 +233,11 @@ class HandoverExpert(BimanualExpert):
             DualPhase("arm1_retreat", (None, ArmGoal(arm1_place(0.15), y1, r1, tol=0.05))),
         ]
 
-    def _advance(self, ph: DualPhase) -> None:
-        """Before a hand closes on the bar (arm0 on the table, arm1 in arm0's hand): if it is
-        seen off the grasp point, in height or across the bar, a finger is on the bar or the
-        bar is not between the fingers; as a person does, that hand lifts off, lines up on the
-        bar end as it sees it now and lowers again (at most MAX_HOPS times)."""
-        if ph.name in ("arm0_close", "arm1_close") and self.timer == 0.0 and self.elapsed == 0.0:
-            arm = 0 if ph.name == "arm0_close" else 1
-            if arm == 0:
-                at, yaw = self._at0, self._yaw0
-            else:
-                p, q = self.env.object_pose("bar")
-                at, yaw = bar_point(p, q, GRASP_ALONG), self.memo["yaw1"]
-            err = self.env.tcp_position(arm) - at
-            across = abs(float(err[:2] @ np.array([np.cos(yaw), np.sin(yaw)])))
-            high = err[2] > LANDED_OFF if arm == 0 else abs(err[2]) > LANDED_OFF
-            hops = self.memo.get(f"hops{arm}", 0)
-            if (high or across > ACROSS_OFF) and hops < MAX_HOPS:
-                self.memo[f"hops{arm}"] = hops + 1
-                o = self.open[arm]
-
-                def goal(dz: float, tol: float, z_tol: float) -> tuple[ArmGoal | None, ...]:
-                    g = ArmGoal(at + np.array([0.0, 0.0, dz]), yaw, o, tol, z_tol)
-                    return (g, None) if arm == 0 else (None, g)
-
-                self.phases[self.index : self.index] = [
-                    DualPhase(f"arm{arm}_hop", goal(ALIGN_HEIGHT, 0.01, 0.02), timeout=3.0),
-                    DualPhase(f"arm{arm}_descend", goal(0.0, 0.015, 0.008), timeout=2.0),
-                ]
-                ph = self.phases[self.index]
-        super()._advance(ph)
-
     def needs_retry(self) -> bool:
         """The bar is not in the hand that should carry it: arm0's from its lift to the
         handover, arm1's from the handover to the pad."""
         p, q = self.env.object_pose("bar")
-        if self.phase_name in (
-            "arm0_carry",
-            "arm1_above",
-            "arm1_align",
-            "arm1_descend",
-            "arm1_hop",
-        ):
+        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_align", "arm1_descend"):
             return not self.holds("bar", 0, bar_point(p, q, -GRASP_ALONG))
         if self.phase_name in ("arm1_carry", "arm1_lower"):
             return not self.holds("bar", 1, bar_point(p, q, GRASP_ALONG))
