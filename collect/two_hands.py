@@ -32,13 +32,14 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
-#: the human grasp each hand makes per kind of robot hand, where it differs from the one-handed
-#: operator's (`collect.session.HUMAN_GRASP`): a relaxed flat hand (thumb-index ~10.4 cm, the
-#: 2F-85 retarget's full-open spread is ~10.5 cm) leaves the jaws at ctrl 31/255, and with the
-#: detector's shape error 30-70/255, pads ~1 cm inside their full opening: on LiftBox's box that
-#: leaves 2-6 mm each side instead of 12.5 mm. A person sees the jaws half open on the live view
-#: and opens the hand wide ("wide": thumb spread, ~13.4 cm).
-TWO_HAND_GRASP = {"parallel_gripper": "wide"}
+#: tasks whose object leaves an open parallel gripper little clearance, where each hand opens
+#: wide ("wide" grasp: thumb spread, thumb-index ~13.4 cm) rather than relaxed: a relaxed flat
+#: hand (~10.4 cm; the 2F-85 retarget's full-open spread is ~10.5 cm) leaves the jaws at ctrl
+#: 31/255, and with the detector's shape error 30-70/255, the pads ~1 cm inside their full
+#: opening: on LiftBox's 6 cm box 2-6 mm each side instead of 12.5 mm. A person sees the jaws
+#: half open over the box on the live view and opens the hand wider. (Handover's 3.5 cm bar
+#: keeps the relaxed hand: opened wide there, seeds 0-5 gave 2/6 against 5/6.)
+WIDE_OPEN_TASKS = frozenset({"LiftBox"})
 
 
 class TwoHandOAT:
@@ -103,7 +104,7 @@ class SyntheticTwoHands:
         operator_model: Any = None,
     ) -> None:
         from collect.operators import OperatorModel, Planner
-        from collect.session import HUMAN_GRASP, make_synthetic_operator, robot_pipeline
+        from collect.session import make_synthetic_operator, robot_pipeline
         from oat_teleop.mapping import base_R_camera_for
         from oat_teleop.sources.synthetic import ErrorModel
 
@@ -133,9 +134,7 @@ class SyntheticTwoHands:
                     handedness=hand,
                     home_offset=tuple(side),
                     home_depth=HOME_DEPTH,
-                    grasp=TWO_HAND_GRASP.get(
-                        arm.robot.end_effector, HUMAN_GRASP[arm.robot.end_effector]
-                    ),
+                    grasp=self._grasp(u.task.name, arm.robot.end_effector),
                 )
             )
             pipelines.append(robot_pipeline(arm.robot, self.intrinsics, placement, scale))
@@ -144,6 +143,15 @@ class SyntheticTwoHands:
         self._was_engaged = [False] * len(pipelines)
         self.wrist_errors: list[list[float]] = [[] for _ in pipelines]
         self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
+
+    @staticmethod
+    def _grasp(task: str, end_effector: str) -> str:
+        """The human grasp a hand makes (`WIDE_OPEN_TASKS`, else the one-handed operator's)."""
+        from collect.session import HUMAN_GRASP
+
+        if task in WIDE_OPEN_TASKS and end_effector == "parallel_gripper":
+            return "wide"
+        return HUMAN_GRASP[end_effector]
 
     @property
     def expert(self) -> Any:
