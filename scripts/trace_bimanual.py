@@ -121,7 +121,11 @@ def main() -> None:
               f"| {closes} |")  # fmt: skip
     for t in a.task:
         mine = [r for r in results if r["task"] == t]
-        fails = Counter(STAGE.get(r["end"], "?") for r in mine if not r["ok"])
+        # a failed seed's stage: where its first retry was decided (a retry decided as the
+        # next phase begins shows the phase before it), else where its time ran out
+        fails = Counter(
+            STAGE.get((r["retries"] or [r["end"]])[0], "?") for r in mine if not r["ok"]
+        )
         print(f"\n{t}: {sum(r['ok'] for r in mine)}/{len(mine)}; failures by stage: {dict(fails)}")
 
 
