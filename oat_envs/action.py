@@ -10,6 +10,7 @@ single-arm datasets keep their feature names; with several they are prefixed (`a
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -33,18 +34,29 @@ def matrix_from_rot6(rot6: NDArray, min_norm: float = 1e-3, max_cos: float = 0.9
     which must be rejected rather than silently turned into an arbitrary rotation.
     """
     v = np.asarray(rot6, dtype=np.float64).reshape(6)
-    a, b = v[:3], v[3:]
-    na, nb = np.linalg.norm(a), np.linalg.norm(b)
-    if not (np.isfinite(na) and np.isfinite(nb)) or na < min_norm or nb < min_norm:
+    # On Python floats: numpy's per-call overhead on 3-vectors (norm, cross, stack) was ~0.1 ms
+    # of a ~1.2 ms env step (benchmarks/README.md, env step).
+    a0, a1, a2, b0, b1, b2 = v.tolist()
+    na = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    nb = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+    if not (math.isfinite(na) and math.isfinite(nb)) or na < min_norm or nb < min_norm:
         raise ValueError(
             f"degenerate 6D rotation {v.tolist()}: both columns need norm >= {min_norm}"
         )
-    x = a / na
-    if abs(float(x @ (b / nb))) > max_cos:
+    x0, x1, x2 = a0 / na, a1 / na, a2 / na
+    xb = x0 * b0 + x1 * b1 + x2 * b2
+    if abs(xb / nb) > max_cos:
         raise ValueError(f"degenerate 6D rotation {v.tolist()}: the two columns are near-parallel")
-    y = b - (x @ b) * x
-    y /= np.linalg.norm(y)
-    return np.stack([x, y, np.cross(x, y)], axis=1)
+    y0, y1, y2 = b0 - xb * x0, b1 - xb * x1, b2 - xb * x2
+    ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    y0, y1, y2 = y0 / ny, y1 / ny, y2 / ny
+    return np.array(
+        [
+            [x0, y0, x1 * y2 - x2 * y1],
+            [x1, y1, x2 * y0 - x0 * y2],
+            [x2, y2, x0 * y1 - x1 * y0],
+        ]
+    )
 
 
 @dataclass(frozen=True)
