@@ -203,6 +203,10 @@ class OatEnv(gym.Env):
             n: {g for g in range(m.ngeom) if m.geom_bodyid[g] == b}
             for n, b in self._obj_body.items()
         }
+        # qpos entries of every object's pose (pos 3 + quat 4), in object_names order
+        self._obj_pose_qadr = np.array(
+            [self._obj_qadr[n] + k for n in self.task.object_names for k in range(7)], dtype=int
+        )
 
     def _build_spaces(self) -> None:
         """The environment_state names, the action and observation spaces (after
@@ -274,8 +278,10 @@ class OatEnv(gym.Env):
     def contacts(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
         """Whether any active contact joins a geom of `geoms_a` and one of `geoms_b`."""
         d = self.data
-        for i in range(d.ncon):
-            g1, g2 = d.contact.geom1[i], d.contact.geom2[i]
+        if not d.ncon:
+            return False
+        c = d.contact  # the ncon active contacts; read each column once, as Python ints
+        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
             if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b):
                 return True
         return False
@@ -370,9 +376,7 @@ class OatEnv(gym.Env):
 
     def environment_state(self) -> NDArray:
         """(m,) object poses [pos (3), quat (4)] per object + task extras."""
-        parts = [np.concatenate(self.object_pose(n)) for n in self.task.object_names]
-        parts.append(self.task.extra_state(self))
-        return np.concatenate(parts)
+        return np.concatenate([self.data.qpos[self._obj_pose_qadr], self.task.extra_state(self)])
 
     def _get_obs(self) -> dict[str, Any]:
         obs: dict[str, Any] = {

@@ -180,6 +180,7 @@ class TablePlaneLimit(mink.Limit):
         self.gain = gain
         self.max_rise = max_rise
         self._rbound = model.geom_rbound[self.geoms]
+        self._z_index = 3 * self.geoms + 2  # the geoms' z in geom_xpos.ravel()
         self._bodies = model.geom_bodyid[self.geoms]
         self._fromto = np.zeros(6)
         self._jac = np.zeros((3, model.nv))
@@ -189,7 +190,8 @@ class TablePlaneLimit(mink.Limit):
     ) -> mink.Constraint:
         del dt  # a bound on the displacement, not on the velocity
         m, d = self.model, configuration.data
-        height = d.geom_xpos[self.geoms, 2] - d.geom_xpos[self.plane, 2]
+        xpos = d.geom_xpos.ravel()
+        height = xpos[self._z_index] - xpos[3 * self.plane + 2]
         near = np.flatnonzero(height - self._rbound <= self.distmax)  # bounding-sphere cull
         rows, bounds = [], []
         for i in near:
@@ -352,7 +354,7 @@ class ArmIK:
             b_low = np.concatenate([lower, np.full(table.h.shape[0], -1e30)])
         sense = np.zeros(b_up.shape[0], dtype=np.intc)
         dq, _, exitflag, _ = daqp.solve(h_mat, c, a_mat, b_up, b_low, sense)
-        if exitflag <= 0 or not np.all(np.isfinite(dq)):
+        if exitflag <= 0 or not math.isfinite(float(dq.sum())):  # NaN/inf propagate
             self.failed_solves += 1
             return np.zeros(self.model.nv)
         return dq
@@ -388,14 +390,16 @@ class ArmIK:
         """
         conf = self.configuration
         conf.update(self._q)
-        target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
-        self.frame_task.set_target(target)
         sub_dt = dt / self.config.iterations
         conv_p, conv_r = self.config.converged_tolerance
         pos_err, rot_err = self._pose_error(position, rotation)
-        for _ in range(self.config.iterations):
+        for i in range(self.config.iterations):
             if pos_err <= conv_p and rot_err <= conv_r:
                 break
+            if i == 0:  # the target only matters to a QP iteration (most steps have none)
+                self.frame_task.set_target(
+                    mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
+                )
             conf.update(conf.data.qpos + self.qp_step(sub_dt))  # hinges: q + dq
             self.iterations_run += 1
             pos_err, rot_err = self._pose_error(position, rotation)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -42,32 +44,36 @@ class StackTask(Task):
 
     def a_on_b(self, scene: Scene) -> bool:
         """A's centre above B's top face (within 1 cm of resting height, 2 cm laterally)."""
-        pa, _ = scene.object_pose("cube_a")
-        pb, _ = scene.object_pose("cube_b")
-        dz = pa[2] - pb[2] - (CUBE_A_HALF + CUBE_B_HALF)
-        return bool(np.linalg.norm(pa[:2] - pb[:2]) < CUBE_B_HALF and abs(dz) < 0.01)
+        return _a_on_b(scene.object_pose("cube_a")[0], scene.object_pose("cube_b")[0])
 
     def evaluate(self, scene: Scene) -> tuple[bool, dict[str, float]]:
         pa, _ = scene.object_pose("cube_a")
         pb, _ = scene.object_pose("cube_b")
         resting = (
-            self.a_on_b(scene)
+            _a_on_b(pa, pb)
             and not scene.hand_touches("cube_a")
-            and np.linalg.norm(scene.object_velocity("cube_a")) < 0.05
+            and math.hypot(*scene.object_velocity("cube_a").tolist()) < 0.05
             and pb[2] < CUBE_B_HALF + 0.005
         )
         self._count = self._count + 1 if resting else 0
-        d_reach = float(np.linalg.norm(scene.tcp_position() - pa))
+        d_reach = math.dist(scene.tcp_position().tolist(), pa.tolist())
         goal = pb + np.array([0.0, 0.0, CUBE_A_HALF + CUBE_B_HALF])
-        d_goal = float(np.linalg.norm(pa - goal))
+        d_goal = math.dist(pa.tolist(), goal.tolist())
         terms = {
-            "reward_reach": 0.1 * (1.0 - np.tanh(10.0 * d_reach)),
-            "reward_align": 0.2 * (1.0 - np.tanh(10.0 * d_goal)),
+            "reward_reach": 0.1 * (1.0 - math.tanh(10.0 * d_reach)),
+            "reward_align": 0.2 * (1.0 - math.tanh(10.0 * d_goal)),
         }
         return self._count >= self.stable_steps, terms
 
     def extra_state_names(self) -> list[str]:
         return []
+
+
+def _a_on_b(pa: np.ndarray, pb: np.ndarray) -> bool:
+    """Cube A (centre pa) on cube B (centre pb): see `StackTask.a_on_b` (Python floats: numpy's
+    per-call overhead was a visible part of the env step)."""
+    dz = pa[2] - pb[2] - (CUBE_A_HALF + CUBE_B_HALF)
+    return math.hypot(pa[0] - pb[0], pa[1] - pb[1]) < CUBE_B_HALF and abs(dz) < 0.01
 
 
 class StackExpert(ScriptedExpert):
