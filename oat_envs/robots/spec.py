@@ -145,8 +145,9 @@ class RobotSpec:
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
     physics_substeps: int = 16
     """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) for the
-    dexterous hands; 12 (1/360 s) for the 2F-85 (its experts and the synthetic operator
-    unchanged over 50 seeds side by side with 16). 8 (1/240 s) was rejected: it lowered the
+    dexterous hands; 12 (1/360 s) for the 2F-85 (its experts 150/150 at both over 50 seeds
+    side by side; the synthetic operator's Stack 63 vs 70 of 100, not significant, p 0.29).
+    8 (1/240 s) was rejected: it lowered the
     synthetic operator's Stack (53 vs 68 of 100) and lost the Shadow's and the Allegro's grasps
     (benchmarks/README.md, env step). The two-arm env always uses 16."""
 
