@@ -144,12 +144,11 @@ class RobotSpec:
     """Whether the IK keeps the fingers (at the open pose) above the table too, not only the
     arm and the hand base: long fingers reaching below the palm (the Allegro, the LEAP)."""
     physics_substeps: int = 16
-    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) for the
-    dexterous hands; 12 (1/360 s) for the 2F-85 (its experts 150/150 at both over 50 seeds
-    side by side; the synthetic operator's Stack 63 vs 70 of 100, not significant, p 0.29).
-    8 (1/240 s) was rejected: it lowered the
-    synthetic operator's Stack (53 vs 68 of 100) and lost the Shadow's and the Allegro's grasps
-    (benchmarks/README.md, env step). The two-arm env always uses 16."""
+    """MuJoCo steps per 30 Hz control step (timestep 1 / (30 * this)). 16 (1/480 s) for every
+    robot today. Fewer were tried for the 2F-85 and rejected (benchmarks/README.md, env step):
+    12 (1/360 s) kept its experts at 150/150 but lowered the synthetic operator's Stack (93 vs
+    103 of 160, paired by seed p 0.04); 8 (1/240 s) lowered it more (53 vs 68 of 100) and lost
+    the Shadow's and the Allegro's grasps. The two-arm env always uses 16."""
 
     def __post_init__(self) -> None:
         if self.physics_substeps < 1:

@@ -126,7 +126,4 @@ def make() -> RobotSpec:
         build_hand_spec=_build_hand,
         arm_joint_velocity_limits=UR5E_VEL_LIMITS,
         description="UR5e arm with a Robotiq 2F-85 parallel gripper (MuJoCo Menagerie)",
-        # 12 x 1/360 s: 0.75x the physics of 16; the experts unchanged over 50 seeds side by
-        # side, the synthetic operator's Stack not significantly lower (benchmarks/README.md)
-        physics_substeps=12,
     )
