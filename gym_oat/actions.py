@@ -90,20 +90,25 @@ class RelativePosition(gym.ActionWrapper):
 
 
 def make_env(
-    task: str, action_mode: str = "absolute", state_velocity: bool = False, **kwargs: Any
+    task: str,
+    action_mode: str = "absolute",
+    state_velocity: bool = False,
+    hand_state: bool = True,
+    **kwargs: Any,
 ) -> gym.Env:
     """The env for `task` with actions in `action_mode` (the gym_oat/<Task>-v0 entry point):
     `OatEnv` for a one-arm task, `BimanualEnv` for a two-arm one (the task's `TaskEntry`
-    decides, as for `oat_envs/<Task>-v0`); `state_velocity` appends velocities to agent_pos
-    (`gym_oat.state`)."""
+    decides, as for `oat_envs/<Task>-v0`); `agent_pos` as `gym_oat.state` lays it out for a
+    policy: `hand_state=False` leaves the hand's joints out, `state_velocity` appends
+    velocities."""
     from gymnasium.envs.registration import load_env_creator
 
     import oat_envs
-    from gym_oat.state import StateVelocity
+    from gym_oat.state import PolicyState
 
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; valid: {list(ACTION_MODES)}")
     env = load_env_creator(oat_envs.TASKS.resolve(task).entry_point)(task=task, **kwargs)
-    if state_velocity:
-        env = StateVelocity(env)
+    if state_velocity or not hand_state:
+        env = PolicyState(env, hand_state=hand_state, velocity=state_velocity)
     return env if action_mode == "absolute" else RelativePosition(env)

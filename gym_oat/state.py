@@ -1,16 +1,22 @@
-"""State velocities for policies: `agent_pos` extended with finite-difference velocities.
+"""What a state-based policy sees as `observation.state`: ONE definition of the layout, used
+by the env at evaluation (`gym_oat/<Task>-v0`, `PolicyState`) and by the training copy of a
+dataset (`benchmarks.il.prepare.training_copy`, `policy_state`), so the two agree exactly.
 
-The recorded `observation.state` holds positions only (joint angles, ee pose). A policy that
-sees one observation cannot tell a moving arm from a resting one at the same pose, yet a
-relative action (the operator's lead over the arm) is roughly velocity x latency. With
-`state_velocity=True`, `gym_oat/<Task>-v0` appends to `agent_pos`
+From the recorded `agent_pos` (arm q, hand q, ee pose; names in `agent_pos_names`):
 
-    v_t = (s_t - s_{t-1}) / control_dt   (v_0 = 0 at reset)
+- `hand_state=False` leaves out the hand's own joints (`<hand joint>.pos` of the robot's
+  `hand_joint_names`). Why: in the demos the hand's state is a lagged copy of the hand command
+  the policy must output, so a policy that sees it copies it, and any early error feeds back
+  (a small close command moves the gripper, the moved gripper "says" close harder: the
+  copycat loop measured with `benchmarks.il.closedloop_check`, benchmarks/README.md). Without
+  it, the close has to come from where the arm is relative to the objects
+  (`environment_state` holds their poses).
+- `velocity=True` appends the finite-difference velocities of the kept elements
 
-for every state element except the ee quaternion (whose finite differences say nothing a
-joint velocity does not), named `<name>.vel`. `with_velocity` computes the same from one
-recorded episode's states, so a dataset copy (`benchmarks.il.prepare.training_copy`) and the
-env agree exactly.
+      v_t = (s_t - s_{t-1}) / control_dt   (v_0 = 0 at reset)
+
+  for every kept state element except the ee quaternion (whose finite differences say nothing
+  a joint velocity does not), named `<name>.vel`.
 """
 
 from __future__ import annotations
@@ -20,6 +26,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 QUATERNION_SUFFIXES = (".qw", ".qx", ".qy", ".qz")
+
+
+def hand_state_names(robot: str) -> list[str]:
+    """The `agent_pos` names of the hand joints of the one-arm robot `robot`."""
+    from oat_envs.robots import ROBOTS
+
+    if robot not in ROBOTS:
+        raise ValueError(
+            f"hand_state=False knows the hand joints of one-arm robots only "
+            f"({sorted(ROBOTS)}), not {robot!r}"
+        )
+    return [f"{j}.pos" for j in ROBOTS[robot].hand_joint_names]
+
+
+def kept_index(state_names, hand: list[str] | None = None) -> list[int]:
+    """Indices of the recorded state elements the policy sees: all but the names in `hand`."""
+    drop = set(hand or ())
+    missing = drop - set(state_names)
+    if missing:
+        raise ValueError(f"state has no {sorted(missing)}; names: {list(state_names)}")
+    return [i for i, n in enumerate(state_names) if n not in drop]
 
 
 def velocity_index(state_names: list[str] | tuple[str, ...]) -> list[int]:
@@ -32,6 +59,12 @@ def velocity_names(state_names: list[str] | tuple[str, ...]) -> list[str]:
     return [f"{state_names[i]}.vel" for i in velocity_index(state_names)]
 
 
+def policy_state_names(state_names, hand: list[str] | None = None, velocity: bool = False):
+    """The names of the policy's state elements, in order."""
+    kept = [state_names[i] for i in kept_index(state_names, hand)]
+    return kept + (velocity_names(kept) if velocity else [])
+
+
 def with_velocity(states: NDArray, state_names: list[str] | tuple[str, ...], dt: float) -> NDArray:
     """(T, m) states of ONE episode, in time order -> (T, m + k): each with its velocities."""
     s = np.asarray(states, dtype=np.float64)
@@ -41,14 +74,34 @@ def with_velocity(states: NDArray, state_names: list[str] | tuple[str, ...], dt:
     return np.concatenate([s, vel], axis=1).astype(np.asarray(states).dtype)
 
 
-class StateVelocity(gym.ObservationWrapper):
-    """Appends the velocities of `with_velocity` to `agent_pos`, step by step."""
+def policy_state(
+    states: NDArray,
+    state_names,
+    dt: float,
+    hand: list[str] | None = None,
+    velocity: bool = False,
+) -> NDArray:
+    """(T, m) recorded states of ONE episode, in time order -> (T, k) the policy's states."""
+    keep = kept_index(state_names, hand)
+    s = np.asarray(states)[:, keep]
+    return with_velocity(s, [state_names[i] for i in keep], dt) if velocity else s
 
-    def __init__(self, env: gym.Env) -> None:
+
+class PolicyState(gym.ObservationWrapper):
+    """`agent_pos` as `policy_state` makes it, step by step (without the hand's joints when
+    `hand_state` is False, with velocities when `velocity`)."""
+
+    def __init__(self, env: gym.Env, hand_state: bool = True, velocity: bool = False) -> None:
         super().__init__(env)
         u = env.unwrapped
-        self.names = list(u.agent_pos_names) + velocity_names(u.agent_pos_names)
-        self._idx = velocity_index(u.agent_pos_names)
+        names = list(u.agent_pos_names)
+        robot = u.bimanual.name if hasattr(u, "bimanual") else u.robot.name
+        hand = None if hand_state else hand_state_names(robot)
+        self._keep = kept_index(names, hand)
+        kept = [names[i] for i in self._keep]
+        self.names = policy_state_names(names, hand, velocity)
+        self._idx = velocity_index(kept) if velocity else []
+        self._velocity = velocity
         self._dt = float(u.control_dt)
         self._last: NDArray | None = None
         spaces = dict(env.observation_space.spaces)
@@ -65,7 +118,9 @@ class StateVelocity(gym.ObservationWrapper):
         return super().reset(**kwargs)
 
     def observation(self, obs: dict) -> dict:
-        s = np.asarray(obs["agent_pos"])
+        s = np.asarray(obs["agent_pos"])[self._keep]
+        if not self._velocity:
+            return {**obs, "agent_pos": s}
         now = s[self._idx]
         vel = np.zeros(len(self._idx)) if self._last is None else (now - self._last) / self._dt
         self._last = now.copy()

@@ -1,10 +1,10 @@
 """Closed-loop check of a trained policy on one of its own training seeds: step the policy in
 `gym_oat/<Task>-v0` from the demo's seed and print, side by side with the demo at the same
-frame, what the policy sees (state difference, gripper joint and velocity) and what it does
+frame, what the policy sees (state difference, the gripper's joint) and what it does
 (wrist offset, hand command). Where the rollout leaves the demo is where the recipe breaks.
 
     uv run python -m benchmarks.il.closedloop_check CHECKPOINT DATASET_ROOT [--episode 0]
-        [--state-velocity] [--steps 60]
+        [--state-velocity] [--hand-state] [--steps 60]
 
 CHECKPOINT is a `pretrained_model` folder of a `benchmarks.il.run` run (relative actions);
 DATASET_ROOT the copy it trained on (its `oat_episodes.jsonl` gives the seed). The policy's
@@ -28,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episode", type=int, default=0)
     p.add_argument("--task", default="Stack-v0")
     p.add_argument("--state-velocity", action="store_true", help="the policy saw velocities")
+    p.add_argument("--hand-state", action="store_true", help="the policy saw the hand's joints")
     p.add_argument("--steps", type=int, default=60, help="control steps to print")
     a = p.parse_args(argv)
     if not (a.checkpoint / "model.safetensors").is_file():
@@ -42,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
     from benchmarks.il.inspect_demos import load
-    from gym_oat.state import velocity_names
+    from gym_oat.state import hand_state_names, policy_state_names
 
     policy = ACTPolicy.from_pretrained(a.checkpoint)
     policy.eval()
@@ -59,11 +60,18 @@ def main(argv: list[str] | None = None) -> int:
         obs_type="state",
         action_mode="relative",
         state_velocity=a.state_velocity,
+        hand_state=a.hand_state,
     )
-    names = list(env.unwrapped.agent_pos_names)
-    grip = next(i for i, n in enumerate(names) if n.startswith(("gripper", "hand")))
-    n = len(names)
-    labels = names + (velocity_names(names) if a.state_velocity else [])
+    u = env.unwrapped
+    names = list(u.agent_pos_names)  # the recorded state; the policy's is `labels`
+    grip = names.index(hand_state_names(u.robot.name)[0])
+    hand = None if a.hand_state else hand_state_names(u.robot.name)
+    labels = policy_state_names(names, hand, a.state_velocity)
+    if len(labels) != states.shape[1]:
+        raise SystemExit(
+            f"closedloop_check: the dataset's state has {states.shape[1]} elements, the env's "
+            f"{len(labels)}: give the --state-velocity / --hand-state the run trained with"
+        )
     obs, _ = env.reset(seed=seeds[a.episode])
     for t in range(a.steps):
         batch = pre(
@@ -79,12 +87,12 @@ def main(argv: list[str] | None = None) -> int:
         k = min(t, len(actions) - 1)
         diff = np.abs(obs["agent_pos"] - states[k])
         i = int(diff.argmax())
-        vel = f" vel {obs['agent_pos'][n + grip]:+.2f}" if a.state_velocity else ""
+        gq = u.agent_pos()[grip]
         print(
             f"t{t:3d} |state-demo| max {diff.max():.3f} ({labels[i]})"
             f" | offset mm {np.round(act[:3] * 1000).astype(int)} demo "
             f"{np.round(actions[k, :3] * 1000).astype(int)} | hand {act[-1]:.0f} demo "
-            f"{actions[k, -1]:.0f} | gripper q {obs['agent_pos'][grip]:.2f}{vel}"
+            f"{actions[k, -1]:.0f} | gripper q {gq:.2f}"
         )
         obs, _, term, trunc, info = env.step(act)
         if info.get("is_success") or term or trunc:

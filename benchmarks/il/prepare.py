@@ -37,19 +37,25 @@ def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
 
 
 def training_copy(
-    src: Path, dst: Path, repo_id: str, relative: bool = True, velocity: bool = False
+    src: Path,
+    dst: Path,
+    repo_id: str,
+    relative: bool = True,
+    velocity: bool = False,
+    hand_state: bool = True,
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
     add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
     - `relative`: the actions are relative (`gym_oat.actions`): the wrist position minus the
       ee position of the frame's own observation.state;
-    - `velocity`: observation.state gets its finite-difference velocities (`gym_oat.state`),
-      as `gym_oat/<Task>-v0` computes them with `state_velocity=True`."""
+    - observation.state is laid out as `gym_oat.state.policy_state` makes it, the same as
+      `gym_oat/<Task>-v0` with the same `hand_state` and `state_velocity=velocity`:
+      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from gym_oat.actions import ee_position_index, to_relative
-    from gym_oat.state import velocity_names, with_velocity
+    from gym_oat.state import hand_state_names, policy_state, policy_state_names
 
     source = LeRobotDataset(repo_id, root=src)
     meta = source.meta
@@ -61,9 +67,9 @@ def training_copy(
         for k, v in meta.features.items()
         if k not in defaults and v["dtype"] not in ("video", "image")
     }
-    if velocity:
-        names = state_names + velocity_names(state_names)
-        features["observation.state"] |= {"shape": (len(names),), "names": names}
+    hand = None if hand_state else hand_state_names(meta.robot_type)
+    names = policy_state_names(state_names, hand, velocity)
+    features["observation.state"] |= {"shape": (len(names),), "names": names}
     out = LeRobotDataset.create(
         repo_id,
         fps=meta.fps,
@@ -83,8 +89,7 @@ def training_copy(
         actions = columns["action"][rows]
         if relative:
             actions = to_relative(actions, states, index)
-        if velocity:
-            states = with_velocity(states, state_names, 1.0 / meta.fps)
+        states = policy_state(states, state_names, 1.0 / meta.fps, hand, velocity)
         for j, i in enumerate(rows):
             frame = {
                 k: np.asarray(columns[k][i]).reshape(features[k]["shape"])

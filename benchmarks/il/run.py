@@ -14,7 +14,9 @@ training seeds are the seeds `collect` logged for the episodes it kept; the eval
 evaluates on the training seeds on purpose to see whether the policy can fit its data at all).
 
 `--source expert` records the task's scripted expert driving the env (`collect --interface
-expert`, the clean-data control); `--state-velocity` trains and evaluates on the state plus its
+expert`, the clean-data control); the policy's state leaves out the hand's own joints
+unless `--hand-state` (`gym_oat.state`: they are a lagged copy of the hand command, and a
+policy that sees them copies them); `--state-velocity` trains and evaluates on the state plus its
 finite-difference velocities (`gym_oat.state`); `--from-run NAME:STEP` evaluates checkpoint
 STEP of an earlier (or stopped) run. `benchmarks.il.closedloop_check` steps a checkpoint on
 one of its demo's seeds beside the demo, to see where a rollout leaves it.
@@ -204,6 +206,13 @@ def main(argv: list[str] | None = None) -> int:
         help="train on observation.state + its finite-difference velocities (gym_oat.state; "
         "eval then runs with --env.state_velocity=true)",
     )
+    p.add_argument(
+        "--hand-state",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="let the policy see the hand's own joints in observation.state (gym_oat.state; "
+        "off by default: the policy copies them and closes on nothing, benchmarks/README.md)",
+    )
     p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
     p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
     p.add_argument("--batch-size", type=int, default=64)
@@ -282,21 +291,35 @@ def main(argv: list[str] | None = None) -> int:
     # from source: ~30 s of CPU per process. Let the first one write the bytecode.
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     a.work.mkdir(parents=True, exist_ok=True)
+    if a.from_run is not None:  # the state and actions the policy was trained with
+        src_recipe = a.work / "runs" / a.from_run.partition(":")[0] / "recipe.json"
+        if not src_recipe.is_file():
+            raise SystemExit(f"il: --from-run {a.from_run}: no run at {src_recipe.parent}")
+        trained_with = json.loads(src_recipe.read_text())
+        a.actions = trained_with["actions"]
+        a.state_velocity = trained_with["state_velocity"]
+        a.hand_state = trained_with["hand_state"]
     vel = "_vel" if a.state_velocity else ""
+    vel += "" if a.hand_state else "_nohand"
     name = (
         a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
     )
     if a.fit_check:
         name += "_fitcheck"
     run_dir = a.work / "runs" / name
+    if a.from_run is not None and name == a.from_run.partition(":")[0]:
+        raise SystemExit(f"il: --from-run {a.from_run} would overwrite that run; give a --name")
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
+    layout = {"actions": a.actions, "state_velocity": a.state_velocity, "hand_state": a.hand_state}
+    (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
     dataset = record(a.task, a.source, a.demos, a.work, env)
     relative = a.actions == "relative"
-    if relative or a.state_velocity:
+    if relative or a.state_velocity or not a.hand_state:
         suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
+        suffix += "" if a.hand_state else "_nohand"
         copy = dataset.with_name(dataset.name + suffix)
         have = (
             json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
@@ -306,7 +329,9 @@ def main(argv: list[str] | None = None) -> int:
         if have < a.demos:  # none yet, or made from fewer demos than this run needs
             if copy.exists():
                 shutil.rmtree(copy)
-            training_copy(dataset, copy, f"local/{copy.name}", relative, a.state_velocity)
+            training_copy(
+                dataset, copy, f"local/{copy.name}", relative, a.state_velocity, a.hand_state
+            )
             shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
         dataset = copy
     floored = floor_std(dataset)  # idempotent
@@ -380,6 +405,7 @@ def main(argv: list[str] | None = None) -> int:
         "--env.obs_type=state",
         f"--env.action_mode={a.actions}",
         f"--env.state_velocity={str(a.state_velocity).lower()}",
+        f"--env.hand_state={str(a.hand_state).lower()}",
         f"--eval.n_episodes={n_eval}",
         f"--eval.batch_size={a.eval_batch}",
         *([f"--env.episode_length={a.eval_steps}"] if a.eval_steps else []),
@@ -400,6 +426,7 @@ def main(argv: list[str] | None = None) -> int:
         "obs": "state",
         "actions": a.actions,
         "state_velocity": a.state_velocity,
+        "hand_state": a.hand_state,
         "source": a.source,
         "demos": a.demos,
         "train_seeds": train_seeds,

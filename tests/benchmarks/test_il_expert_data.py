@@ -68,26 +68,46 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
     from gym_oat.actions import ee_position_index
 
     root, seed = expert_dataset
-    copy = training_copy(root, tmp_path / "copy", "local/copy", relative=True, velocity=True)
+    copy = training_copy(
+        root, tmp_path / "copy", "local/copy", relative=True, velocity=True, hand_state=False
+    )
     raw, out = _columns(root), _columns(copy)
-    info = json.loads((copy / "meta" / "info.json").read_text())
-    names = info["features"]["observation.state"]["names"]
-    n = raw["observation.state"].shape[1]
-    assert len(names) == out["observation.state"].shape[1] > n
-    assert names[n] == names[0] + ".vel"
-    ee = ee_position_index(names[:n])
+    raw_names = json.loads((root / "meta" / "info.json").read_text())["features"][
+        "observation.state"
+    ]["names"]
+    names = json.loads((copy / "meta" / "info.json").read_text())["features"]["observation.state"][
+        "names"
+    ]
+    # The policy's state: the recorded one without the 2F-85's two driver joints, then the
+    # velocities of the kept elements but the ee quaternion.
+    gripper = {"gripper/right_driver_joint.pos", "gripper/left_driver_joint.pos"}
+    kept = [x for x in raw_names if x not in gripper]
+    assert gripper <= set(raw_names) and not gripper & {x.removesuffix(".vel") for x in names}
+    assert names[: len(kept)] == kept
+    assert names[len(kept) :] == [f"{x}.vel" for x in kept if ".q" not in x[2:]]
+    cols = [raw_names.index(x) for x in kept]
+    np.testing.assert_array_equal(
+        out["observation.state"][:, : len(kept)], raw["observation.state"][:, cols]
+    )
+    ee = ee_position_index(raw_names)
     np.testing.assert_allclose(
         out["action"][:, :3], raw["action"][:, :3] - raw["observation.state"][:, ee], atol=1e-6
     )
     # Replaying the recorded actions in the env a policy is evaluated in (relative actions,
-    # state velocities) reproduces the copy's states, velocities included, frame by frame.
+    # state velocities, no hand state) reproduces the copy's states, velocities included,
+    # frame by frame.
     env = gym.make(
-        "gym_oat/Stack-v0", obs_type="state", action_mode="relative", state_velocity=True
+        "gym_oat/Stack-v0",
+        obs_type="state",
+        action_mode="relative",
+        state_velocity=True,
+        hand_state=False,
     )
+    assert env.observation_space["agent_pos"].shape == (len(names),)
     obs, _ = env.reset(seed=seed)
     err = []
     for state, action in zip(out["observation.state"], out["action"], strict=True):
         err.append(np.abs(obs["agent_pos"] - state).max())
         obs, *_ = env.step(action)
     assert max(err) < 2e-3, f"max deviation {max(err):.2e}"
-    assert np.abs(out["observation.state"][:, n:]).max() > 0.1  # the velocities are not zero
+    assert np.abs(out["observation.state"][:, len(kept) :]).max() > 0.1  # velocities not zero
