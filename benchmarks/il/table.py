@@ -198,6 +198,8 @@ def _settings(r: dict) -> str:
     out = f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}, batch {r.get('batch_size', '?')}"
     if r.get("state_velocity"):
         out += ", state + velocities"
+    if r.get("hand_state") is False:  # runs before the option saw the hand's joints
+        out += ", no hand state"
     te = r.get("eval_policy_args", {}).get("temporal_ensemble_coeff")
     return out + (f", eval: temporal ensemble {te}" if te else "")
 

@@ -62,7 +62,7 @@ def test_toy_run_writes_the_result(toy_run):
     work, results, _ = toy_run
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
-        *("--eval-episodes", "2", "--eval-steps", "30"),
+        *("--eval-episodes", "2", "--eval-steps", "30", "--save-freq", "2"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -90,7 +90,7 @@ def test_toy_run_writes_the_result(toy_run):
     # ee position of the frame's own state; and the std floor reached its stats.
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    rel_root = work / "stack_synthetic_state_rel"
+    rel_root = work / "stack_synthetic_state_rel_nohand"
     absolute = LeRobotDataset("local/a", root=work / "stack_synthetic_state").hf_dataset
     relative = LeRobotDataset("local/r", root=rel_root).hf_dataset
     assert len(relative) == len(absolute)
@@ -104,6 +104,35 @@ def test_toy_run_writes_the_result(toy_run):
     stats = json.loads((rel_root / "meta" / "stats.json").read_text())
     assert min(stats["observation.environment_state"]["std"]) >= 1e-2
     assert out["actions"] == "relative"
+    # ... without the gripper's joints in its state (the default): the same columns less those.
+    assert out["hand_state"] is False
+    rel_names = json.loads((rel_root / "meta" / "info.json").read_text())["features"][
+        "observation.state"
+    ]["names"]
+    assert rel_names == [x for x in names if not x.startswith("gripper/")]
+    cols = [names.index(x) for x in rel_names]
+    np.testing.assert_array_equal(
+        np.stack(relative.with_format("numpy")["observation.state"]), state[:, cols]
+    )
+
+    # --from-run NAME:STEP evaluates the checkpoint at STEP of that run, in the state layout
+    # and action mode it trained with (the command here asks for neither), and says so.
+    r = _il(
+        *("--task", "stack", "--demos", "2", "--from-run", "toy:2", "--name", "toy_at2"),
+        *("--eval-episodes", "1", "--eval-steps", "5", "--eval-seed", "200000"),
+        *("--work", str(work), "--results", str(results)),
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    again = json.loads((results / "toy_at2.json").read_text())
+    assert again["train_steps"] == 2 and again["eval_seeds"] == [200000]
+    assert again["batch_size"] == 4 and again["policy_args"]["dim_model"] == 32
+    assert (again["actions"], again["hand_state"]) == ("relative", False)
+    step2 = work / "runs" / "toy" / "train" / "checkpoints" / "000002" / "pretrained_model"
+    assert f"--policy.path={step2}" in (work / "runs" / "toy_at2" / "eval.log").read_text()
+    # A --from-run that would overwrite its own source is refused before anything runs.
+    r = _il("--from-run", "toy", "--name", "toy", "--work", str(work))
+    assert r.returncode != 0 and "would overwrite" in r.stderr.strip().splitlines()[-1]
+    assert (work / "runs" / "toy" / "train" / "checkpoints" / "000004").is_dir()
 
 
 def test_bad_arguments_give_one_line(tmp_path):
