@@ -7,8 +7,9 @@ frame, what the policy sees (state difference, the gripper's joint) and what it 
         [--state-velocity] [--hand-state] [--steps 60]
 
 CHECKPOINT is a `pretrained_model` folder of a `benchmarks.il.run` run (relative actions);
-DATASET_ROOT the copy it trained on (its `oat_episodes.jsonl` gives the seed). The policy's
-first action of each predicted chunk is applied every step (receding horizon).
+DATASET_ROOT the copy it trained on (its `oat_episodes.jsonl` gives the seed). The first
+`--n-action-steps` actions of each predicted chunk are applied before the next prediction
+(default 1: receding horizon).
 """
 
 from __future__ import annotations
@@ -30,6 +31,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--state-velocity", action="store_true", help="the policy saw velocities")
     p.add_argument("--hand-state", action="store_true", help="the policy saw the hand's joints")
     p.add_argument("--steps", type=int, default=60, help="control steps to print")
+    p.add_argument(
+        "--n-action-steps",
+        type=int,
+        default=1,
+        help="actions of each predicted chunk applied before the next prediction (1: receding "
+        "horizon; lerobot-eval applies the policy's own n_action_steps)",
+    )
     a = p.parse_args(argv)
     if not (a.checkpoint / "model.safetensors").is_file():
         raise SystemExit(f"closedloop_check: no model.safetensors in {a.checkpoint}")
@@ -46,7 +54,14 @@ def main(argv: list[str] | None = None) -> int:
     from gym_oat.state import hand_state_names, policy_state_names
 
     policy = ACTPolicy.from_pretrained(a.checkpoint)
+    if not 1 <= a.n_action_steps <= policy.config.chunk_size:
+        raise SystemExit(
+            f"closedloop_check: --n-action-steps must be 1..{policy.config.chunk_size} "
+            f"(the policy's chunk size)"
+        )
+    policy.config.n_action_steps = a.n_action_steps
     policy.eval()
+    policy.reset()
     pre, post = make_pre_post_processors(policy.config, pretrained_path=str(a.checkpoint))
     d = load(a.dataset)
     rows = [json.loads(x) for x in log.read_text().splitlines() if x.strip()]
@@ -83,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             }
         )
         with torch.no_grad():
-            act = post(policy.predict_action_chunk(batch))[0, 0].numpy()
+            act = post(policy.select_action(batch))[0].numpy()
         k = min(t, len(actions) - 1)
         diff = np.abs(obs["agent_pos"] - states[k])
         i = int(diff.argmax())
