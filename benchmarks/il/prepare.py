@@ -43,6 +43,7 @@ def training_copy(
     relative: bool = True,
     velocity: bool = False,
     hand_state: bool = True,
+    hand_noise: float = 0.0,
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
     add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
@@ -50,7 +51,12 @@ def training_copy(
       ee position of the frame's own observation.state;
     - observation.state is laid out as `gym_oat.state.policy_state` makes it, the same as
       `gym_oat/<Task>-v0` with the same `hand_state` and `state_velocity=velocity`:
-      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities."""
+      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities;
+    - `hand_noise` [rad]: Gaussian noise of this std on the hand's joints in the copy's state
+      (with `hand_state`; seeded, so a copy is reproducible; the env at evaluation shows the
+      true joints). It hides the small changes that feed the copycat loop (an early close
+      command moves the gripper 0.03-0.1 rad) and keeps the large one that says the hand has
+      closed (0.45-0.78 rad on the 2F-85)."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -68,6 +74,10 @@ def training_copy(
         if k not in defaults and v["dtype"] not in ("video", "image")
     }
     hand = None if hand_state else hand_state_names(meta.robot_type)
+    if hand_noise and not hand_state:
+        raise ValueError("hand_noise needs hand_state: there is no hand state to noise")
+    noisy = [state_names.index(n) for n in hand_state_names(meta.robot_type)] if hand_noise else []
+    rng = np.random.default_rng(0)
     names = policy_state_names(state_names, hand, velocity)
     features["observation.state"] |= {"shape": (len(names),), "names": names}
     out = LeRobotDataset.create(
@@ -89,6 +99,9 @@ def training_copy(
         actions = columns["action"][rows]
         if relative:
             actions = to_relative(actions, states, index)
+        if noisy:  # after the relative actions (they read the ee, never the hand)
+            states = states.copy()
+            states[:, noisy] += rng.normal(0.0, hand_noise, (len(rows), len(noisy)))
         states = policy_state(states, state_names, 1.0 / meta.fps, hand, velocity)
         for j, i in enumerate(rows):
             frame = {

@@ -213,6 +213,14 @@ def main(argv: list[str] | None = None) -> int:
         help="let the policy see the hand's own joints in observation.state (gym_oat.state; "
         "off by default: the policy copies them and closes on nothing, benchmarks/README.md)",
     )
+    p.add_argument(
+        "--hand-noise",
+        type=float,
+        default=0.0,
+        metavar="STD",
+        help="with --hand-state: train on the hand's joints plus Gaussian noise of this std "
+        "[rad] (benchmarks.il.prepare; the env shows the true joints)",
+    )
     p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
     p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
     p.add_argument("--batch-size", type=int, default=64)
@@ -262,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--name", default=None, help="result name (default from the settings)")
     p.add_argument("--results", type=Path, default=RESULTS, help="folder for the JSON")
     a = p.parse_args(argv)
+    if a.hand_noise < 0 or (a.hand_noise and not a.hand_state):
+        raise SystemExit("il: --hand-noise wants a std >= 0 and --hand-state")
     if a.demos < 1 or a.steps < 1 or a.eval_episodes < 1:
         raise SystemExit("il: --demos, --steps and --eval-episodes must be at least 1")
     if a.robot != "ur5e_2f85":
@@ -299,8 +309,10 @@ def main(argv: list[str] | None = None) -> int:
         a.actions = trained_with["actions"]
         a.state_velocity = trained_with["state_velocity"]
         a.hand_state = trained_with["hand_state"]
+        a.hand_noise = trained_with.get("hand_noise", 0.0)
     vel = "_vel" if a.state_velocity else ""
     vel += "" if a.hand_state else "_nohand"
+    vel += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
     name = (
         a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
     )
@@ -312,14 +324,20 @@ def main(argv: list[str] | None = None) -> int:
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
-    layout = {"actions": a.actions, "state_velocity": a.state_velocity, "hand_state": a.hand_state}
+    layout = {
+        "actions": a.actions,
+        "state_velocity": a.state_velocity,
+        "hand_state": a.hand_state,
+        "hand_noise": a.hand_noise,
+    }
     (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
     dataset = record(a.task, a.source, a.demos, a.work, env)
     relative = a.actions == "relative"
-    if relative or a.state_velocity or not a.hand_state:
+    if relative or a.state_velocity or not a.hand_state or a.hand_noise:
         suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
         suffix += "" if a.hand_state else "_nohand"
+        suffix += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
         copy = dataset.with_name(dataset.name + suffix)
         have = (
             json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
@@ -330,7 +348,13 @@ def main(argv: list[str] | None = None) -> int:
             if copy.exists():
                 shutil.rmtree(copy)
             training_copy(
-                dataset, copy, f"local/{copy.name}", relative, a.state_velocity, a.hand_state
+                dataset,
+                copy,
+                f"local/{copy.name}",
+                relative,
+                a.state_velocity,
+                a.hand_state,
+                a.hand_noise,
             )
             shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
         dataset = copy
@@ -427,6 +451,7 @@ def main(argv: list[str] | None = None) -> int:
         "actions": a.actions,
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
+        "hand_noise": a.hand_noise,
         "source": a.source,
         "demos": a.demos,
         "train_seeds": train_seeds,

@@ -111,3 +111,29 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
         obs, *_ = env.step(action)
     assert max(err) < 2e-3, f"max deviation {max(err):.2e}"
     assert np.abs(out["observation.state"][:, len(kept) :]).max() > 0.1  # velocities not zero
+
+
+def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
+    from benchmarks.il.prepare import training_copy
+
+    root, _ = expert_dataset
+    copy = training_copy(root, tmp_path / "noisy", "local/noisy", relative=True, hand_noise=0.1)
+    raw, out = _columns(root), _columns(copy)
+    names = json.loads((root / "meta" / "info.json").read_text())["features"]["observation.state"][
+        "names"
+    ]
+    hand = [
+        names.index("gripper/right_driver_joint.pos"),
+        names.index("gripper/left_driver_joint.pos"),
+    ]
+    rest = [i for i in range(len(names)) if i not in hand]
+    np.testing.assert_array_equal(
+        out["observation.state"][:, rest], raw["observation.state"][:, rest]
+    )
+    noise = out["observation.state"][:, hand] - raw["observation.state"][:, hand]
+    assert noise.size > 300 and abs(noise.mean()) < 0.02 and 0.09 < noise.std() < 0.11
+    # the actions are the noiseless relative ones (they never read the hand's state)
+    plain = training_copy(root, tmp_path / "plain", "local/plain", relative=True)
+    np.testing.assert_array_equal(out["action"], _columns(plain)["action"])
+    with pytest.raises(ValueError, match="needs hand_state"):
+        training_copy(root, tmp_path / "x", "local/x", hand_state=False, hand_noise=0.1)
