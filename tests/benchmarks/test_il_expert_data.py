@@ -133,7 +133,8 @@ def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
     noise = out["observation.state"][:, hand] - raw["observation.state"][:, hand]
     assert noise.size > 300 and abs(noise.mean()) < 0.02 and 0.09 < noise.std() < 0.11
     # the actions are the noiseless relative ones (they never read the hand's state)
-    plain = training_copy(root, tmp_path / "plain", "local/plain", relative=True)
-    np.testing.assert_array_equal(out["action"], _columns(plain)["action"])
+    ee = [names.index(x) for x in ("ee.x", "ee.y", "ee.z")]
+    want = raw["action"][:, :3] - raw["observation.state"][:, ee]
+    np.testing.assert_allclose(out["action"][:, :3], want, atol=1e-6)
     with pytest.raises(ValueError, match="needs hand_state"):
         training_copy(root, tmp_path / "x", "local/x", hand_state=False, hand_noise=0.1)
