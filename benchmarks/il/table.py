@@ -19,45 +19,45 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 NOTES = """
 #### Round 4 (2026-12-23): the gripper's joints out of the policy's state, and what that leaves
 
-Machine: the same 2-core VM, load average 10-32 from the other engineers' jobs; each training
-in its own session at nice 0, `OMP_NUM_THREADS=1`, batch 64: 1.2 s per step (chunk 20) and
-1.5-3.3 s (chunk 40). Data: `collect --task stack --interface expert --episodes 40 --cameras
-front --camera-size 32x32` kept 40 of 40 (seeds 0-39, 4.9 min); `inspect_demos`: idle frames
-47 %, close command to lift median 27 frames, success hold 4.7 %. Every run trains on the first
-30 (ACT dim 128, no VAE, lr 3e-4, relative actions) and is a fit check on seeds 0-9.
+Machine: the same 2-core VM, load average 10-32 from the other engineers' jobs; each training in
+its own session at nice 0, `OMP_NUM_THREADS=1`, batch 64: 1.2 s per step (chunk 20) and 1.5-3.3
+s (chunk 40). Data: `collect --task stack --interface expert --episodes 40 --cameras front
+--camera-size 32x32` kept 40 of 40 (seeds 0-39, 4.9 min); `inspect_demos`: idle frames 47 %,
+close command to lift median 27 frames, success hold 4.7 %. Every run trains on the first 30
+(ACT dim 128, no VAE, lr 3e-4, relative actions) and is a fit check on seeds 0-9.
 
-- **New: one state layout** (`gym_oat.state.policy_state` for the dataset copy, `PolicyState`
-  in `gym_oat/<Task>-v0`): `--hand-state` (default **off**: the hand's joints are left out of
-  `observation.state`, env `hand_state=false`), `--state-velocity`, and `--hand-noise STD`
-  (the copy's hand joints + seeded Gaussian noise; the env shows the true ones).
+- **New: one state layout** (`gym_oat.state.policy_state` for the dataset copy, `PolicyState` in
+  `gym_oat/<Task>-v0`): `--hand-state` (default **off**: the hand's joints are left out of
+  `observation.state`, env `hand_state=false`), `--state-velocity`, and `--hand-noise STD` (the
+  copy's hand joints + seeded Gaussian noise; the env shows the true ones).
   `tests/benchmarks/test_il_expert_data.py` replays a recorded episode in the env a policy is
-  evaluated in and checks the copy's states frame by frame; `--from-run NAME:STEP` now reads
-  the layout the run trained with (`recipe.json`) and has a test (`test_il_recipe.py`).
-- **Without the gripper's joints the copycat loop is gone.**
-  `closedloop_check CKPT stack_expert_state_rel_nohand --n-action-steps 20` on demo 0, chunk 40
-  at 1000 steps (loss 0.163): the arm follows the demo's route to cube A (state within 0.05-0.12
-  rad of the demo's at the same frame over steps 18-78) and the hand command stays at 0-6 of 255
-  until step 66 (round 3 with the joints: 25 at step 9, fully closed on nothing by step 29).
+  evaluated in and checks the copy's states frame by frame; `--from-run NAME:STEP` now reads the
+  layout the run trained with (`recipe.json`) and has a test (`test_il_recipe.py`).
+- **Without the gripper's joints the copycat loop is gone.** `closedloop_check CKPT
+  stack_expert_state_rel_nohand --n-action-steps 20` on demo 0, chunk 40 at 1000 steps (loss
+  0.163): the arm follows the demo's route to cube A (state within 0.05-0.12 rad of the demo's
+  at the same frame over steps 18-78) and the hand command stays at 0-6 of 255 until step 66
+  (round 3 with the joints: 25 at step 9, fully closed on nothing by step 29).
 - **What breaks instead is a hidden state at the grasp.** Once the arm stands at the cube,
   nothing the policy sees changes while the gripper closes (the cube does not move until the
   lift), so "just arrived" and "closed for 0.6 s" are the same input, and the demos lift only
-  after the latter. Chunk 20 (step 500, `closedloop_check` only; the run was stopped there for CPU):
-  the policy stands at the cube with the hand at 185 for the rest of the episode, never lifts. Chunk 40 (long enough for the 27-frame close ->
-  lift): it descends with half the demo's lead (z offset -26 mm where the demo has -45), closes
-  early (hand 243 at step 84, demo 102), the gripper closes on nothing (0.78 rad; 0.45-0.58 on
-  a cube), and it then stands there, the hand command cycling 212-258 with each chunk.
-  **0 of 10** at 500 steps (`--eval-arg n_action_steps=40`) and at 1000 (20); best reward per
-  episode 0.02-0.23 (0.1 = tcp at cube A).
+  after the latter. Chunk 20 (step 500, `closedloop_check` only; the run was stopped there for
+  CPU): the policy stands at the cube with the hand at 185 for the rest of the episode and never
+  lifts. Chunk 40 (long enough for the 27-frame close -> lift): it descends with half the demo's
+  lead (z offset -26 mm where the demo has -45), closes early (hand 243 at step 84, demo 102),
+  the gripper closes on nothing (0.78 rad; 0.45-0.58 on a cube), and it then stands there, the
+  hand command cycling 212-258 with each chunk. **0 of 10** at 500 steps (`--eval-arg
+  n_action_steps=40`) and at 1000 (20); best reward per episode 0.02-0.23 (0.1 = tcp at cube A).
 - **With the joints and chunk 40** (`--hand-state`, 500 steps, loss 0.185): the same slow
   descent (z offset -12 to -14 mm at steps 60-66, demo -44/-45) and early close (67 at step 72,
   demo 0); the gripper closes on nothing (0.78 rad) and the policy then lifts and carries
   nothing towards cube B (y offsets +45-69 mm): round 3's failure, chunking does not remove it.
 - **The slow descent is a second hidden state: the arm's speed.** A relative action is the
-  demonstrator's lead over the arm (~velocity x latency); the descent starts from rest above
-  the cube, and a policy that sees positions only predicts the small lead of "just starting",
-  which keeps the arm slow: a self-consistent slow fixed point. Hence the run below: velocities
-  back in, but now of the arm and the ee only (`--state-velocity` without the hand's joints;
-  round 3's velocities included the gripper's, the strongest copycat cue).
+  demonstrator's lead over the arm (~velocity x latency); the descent starts from rest above the
+  cube, and a policy that sees positions only predicts the small lead of "just starting", which
+  keeps the arm slow: a self-consistent slow fixed point. Hence the run below: velocities back
+  in, but now of the arm and the ee only (`--state-velocity` without the hand's joints; round
+  3's velocities included the gripper's, the strongest copycat cue).
 
 #### Round 3 (2026-12-21): the clean-data control, and a feedback loop through the gripper
 
