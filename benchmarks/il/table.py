@@ -59,6 +59,27 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   in, but now of the arm and the ee only (`--state-velocity` without the hand's joints; round
   3's velocities included the gripper's, the strongest copycat cue).
 
+- **With the joints + 0.1 rad of noise on them in training** (`--hand-state --hand-noise 0.1`,
+  chunk 40, 500 steps, loss 0.190): **0 of 10**, best reward 0.02-0.16; `closedloop_check` shows
+  the same slow descent (z offset -15 / -12 mm at steps 60 / 66) and early close (hand 78 at
+  step 72, demo 0), closed on nothing by step 90, then a lift and a carry with nothing in the
+  hand.
+- **Velocities of the arm and the ee, no hand joints** (`--state-velocity`, chunk 40, 500 steps,
+  loss 0.166, the lowest of the four at 500 steps): R4_VEL
+- **What makes OAT data learnable, as measured so far (stack, clean expert data):** the recorded
+  state is exact and the env agrees with it; the copycat loop through the gripper's joints is
+  real and removing them removes it; what is left is (1) a grasp dwell that is hidden state once
+  the joints are gone (ACT's chunk must be longer than close -> lift, 27 frames here, or the
+  policy needs *some* "closed" signal) and (2) a descent that every variant runs at about a
+  third of the demos' lead, so the close (timed by the chunk) comes ~1 cm above the grasp and
+  the 2F-85 closes on nothing. (2) is common to all four variants at 500-1000 steps (5-10 epochs
+  on 30 demos, loss 0.16-0.21 and still falling): under-fitting of the fast phases is the first
+  suspect, then relative actions (the lead is velocity x latency). Not reached this round:
+  longer training (>= 30 epochs), absolute targets for the descent, the synthetic-operator data
+  (33 stack demos of 44 attempts are recorded in `/work/il-scratch/stack_synthetic_raw`, seeds
+  in its `oat_episodes.jsonl`), held-out evaluation (no policy fits its own seeds yet),
+  PickPlace, TakeKnife.
+
 #### Round 3 (2026-12-21): the clean-data control, and a feedback loop through the gripper
 
 Machine: the 2-core VM shared with ~6 other engineers' jobs, load average 11-25 throughout
