@@ -65,15 +65,21 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   step 72, demo 0), closed on nothing by step 90, then a lift and a carry with nothing in the
   hand.
 - **Velocities of the arm and the ee, no hand joints** (`--state-velocity`, chunk 40, 500 steps,
-  loss 0.166, the lowest of the four at 500 steps): R4_VEL
+  loss 0.166, the lowest of the four at 500 steps): **0 of 10**, best reward 0.02-0.11. Not
+  borne out at this length: the descent is as slow (z offset -18 / -14 mm at steps 60 / 66, demo
+  -44 / -45) and the close as early (hand 55 at step 72, demo 0); but this policy, with no hand
+  state at all, lifts after the close, carries towards cube B, lowers and opens (hand 255 -> 7
+  by step 216): the task's whole sequence, with nothing in the hand. Its wrist_3 angle is
+  0.3-0.5 rad off the demo's from step 6 on.
 - **What makes OAT data learnable, as measured so far (stack, clean expert data):** the recorded
   state is exact and the env agrees with it; the copycat loop through the gripper's joints is
   real and removing them removes it; what is left is (1) a grasp dwell that is hidden state once
   the joints are gone (ACT's chunk must be longer than close -> lift, 27 frames here, or the
-  policy needs *some* "closed" signal) and (2) a descent that every variant runs at about a
-  third of the demos' lead, so the close (timed by the chunk) comes ~1 cm above the grasp and
-  the 2F-85 closes on nothing. (2) is common to all four variants at 500-1000 steps (5-10 epochs
-  on 30 demos, loss 0.16-0.21 and still falling): under-fitting of the fast phases is the first
+  policy needs *some* "closed" signal) and (2) a descent that every variant runs at a third to a
+  half of the demos' lead, so the close (timed by the chunk) starts while the arm is still going
+  down (z offset -8 to -12 mm when the hand command passes 36-92 at step 72) and the 2F-85
+  closes on nothing. (2) is common to all four variants at 500-1000 steps (5-10 epochs on 30
+  demos, loss 0.16-0.21 and still falling): under-fitting of the fast phases is the first
   suspect, then relative actions (the lead is velocity x latency). Not reached this round:
   longer training (>= 30 epochs), absolute targets for the descent, the synthetic-operator data
   (33 stack demos of 44 attempts are recorded in `/work/il-scratch/stack_synthetic_raw`, seeds
@@ -263,8 +269,13 @@ def _settings(r: dict) -> str:
         out += ", state + velocities"
     if r.get("hand_state") is False:  # runs before the option saw the hand's joints
         out += ", no hand state"
-    te = r.get("eval_policy_args", {}).get("temporal_ensemble_coeff")
-    return out + (f", eval: temporal ensemble {te}" if te else "")
+    if r.get("hand_noise"):
+        out += f", hand noise {r['hand_noise']:g} rad"
+    ev = r.get("eval_policy_args", {})
+    te = ev.get("temporal_ensemble_coeff")
+    out += f", eval: temporal ensemble {te}" if te else ""
+    n_eval = ev.get("n_action_steps")
+    return out + (f", eval: {n_eval} action steps" if n_eval and not te else "")
 
 
 def load(results: Path = RESULTS) -> list[dict]:
