@@ -69,9 +69,12 @@ POLICY_ARGS = {
         "dim_feedforward": 512,
         "n_encoder_layers": 2,
         "n_decoder_layers": 1,
-        "chunk_size": 20,
-        "n_action_steps": 10,
-        "optimizer_lr": 1e-4,
+        # round 4 (benchmarks/README.md): without the hand's joints the chunk must span the
+        # grasp's close -> lift (27 frames in the expert demos), or the policy never lifts
+        "chunk_size": 40,
+        "n_action_steps": 20,
+        "use_vae": False,  # 3/4 of a state-only update (step_cost); the demos are unimodal
+        "optimizer_lr": 3e-4,
         "pretrained_backbone_weights": None,
     },
     "diffusion": {

@@ -71,6 +71,11 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   state at all, lifts after the close, carries towards cube B, lowers and opens (hand 255 -> 7
   by step 216): the task's whole sequence, with nothing in the hand. Its wrist_3 angle is
   0.3-0.5 rad off the demo's from step 6 on.
+- **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
+  40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
+  `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the
+  defaults because chunk 20 without the hand's joints never lifts, and velocities did not raise
+  the reward at 500 steps.
 - **What makes OAT data learnable, as measured so far (stack, clean expert data):** the recorded
   state is exact and the env agrees with it; the copycat loop through the gripper's joints is
   real and removing them removes it; what is left is (1) a grasp dwell that is hidden state once
