@@ -71,6 +71,13 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   state at all, lifts after the close, carries towards cube B, lowers and opens (hand 255 -> 7
   by step 216): the task's whole sequence, with nothing in the hand. Its wrist_3 angle is
   0.3-0.5 rad off the demo's from step 6 on.
+- **Longer training is what moves it: the first successes.** At 16:18-16:29 UTC the load fell to
+  1-4 (`uptime`) and the same run (the recipe's defaults, no hand state) got 2000 steps in 9.4
+  min (0.2-0.3 s per step): `uv run python -m benchmarks.il.run --task stack --source expert
+  --demos 30 --steps 2000 --save-freq 500 --fit-check --eval-episodes 10 --eval-batch 5 --name
+  e30nh_c40_long --work /work/il-scratch` (20 epochs, loss 0.111; its losses to step 1000 are
+  the chunk-40 run's above, same seed): **3 of 10 on its own training seeds** (seeds 0, 5, 6),
+  where every run of 5-10 epochs got 0.
 - **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
   40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
   `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the
@@ -85,11 +92,10 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   down (z offset -8 to -12 mm when the hand command passes 36-92 at step 72) and the 2F-85
   closes on nothing. (2) is common to all four variants at 500-1000 steps (5-10 epochs on 30
   demos, loss 0.16-0.21 and still falling): under-fitting of the fast phases is the first
-  suspect, then relative actions (the lead is velocity x latency). Not reached this round:
-  longer training (>= 30 epochs), absolute targets for the descent, the synthetic-operator data
+  suspect, and the 2000-step run (20 epochs, 3 of 10) bears it out: on this CPU the epochs, not
+  the data, were the limit. Not reached this round: >= 40 epochs, the synthetic-operator data
   (33 stack demos of 44 attempts are recorded in `/work/il-scratch/stack_synthetic_raw`, seeds
-  in its `oat_episodes.jsonl`), held-out evaluation (no policy fits its own seeds yet),
-  PickPlace, TakeKnife.
+  in its `oat_episodes.jsonl`), PickPlace, TakeKnife, the demo-count sweep.
 
 #### Round 3 (2026-12-21): the clean-data control, and a feedback loop through the gripper
 
