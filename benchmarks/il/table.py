@@ -77,7 +77,10 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   --demos 30 --steps 2000 --save-freq 500 --fit-check --eval-episodes 10 --eval-batch 5 --name
   e30nh_c40_long --work /work/il-scratch` (20 epochs, loss 0.111; its losses to step 1000 are
   the chunk-40 run's above, same seed): **3 of 10 on its own training seeds** (seeds 0, 5, 6),
-  where every run of 5-10 epochs got 0.
+  where every run of 5-10 epochs got 0. On 50 held-out seeds (`--from-run
+  e30nh_c40_long_fitcheck --eval-episodes 50 --eval-batch 10 --name c40long_heldout50`,
+  16:29-16:31 UTC, load 1-3): **2 of 50 (4 %)**, target 80 %: far from it, but the first policy
+  of the recipe that stacks at all.
 - **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
   40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
   `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the
