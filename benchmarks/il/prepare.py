@@ -37,19 +37,31 @@ def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
 
 
 def training_copy(
-    src: Path, dst: Path, repo_id: str, relative: bool = True, velocity: bool = False
+    src: Path,
+    dst: Path,
+    repo_id: str,
+    relative: bool = True,
+    velocity: bool = False,
+    hand_state: bool = True,
+    hand_noise: float = 0.0,
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
     add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
     - `relative`: the actions are relative (`gym_oat.actions`): the wrist position minus the
       ee position of the frame's own observation.state;
-    - `velocity`: observation.state gets its finite-difference velocities (`gym_oat.state`),
-      as `gym_oat/<Task>-v0` computes them with `state_velocity=True`."""
+    - observation.state is laid out as `gym_oat.state.policy_state` makes it, the same as
+      `gym_oat/<Task>-v0` with the same `hand_state` and `state_velocity=velocity`:
+      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities;
+    - `hand_noise` [rad]: Gaussian noise of this std on the hand's joints in the copy's state
+      (with `hand_state`; seeded, so a copy is reproducible; the env at evaluation shows the
+      true joints). It hides the small changes that feed the copycat loop (an early close
+      command moves the gripper 0.03-0.1 rad) and keeps the large one that says the hand has
+      closed (0.45-0.78 rad on the 2F-85)."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from gym_oat.actions import ee_position_index, to_relative
-    from gym_oat.state import velocity_names, with_velocity
+    from gym_oat.state import hand_state_names, policy_state, policy_state_names
 
     source = LeRobotDataset(repo_id, root=src)
     meta = source.meta
@@ -61,9 +73,13 @@ def training_copy(
         for k, v in meta.features.items()
         if k not in defaults and v["dtype"] not in ("video", "image")
     }
-    if velocity:
-        names = state_names + velocity_names(state_names)
-        features["observation.state"] |= {"shape": (len(names),), "names": names}
+    hand = None if hand_state else hand_state_names(meta.robot_type)
+    if hand_noise and not hand_state:
+        raise ValueError("hand_noise needs hand_state: there is no hand state to noise")
+    noisy = [state_names.index(n) for n in hand_state_names(meta.robot_type)] if hand_noise else []
+    rng = np.random.default_rng(0)
+    names = policy_state_names(state_names, hand, velocity)
+    features["observation.state"] |= {"shape": (len(names),), "names": names}
     out = LeRobotDataset.create(
         repo_id,
         fps=meta.fps,
@@ -83,8 +99,10 @@ def training_copy(
         actions = columns["action"][rows]
         if relative:
             actions = to_relative(actions, states, index)
-        if velocity:
-            states = with_velocity(states, state_names, 1.0 / meta.fps)
+        if noisy:  # after the relative actions (they read the ee, never the hand)
+            states = states.copy()
+            states[:, noisy] += rng.normal(0.0, hand_noise, (len(rows), len(noisy)))
+        states = policy_state(states, state_names, 1.0 / meta.fps, hand, velocity)
         for j, i in enumerate(rows):
             frame = {
                 k: np.asarray(columns[k][i]).reshape(features[k]["shape"])

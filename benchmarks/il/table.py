@@ -17,6 +17,89 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 4 (2026-12-23): the gripper's joints out of the policy's state, and what that leaves
+
+Machine: the same 2-core VM, load average 10-32 from the other engineers' jobs; each training in
+its own session at nice 0, `OMP_NUM_THREADS=1`, batch 64: 1.2 s per step (chunk 20) and 1.5-3.3
+s (chunk 40). Data: `collect --task stack --interface expert --episodes 40 --cameras front
+--camera-size 32x32` kept 40 of 40 (seeds 0-39, 4.9 min); `inspect_demos`: idle frames 47 %,
+close command to lift median 27 frames, success hold 4.7 %. Every run trains on the first 30
+(ACT dim 128, no VAE, lr 3e-4, relative actions) and is a fit check on seeds 0-9.
+
+- **New: one state layout** (`gym_oat.state.policy_state` for the dataset copy, `PolicyState` in
+  `gym_oat/<Task>-v0`): `--hand-state` (default **off**: the hand's joints are left out of
+  `observation.state`, env `hand_state=false`), `--state-velocity`, and `--hand-noise STD` (the
+  copy's hand joints + seeded Gaussian noise; the env shows the true ones).
+  `tests/benchmarks/test_il_expert_data.py` replays a recorded episode in the env a policy is
+  evaluated in and checks the copy's states frame by frame; `--from-run NAME:STEP` now reads the
+  layout the run trained with (`recipe.json`) and has a test (`test_il_recipe.py`).
+- **Without the gripper's joints the copycat loop is gone.** `closedloop_check CKPT
+  stack_expert_state_rel_nohand --n-action-steps 20` on demo 0, chunk 40 at 1000 steps (loss
+  0.163): the arm follows the demo's route to cube A (state within 0.05-0.12 rad of the demo's
+  at the same frame over steps 18-78) and the hand command stays at 0-6 of 255 until step 66
+  (round 3 with the joints: 25 at step 9, fully closed on nothing by step 29).
+- **What breaks instead is a hidden state at the grasp.** Once the arm stands at the cube,
+  nothing the policy sees changes while the gripper closes (the cube does not move until the
+  lift), so "just arrived" and "closed for 0.6 s" are the same input, and the demos lift only
+  after the latter. Chunk 20 (step 500, `closedloop_check` only; the run was stopped there for
+  CPU): the policy stands at the cube with the hand at 185 for the rest of the episode and never
+  lifts. Chunk 40 (long enough for the 27-frame close -> lift): it descends with half the demo's
+  lead (z offset -26 mm where the demo has -45), closes early (hand 243 at step 84, demo 102),
+  the gripper closes on nothing (0.78 rad; 0.45-0.58 on a cube), and it then stands there, the
+  hand command cycling 212-258 with each chunk. **0 of 10** at 500 steps (`--eval-arg
+  n_action_steps=40`) and at 1000 (20); best reward per episode 0.02-0.23 (0.1 = tcp at cube A).
+- **With the joints and chunk 40** (`--hand-state`, 500 steps, loss 0.185): the same slow
+  descent (z offset -12 to -14 mm at steps 60-66, demo -44/-45) and early close (67 at step 72,
+  demo 0); the gripper closes on nothing (0.78 rad) and the policy then lifts and carries
+  nothing towards cube B (y offsets +45-69 mm): round 3's failure, chunking does not remove it.
+- **The slow descent is a second hidden state: the arm's speed.** A relative action is the
+  demonstrator's lead over the arm (~velocity x latency); the descent starts from rest above the
+  cube, and a policy that sees positions only predicts the small lead of "just starting", which
+  keeps the arm slow: a self-consistent slow fixed point. Hence the run below: velocities back
+  in, but now of the arm and the ee only (`--state-velocity` without the hand's joints; round
+  3's velocities included the gripper's, the strongest copycat cue).
+
+- **With the joints + 0.1 rad of noise on them in training** (`--hand-state --hand-noise 0.1`,
+  chunk 40, 500 steps, loss 0.190): **0 of 10**, best reward 0.02-0.16; `closedloop_check` shows
+  the same slow descent (z offset -15 / -12 mm at steps 60 / 66) and early close (hand 78 at
+  step 72, demo 0), closed on nothing by step 90, then a lift and a carry with nothing in the
+  hand.
+- **Velocities of the arm and the ee, no hand joints** (`--state-velocity`, chunk 40, 500 steps,
+  loss 0.166, the lowest of the four at 500 steps): **0 of 10**, best reward 0.02-0.11. Not
+  borne out at this length: the descent is as slow (z offset -18 / -14 mm at steps 60 / 66, demo
+  -44 / -45) and the close as early (hand 55 at step 72, demo 0); but this policy, with no hand
+  state at all, lifts after the close, carries towards cube B, lowers and opens (hand 255 -> 7
+  by step 216): the task's whole sequence, with nothing in the hand. Its wrist_3 angle is
+  0.3-0.5 rad off the demo's from step 6 on.
+- **Longer training is what moves it: the first successes.** At 16:18-16:29 UTC the load fell to
+  1-4 (`uptime`) and the same run (the recipe's defaults, no hand state) got 2000 steps in 9.4
+  min (0.2-0.3 s per step): `uv run python -m benchmarks.il.run --task stack --source expert
+  --demos 30 --steps 2000 --save-freq 500 --fit-check --eval-episodes 10 --eval-batch 5 --name
+  e30nh_c40_long --work /work/il-scratch` (20 epochs, loss 0.111; its losses to step 1000 are
+  the chunk-40 run's above, same seed): **3 of 10 on its own training seeds** (seeds 0, 5, 6),
+  where every run of 5-10 epochs got 0. On 50 held-out seeds (`--from-run
+  e30nh_c40_long_fitcheck --eval-episodes 50 --eval-batch 10 --name c40long_heldout50`,
+  16:29-16:31 UTC, load 1-3): **2 of 50 (4 %)**, target 80 %: far from it, but the first policy
+  of the recipe that stacks at all.
+- **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
+  40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
+  `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the
+  defaults because chunk 20 without the hand's joints never lifts, and velocities did not raise
+  the reward at 500 steps.
+- **What makes OAT data learnable, as measured so far (stack, clean expert data):** the recorded
+  state is exact and the env agrees with it; the copycat loop through the gripper's joints is
+  real and removing them removes it; what is left is (1) a grasp dwell that is hidden state once
+  the joints are gone (ACT's chunk must be longer than close -> lift, 27 frames here, or the
+  policy needs *some* "closed" signal) and (2) a descent that every variant runs at a third to a
+  half of the demos' lead, so the close (timed by the chunk) starts while the arm is still going
+  down (z offset -8 to -12 mm when the hand command passes 36-92 at step 72) and the 2F-85
+  closes on nothing. (2) is common to all four variants at 500-1000 steps (5-10 epochs on 30
+  demos, loss 0.16-0.21 and still falling): under-fitting of the fast phases is the first
+  suspect, and the 2000-step run (20 epochs, 3 of 10) bears it out: on this CPU the epochs, not
+  the data, were the limit. Not reached this round: >= 40 epochs, the synthetic-operator data
+  (33 stack demos of 44 attempts are recorded in `/work/il-scratch/stack_synthetic_raw`, seeds
+  in its `oat_episodes.jsonl`), PickPlace, TakeKnife, the demo-count sweep.
+
 #### Round 3 (2026-12-21): the clean-data control, and a feedback loop through the gripper
 
 Machine: the 2-core VM shared with ~6 other engineers' jobs, load average 11-25 throughout
@@ -198,8 +281,15 @@ def _settings(r: dict) -> str:
     out = f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}, batch {r.get('batch_size', '?')}"
     if r.get("state_velocity"):
         out += ", state + velocities"
-    te = r.get("eval_policy_args", {}).get("temporal_ensemble_coeff")
-    return out + (f", eval: temporal ensemble {te}" if te else "")
+    if r.get("hand_state") is False:  # runs before the option saw the hand's joints
+        out += ", no hand state"
+    if r.get("hand_noise"):
+        out += f", hand noise {r['hand_noise']:g} rad"
+    ev = r.get("eval_policy_args", {})
+    te = ev.get("temporal_ensemble_coeff")
+    out += f", eval: temporal ensemble {te}" if te else ""
+    n_eval = ev.get("n_action_steps")
+    return out + (f", eval: {n_eval} action steps" if n_eval and not te else "")
 
 
 def load(results: Path = RESULTS) -> list[dict]:

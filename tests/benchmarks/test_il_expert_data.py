@@ -68,26 +68,73 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
     from gym_oat.actions import ee_position_index
 
     root, seed = expert_dataset
-    copy = training_copy(root, tmp_path / "copy", "local/copy", relative=True, velocity=True)
+    copy = training_copy(
+        root, tmp_path / "copy", "local/copy", relative=True, velocity=True, hand_state=False
+    )
     raw, out = _columns(root), _columns(copy)
-    info = json.loads((copy / "meta" / "info.json").read_text())
-    names = info["features"]["observation.state"]["names"]
-    n = raw["observation.state"].shape[1]
-    assert len(names) == out["observation.state"].shape[1] > n
-    assert names[n] == names[0] + ".vel"
-    ee = ee_position_index(names[:n])
+    raw_names = json.loads((root / "meta" / "info.json").read_text())["features"][
+        "observation.state"
+    ]["names"]
+    names = json.loads((copy / "meta" / "info.json").read_text())["features"]["observation.state"][
+        "names"
+    ]
+    # The policy's state: the recorded one without the 2F-85's two driver joints, then the
+    # velocities of the kept elements but the ee quaternion.
+    gripper = {"gripper/right_driver_joint.pos", "gripper/left_driver_joint.pos"}
+    kept = [x for x in raw_names if x not in gripper]
+    assert gripper <= set(raw_names) and not gripper & {x.removesuffix(".vel") for x in names}
+    assert names[: len(kept)] == kept
+    assert names[len(kept) :] == [f"{x}.vel" for x in kept if ".q" not in x[2:]]
+    cols = [raw_names.index(x) for x in kept]
+    np.testing.assert_array_equal(
+        out["observation.state"][:, : len(kept)], raw["observation.state"][:, cols]
+    )
+    ee = ee_position_index(raw_names)
     np.testing.assert_allclose(
         out["action"][:, :3], raw["action"][:, :3] - raw["observation.state"][:, ee], atol=1e-6
     )
     # Replaying the recorded actions in the env a policy is evaluated in (relative actions,
-    # state velocities) reproduces the copy's states, velocities included, frame by frame.
+    # state velocities, no hand state) reproduces the copy's states, velocities included,
+    # frame by frame.
     env = gym.make(
-        "gym_oat/Stack-v0", obs_type="state", action_mode="relative", state_velocity=True
+        "gym_oat/Stack-v0",
+        obs_type="state",
+        action_mode="relative",
+        state_velocity=True,
+        hand_state=False,
     )
+    assert env.observation_space["agent_pos"].shape == (len(names),)
     obs, _ = env.reset(seed=seed)
     err = []
     for state, action in zip(out["observation.state"], out["action"], strict=True):
         err.append(np.abs(obs["agent_pos"] - state).max())
         obs, *_ = env.step(action)
     assert max(err) < 2e-3, f"max deviation {max(err):.2e}"
-    assert np.abs(out["observation.state"][:, n:]).max() > 0.1  # the velocities are not zero
+    assert np.abs(out["observation.state"][:, len(kept) :]).max() > 0.1  # velocities not zero
+
+
+def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
+    from benchmarks.il.prepare import training_copy
+
+    root, _ = expert_dataset
+    copy = training_copy(root, tmp_path / "noisy", "local/noisy", relative=True, hand_noise=0.1)
+    raw, out = _columns(root), _columns(copy)
+    names = json.loads((root / "meta" / "info.json").read_text())["features"]["observation.state"][
+        "names"
+    ]
+    hand = [
+        names.index("gripper/right_driver_joint.pos"),
+        names.index("gripper/left_driver_joint.pos"),
+    ]
+    rest = [i for i in range(len(names)) if i not in hand]
+    np.testing.assert_array_equal(
+        out["observation.state"][:, rest], raw["observation.state"][:, rest]
+    )
+    noise = out["observation.state"][:, hand] - raw["observation.state"][:, hand]
+    assert noise.size > 300 and abs(noise.mean()) < 0.02 and 0.09 < noise.std() < 0.11
+    # the actions are the noiseless relative ones (they never read the hand's state)
+    ee = [names.index(x) for x in ("ee.x", "ee.y", "ee.z")]
+    want = raw["action"][:, :3] - raw["observation.state"][:, ee]
+    np.testing.assert_allclose(out["action"][:, :3], want, atol=1e-6)
+    with pytest.raises(ValueError, match="needs hand_state"):
+        training_copy(root, tmp_path / "x", "local/x", hand_state=False, hand_noise=0.1)
