@@ -12,7 +12,7 @@ collect: setup  ## the main job: record stack demonstrations (synthetic operator
 	uv run collect --task stack $(if $(wildcard $(DEFAULT_DATASET)),--resume) $(ARGS)
 
 test: setup  ## the test suite (2 workers)
-	uv run pytest -n 2 -q $(ARGS)
+	uv run pytest -n 2 --dist loadgroup -q $(ARGS)
 
 lint: setup
 	uv run ruff check . && uv run ruff format --check .

@@ -81,6 +81,15 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   e30nh_c40_long_fitcheck --eval-episodes 50 --eval-batch 10 --name c40long_heldout50`,
   16:29-16:31 UTC, load 1-3): **2 of 50 (4 %)**, target 80 %: far from it, but the first policy
   of the recipe that stacks at all.
+- **3000 steps: 24 % held-out.** The same recipe trained on to 3000 steps (lead, 16:36-16:57
+  UTC, load 2-5 with the test suite running beside it: 1271 s; `uv run python -m
+  benchmarks.il.run --work /work/il-scratch --name e30nh_c40_6k --task stack --source expert
+  --demos 30 --steps 6000 --save-freq 1500 ...`, stopped after its 3000-step checkpoint for the
+  session's end), evaluated with `--from-run e30nh_c40_6k:3000 --eval-episodes 50 --eval-batch
+  10 --name e30nh_c40_s3000_heldout50`: **12 of 50 (24 %)** on seeds 100000-100049. Success
+  on held-out seeds vs training steps: 4 % at 2000 (20 epochs), 24 % at 3000 (30 epochs): the
+  trend says train on (the 80 % target is not met); a 6000-step run needs ~45 min of a quiet
+  core.
 - **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
   40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
   `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the

@@ -48,6 +48,9 @@ def toy_run(tmp_path_factory) -> tuple[Path, Path, dict]:
     return work, results, {"returncode": r.returncode, "stderr": r.stderr}
 
 
+# Both share the module fixture's recording: one xdist worker (`make test` runs --dist
+# loadgroup), so the demos are recorded once, not once per worker.
+@pytest.mark.xdist_group("il_toy_run")
 def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
     work, results, r = toy_run
     assert r["returncode"] != 0
@@ -58,6 +61,7 @@ def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
     assert info["total_episodes"] >= 2
 
 
+@pytest.mark.xdist_group("il_toy_run")
 def test_toy_run_writes_the_result(toy_run):
     work, results, _ = toy_run
     r = _il(
