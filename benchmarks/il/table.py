@@ -87,9 +87,15 @@ close command to lift median 27 frames, success hold 4.7 %. Every run trains on 
   --demos 30 --steps 6000 --save-freq 1500 ...`, stopped after its 3000-step checkpoint for the
   session's end), evaluated with `--from-run e30nh_c40_6k:3000 --eval-episodes 50 --eval-batch
   10 --name e30nh_c40_s3000_heldout50`: **12 of 50 (24 %)** on seeds 100000-100049. Success
-  on held-out seeds vs training steps: 4 % at 2000 (20 epochs), 24 % at 3000 (30 epochs): the
-  trend says train on (the 80 % target is not met); a 6000-step run needs ~45 min of a quiet
-  core.
+  on held-out seeds vs training steps: 4 % at 2000 (20 epochs), 24 % at 3000 (30 epochs).
+  Resumed with LeRobot's own resume (`lerobot-train --config_path=<run>/train/checkpoints/
+  003000/pretrained_model/train_config.json --resume=true --steps=4500 --save_freq=1500`,
+  17:22-17:28, load ~1, 4.4 steps/s, loss 0.077; its JSON's `train_wall_s` counts the pause
+  between the stop and the resume) and evaluated the same way (`--from-run e30nh_c40_6k:4500
+  --name e30nh_c40_s4500_heldout50`): **7 of 50 (14 %)**. So success is not monotone in the
+  steps at this size (24 % -> 14 % while the loss fell 0.09 -> 0.077): more epochs alone do not
+  close the gap to 80 %; checkpoint selection on a validation seed set, more demos, and the
+  hidden grasp dwell are the next suspects.
 - **The recipe's defaults are now these runs' settings**: no hand joints in the state, ACT chunk
   40 / 20 action steps, no VAE, lr 3e-4, relative actions, no velocities (`--hand-state`,
   `--state-velocity` and `--policy-arg` change them). None of them succeeds yet; they are the
