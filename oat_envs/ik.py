@@ -335,14 +335,25 @@ class ArmIK:
         Lets a planner choose between equivalent targets (e.g. grasp yaws) by which the arm
         can actually reach within its limits and clear of the table.
         """
+        res, _ = self._solve_from_home(position, rotation, dt, steps)
+        return res.position_error + 0.1 * res.rotation_error
+
+    def _solve_from_home(
+        self, position: NDArray, rotation: NDArray, dt: float, steps: int
+    ) -> tuple[IKResult, NDArray]:
+        """Track the target for up to `steps` control steps from home (stopping once converged:
+        a converged `_track` runs no QP, so the rest would not move), leaving the command as it
+        was; (the result, the configuration (nq,) reached)."""
         saved = self._q.copy()
         self._q = np.zeros(self.model.nq)
         self._q[self.arm_qpos_adr] = self.home_arm_q
-        res = None
+        conv_p, conv_r = self.config.converged_tolerance
         for _ in range(steps):
             res = self._track(position, rotation, dt)
-        self._q = saved
-        return res.position_error + 0.1 * res.rotation_error
+            if res.position_error <= conv_p and res.rotation_error <= conv_r:
+                break
+        reached, self._q = self._q, saved
+        return res, reached
 
     @property
     def arm_q(self) -> NDArray:
@@ -499,16 +510,7 @@ class ArmIK:
         ):
             return  # this target was re-seeded for already: the fresh solve is no better
         self._reseed_target = (np.array(position, float), np.array(rotation, float))
-        saved = self._q.copy()
-        self._q = np.zeros(self.model.nq)
-        self._q[self.arm_qpos_adr] = self.home_arm_q
-        conv_p, conv_r = c.converged_tolerance
-        fresh = None
-        for _ in range(c.reseed_steps):
-            fresh = self._track(position, rotation, dt)
-            if fresh.position_error <= conv_p and fresh.rotation_error <= conv_r:
-                break
-        goal, self._q = self._q, saved
+        fresh, goal = self._solve_from_home(position, rotation, dt, c.reseed_steps)
         if fresh.position_error + 0.1 * fresh.rotation_error < err - c.stall_progress:
             self._escape_q = goal
             self._escape_ref, self._escape_count = math.inf, 0
