@@ -24,23 +24,24 @@ import oat_envs
 TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 
-def run_task(
+def operator_env(
     task: str,
-    seeds: int,
     robot: str = "ur5e_2f85",
     exact: bool = False,
     error_model: str = "mild",
     refit: bool = False,
     error_overrides: dict[str, float] | None = None,
     refit_rotation: bool = False,
-) -> dict:
-    """error_model: "mild" (`ErrorModel.mild()`, what collect's operator uses) or "realistic"
+):
+    """(state-only env, synthetic-operator OAT interface) for one benchmark setting.
+
+    error_model: "mild" (`ErrorModel.mild()`, what collect's operator uses) or "realistic"
     (`ErrorModel()`, MediaPipe's measured errors, issue 13), with `error_overrides` (field ->
-    value) replaced in it; refit: `WristEstimator(refit=True)`, refit_rotation: the wrist
-    rotation from the refit too (`WristEstimator(refit_rotation=True)`)."""
+    value) replaced in it; exact: the virtual camera's 500 px focal instead of the guess; refit:
+    `WristEstimator(refit=True)`, refit_rotation: the wrist rotation from the refit too
+    (`WristEstimator(refit_rotation=True)`)."""
     import dataclasses
 
-    from collect.bench import run_trial, wilson_ci
     from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
     from oat_teleop.sources.synthetic import ErrorModel
 
@@ -53,6 +54,25 @@ def run_task(
         intrinsics=VIRTUAL_CAMERA if exact else None,
         errors=model,
         wrist={"refit": refit or refit_rotation, "refit_rotation": refit_rotation},
+    )
+    return env, iface
+
+
+def run_task(
+    task: str,
+    seeds: int,
+    robot: str = "ur5e_2f85",
+    exact: bool = False,
+    error_model: str = "mild",
+    refit: bool = False,
+    error_overrides: dict[str, float] | None = None,
+    refit_rotation: bool = False,
+) -> dict:
+    """`seeds` trials of the synthetic operator in one setting (`operator_env`'s arguments)."""
+    from collect.bench import run_trial, wilson_ci
+
+    env, iface = operator_env(
+        task, robot, exact, error_model, refit, error_overrides, refit_rotation
     )
     errors: list[float] = []
     results = []

@@ -16,15 +16,10 @@ import numpy as np
 
 
 def trace(task: str, seeds: list[int], refit: bool, errors: str = "mild") -> list[dict]:
+    from benchmarks.bench_operator import operator_env
     from collect.bench import run_trial
-    from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
-    from oat_teleop.sources.synthetic import ErrorModel
 
-    env = make_env(task, "ur5e_2f85", ("front",), None, obs_type="state")
-    model = ErrorModel() if errors == "realistic" else ErrorModel.mild()
-    iface = make_oat_interface(
-        env, "synthetic", intrinsics=VIRTUAL_CAMERA, errors=model, wrist={"refit": refit}
-    )
+    env, iface = operator_env(task, exact=True, error_model=errors, refit=refit)
     loop = iface.closed_loop
     rows: list[np.ndarray] = []
     measure = loop.measure
