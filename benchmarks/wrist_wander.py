@@ -14,6 +14,8 @@ import argparse
 
 import numpy as np
 
+from benchmarks.operator_homes import seed_range
+
 
 def trace(task: str, seeds: list[int], refit: bool, errors: str = "mild") -> list[dict]:
     from benchmarks.bench_operator import operator_env
@@ -60,8 +62,7 @@ def main() -> None:
     p.add_argument("--seeds", default="0-5", help="A-B or a comma list")
     p.add_argument("--errors", choices=("mild", "realistic"), default="mild")
     a = p.parse_args()
-    lo, sep, hi = a.seeds.partition("-")
-    seeds = list(range(int(lo), int(hi) + 1)) if sep else [int(s) for s in a.seeds.split(",")]
+    seeds = seed_range(a.seeds)
     print(
         "| wrist | seed | success | depth error mean [mm] | std x / y / z [mm] "
         "| jitter z median / p99 [mm] | depth per full closure [mm] |"

@@ -20,6 +20,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
+from benchmarks.operator_homes import seed_range  # noqa: E402
+
 #: which step of the task each plan phase belongs to (the brief's failure phases)
 STAGE = {
     "above": "approach", "align": "approach", "descend": "approach", "close": "grasp close",
@@ -31,11 +33,6 @@ STAGE = {
     "arm1_carry": "place", "arm1_lower": "place", "arm1_release": "place",
     "arm1_retreat": "place", "done": "done",
 }  # fmt: skip
-
-
-def seeds_of(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
 
 
 def grasp_points(u, task: str) -> list[np.ndarray]:
@@ -99,7 +96,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-19")
     ap.add_argument("--workers", type=int, default=1)
     a = ap.parse_args()
-    jobs = [(t, s) for s in seeds_of(a.seeds) for t in a.task]
+    jobs = [(t, s) for s in seed_range(a.seeds) for t in a.task]
     with ProcessPoolExecutor(max(1, a.workers)) as pool:
         results = []
         for r in pool.map(episode, *zip(*jobs, strict=True)):
