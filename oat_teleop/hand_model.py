@@ -87,11 +87,14 @@ class HandPose:
         object.__setattr__(self, "abduction", abd.copy())
 
 
-def grasp_pose(closure: float, scale: float = 1.0, spread: float = 0.0) -> HandPose:
+def grasp_pose(
+    closure: float, scale: float = 1.0, spread: float = 0.0, thumb_spread: float = 0.0
+) -> HandPose:
     """A natural hand for a scalar grasp closure in [0, 1] (0 = open flat hand, 1 = a closed
     grasp, thumb tip about 2 cm from the index tip; the thumb-index distance falls from
     about 10 cm nearly monotonically). `spread` [rad] fans the
-    fingers (abduction) in the open hand."""
+    fingers (abduction) in the open hand; `thumb_spread` [rad] moves the thumb away from the
+    index in the open hand (both fade out as the hand closes)."""
     c = float(closure)
     if not (np.isfinite(c) and -1e-9 <= c <= 1.0 + 1e-9):
         raise ValueError(f"closure must be in [0, 1], got {closure}")
@@ -100,6 +103,7 @@ def grasp_pose(closure: float, scale: float = 1.0, spread: float = 0.0) -> HandP
     flex = np.tile(finger, (5, 1))
     flex[0] = np.array([0.15, 0.3, 0.35]) * c
     abd = np.array([0.0, -1.0, 0.0, 1.0, 2.0]) * spread * (1.0 - c)
+    abd[0] -= thumb_spread * (1.0 - c)
     return HandPose(flex, abd, thumb_opposition=0.3 + 0.7 * c, scale=scale)
 
 
@@ -165,10 +169,7 @@ def human_grasp(name: str, closure: float, pinch: PinchShape | None = None) -> H
     if name == "wide":
         # the power grasp from a hand opened wide, thumb spread away from the index: what a
         # person does to open a parallel gripper fully (its jaws follow the thumb-index spread)
-        pose = grasp_pose(closure)
-        abduction = np.array(pose.abduction, dtype=float)
-        abduction[0] -= WIDE_THUMB_ABDUCTION * (1.0 - min(max(float(closure), 0.0), 1.0))
-        return HandPose(pose.flexion, abduction, pose.thumb_opposition, pose.scale)
+        return grasp_pose(closure, thumb_spread=WIDE_THUMB_ABDUCTION)
     raise ValueError(f"unknown human grasp {name!r}; valid: {list(HUMAN_GRASPS)}")
 
 
