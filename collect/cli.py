@@ -95,7 +95,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--source",
         default="auto",
         help="hand source for --interface oat: auto (the webcam if one opens, else the "
-        "synthetic operator), webcam[:N], video:PATH, replay:PATH, images:DIR or synthetic",
+        "synthetic operator), webcam[:N], video:PATH, replay:PATH, images:DIR or synthetic. "
+        "For --interface keyboard / spacemouse: auto (the device, a person at it) or "
+        "synthetic (the simulated operator of `collect bench` on the simulated device: "
+        "demonstrations from the keyboard / SpaceMouse operator model, no person)",
     )
     p.add_argument(
         "--interface",
@@ -353,6 +356,11 @@ def validate_args(args: argparse.Namespace) -> None:
             load_intrinsics(args.intrinsics)
         except (OSError, ValueError) as e:
             bad(str(e))
+    if args.interface in ("keyboard", "spacemouse") and args.source not in ("auto", "synthetic"):
+        bad(
+            f"--interface {args.interface} takes --source auto (the device) or synthetic (the "
+            f"simulated operator), not {args.source!r}; hand sources are for --interface oat"
+        )
     kind, _, arg = args.source.partition(":")
     if kind in ("video", "replay") and not Path(arg).is_file():
         bad(f"--source {args.source}: no such file {arg!r}")

@@ -71,7 +71,11 @@ def check_args(args: argparse.Namespace) -> str | None:
 
 def person_operated(args: argparse.Namespace) -> bool:
     """What the interface or the source declares (`operated_by_person`), without opening it."""
+    if args.interface == "expert":  # the scripted expert: no one at the controls
+        return False
     if args.interface != "oat":
+        if args.source == "synthetic":  # the simulated operator on the device (no person)
+            return False
         from collect.devices import KeyboardDevice, SpaceMouseDevice
 
         device = {"keyboard": KeyboardDevice, "spacemouse": SpaceMouseDevice}[args.interface]

@@ -280,9 +280,15 @@ def build_interface(args: Any, env: Any, view: Any) -> tuple[Any, bool]:
         iface = ExpertInterface()
         return iface, bool(args.realtime)
     if args.interface in ("keyboard", "spacemouse"):
-        from collect.devices import KeyboardDevice, SpaceMouseDevice
+        if args.source == "synthetic":  # the operator model of `collect bench` on the device
+            from collect.operators import OperatorModel, SimKeyboard, SimSpaceMouse
 
-        device = KeyboardDevice(view) if args.interface == "keyboard" else SpaceMouseDevice()
+            sim = SimKeyboard if args.interface == "keyboard" else SimSpaceMouse
+            device = sim(OperatorModel())
+        else:
+            from collect.devices import KeyboardDevice, SpaceMouseDevice
+
+            device = KeyboardDevice(view) if args.interface == "keyboard" else SpaceMouseDevice()
         iface = DeltaController(args.interface, device, layout)
         return iface, iface.operated_by_person if args.realtime is None else args.realtime
     intrinsics = load_intrinsics(args.intrinsics) if args.intrinsics else None

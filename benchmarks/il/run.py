@@ -45,6 +45,9 @@ TASK_IDS = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "Ta
 SOURCES = {
     "synthetic": ["--interface", "oat", "--source", "synthetic"],
     "expert": ["--interface", "expert"],
+    # the same operator model on the simulated keyboard / SpaceMouse (`collect bench`'s)
+    "keyboard": ["--interface", "keyboard", "--source", "synthetic"],
+    "spacemouse": ["--interface", "spacemouse", "--source", "synthetic"],
 }
 # The cameras are dropped before training: record the smallest one to save render time.
 RECORD_CAMERAS = ["--cameras", "front", "--camera-size", "32x32"]
