@@ -49,18 +49,14 @@ SOURCES = {
     "keyboard": ["--interface", "keyboard", "--source", "synthetic"],
     "spacemouse": ["--interface", "spacemouse", "--source", "synthetic"],
 }
-# The cameras are dropped before training: record the smallest one to save render time.
+# A state-based policy never sees the cameras: record the smallest one to save render time
+# (they are dropped before training). An image-based one sees the env's two cameras.
 RECORD_CAMERAS = ["--cameras", "front", "--camera-size", "32x32"]
-# Dropped from the training copy: the cameras (a state-based policy never sees them) and the
-# human signal (never a policy input; every extra column costs per-sample decode time).
-DROPPED = (
-    "observation.images.front",
-    "observation.images.wrist",
-    "human.landmarks_2d",
-    "human.landmarks_3d",
-    "human.wrist_pose",
-    "human.valid",
-)
+PIXEL_CAMERAS = "front,wrist"
+HUMAN = ("human.landmarks_2d", "human.landmarks_3d", "human.wrist_pose", "human.valid")
+# Dropped from the training copy: the cameras (state-based only) and the human signal (never a
+# policy input; every extra column costs per-sample decode time).
+DROPPED = ("observation.images.front", "observation.images.wrist", *HUMAN)
 LOG_FREQ = 100  # lerobot-train steps between logged losses
 EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attempts
 
@@ -122,10 +118,14 @@ def kept_seeds(root: Path) -> list[int]:
     return [r["seed"] for r in rows if r["kept"]]
 
 
-def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
-    """A state-only dataset of at least `demos` episodes under `work` (recorded once, reused)."""
-    raw = work / f"{task}_{source}_raw"
-    state = work / f"{task}_{source}_state"
+def record(
+    task: str, source: str, demos: int, work: Path, env: dict, pixels: str | None = None
+) -> Path:
+    """A state-only dataset of at least `demos` episodes under `work` (recorded once, reused);
+    with `pixels` (a camera size HxW) one that keeps the front and wrist cameras at that size."""
+    tag = f"_pix{pixels}" if pixels else ""
+    raw = work / f"{task}_{source}{tag}_raw"
+    state = work / f"{task}_{source}{tag}_{'pixels' if pixels else 'state'}"
     if (state / "meta" / "info.json").is_file():
         have = json.loads((state / "meta" / "info.json").read_text())["total_episodes"]
         if have >= demos:
@@ -134,15 +134,15 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
     if (raw / "meta" / "info.json").is_file():
         have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
         if have < demos:  # append the missing episodes (collect continues the seeds)
-            _collect(task, source, demos - have, raw, env, resume=True, log=work)
+            _collect(task, source, demos - have, raw, env, True, work, pixels)
     else:
-        _collect(task, source, demos, raw, env, resume=False, log=work)
+        _collect(task, source, demos, raw, env, False, work, pixels)
     have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
     if have < demos:
         raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
     # LeRobot's own tool makes the state-only copy (the policy never sees the cameras).
     present = json.loads((raw / "meta" / "info.json").read_text())["features"]
-    dropped = [k for k in DROPPED if k in present]
+    dropped = [k for k in (HUMAN if pixels else DROPPED) if k in present]
     cmd = [
         str(BIN / "lerobot-edit-dataset"),
         f"--repo_id=local/{raw.name}",
@@ -158,10 +158,17 @@ def record(task: str, source: str, demos: int, work: Path, env: dict) -> Path:
 
 
 def _collect(
-    task: str, source: str, n: int, root: Path, env: dict, resume: bool, log: Path
+    task: str,
+    source: str,
+    n: int,
+    root: Path,
+    env: dict,
+    resume: bool,
+    log: Path,
+    pixels: str | None = None,
 ) -> None:
     cmd = [str(BIN / "collect"), "--task", task, *SOURCES[source], "--episodes", str(n)]
-    cmd += RECORD_CAMERAS
+    cmd += ["--cameras", PIXEL_CAMERAS, "--camera-size", pixels] if pixels else RECORD_CAMERAS
     cmd += ["--root", str(root), "--view", "none", "--quiet"]
     if resume:
         cmd.append("--resume")
@@ -200,11 +207,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--source", choices=SOURCES, default="synthetic", help="who demonstrates")
     p.add_argument("--demos", type=int, default=50, help="demonstrations to train on")
     p.add_argument(
+        "--obs",
+        choices=("state", "pixels"),
+        default="state",
+        help="what the policy sees: the state (agent_pos + environment_state), or the state "
+        "and the front + wrist cameras (the image-based recipe: the recorded dataset as it "
+        "is, absolute actions, the hand's joints in; ACT's ResNet-18 from scratch, offline)",
+    )
+    p.add_argument(
+        "--camera-size",
+        default="96x128",
+        metavar="HxW",
+        help="with --obs pixels: the cameras' size, recorded and in eval (the env's default)",
+    )
+    p.add_argument(
         "--actions",
         choices=("absolute", "relative"),
-        default="relative",
+        default=None,
         help="train on the recorded absolute wrist positions or on offsets from the current "
-        "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative)",
+        "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative); "
+        "default: relative with --obs state, absolute with --obs pixels",
     )
     p.add_argument(
         "--state-velocity",
@@ -215,9 +237,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--hand-state",
         action=argparse.BooleanOptionalAction,
-        default=False,
+        default=None,
         help="let the policy see the hand's own joints in observation.state (gym_oat.state; "
-        "off by default: the policy copies them and closes on nothing, benchmarks/README.md)",
+        "off by default with --obs state: the policy copies them and closes on nothing, "
+        "benchmarks/README.md; on with --obs pixels)",
     )
     p.add_argument(
         "--hand-noise",
@@ -276,6 +299,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--name", default=None, help="result name (default from the settings)")
     p.add_argument("--results", type=Path, default=RESULTS, help="folder for the JSON")
     a = p.parse_args(argv)
+    pixels = a.obs == "pixels"
+    if pixels and (a.actions == "relative" or a.hand_state is False or a.state_velocity):
+        raise SystemExit(
+            "il: --obs pixels trains on the recorded dataset as it is: absolute actions, the "
+            "hand's joints in, no velocities (drop --actions relative / --no-hand-state / "
+            "--state-velocity)"
+        )
+    if pixels and not re.fullmatch(r"\d+x\d+", a.camera_size):
+        raise SystemExit(f"il: --camera-size wants HxW, e.g. 96x128, got {a.camera_size!r}")
+    a.actions = a.actions or ("absolute" if pixels else "relative")
+    a.hand_state = pixels if a.hand_state is None else a.hand_state
     if a.hand_noise < 0 or (a.hand_noise and not a.hand_state):
         raise SystemExit("il: --hand-noise wants a std >= 0 and --hand-state")
     if a.demos < 1 or a.steps < 1 or a.eval_episodes < 1:
@@ -316,9 +350,13 @@ def main(argv: list[str] | None = None) -> int:
         a.state_velocity = trained_with["state_velocity"]
         a.hand_state = trained_with["hand_state"]
         a.hand_noise = trained_with.get("hand_noise", 0.0)
+        a.obs = trained_with.get("obs", "state")
+        a.camera_size = trained_with.get("camera_size", a.camera_size)
+        pixels = a.obs == "pixels"
     vel = "_vel" if a.state_velocity else ""
     vel += "" if a.hand_state else "_nohand"
     vel += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
+    vel += f"_pixels{a.camera_size}" if pixels else ""
     name = (
         a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
     )
@@ -335,10 +373,12 @@ def main(argv: list[str] | None = None) -> int:
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
         "hand_noise": a.hand_noise,
+        "obs": a.obs,
+        **({"camera_size": a.camera_size} if pixels else {}),
     }
     (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
-    dataset = record(a.task, a.source, a.demos, a.work, env)
+    dataset = record(a.task, a.source, a.demos, a.work, env, a.camera_size if pixels else None)
     relative = a.actions == "relative"
     if relative or a.state_velocity or not a.hand_state or a.hand_noise:
         suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
@@ -432,7 +472,16 @@ def main(argv: list[str] | None = None) -> int:
         "--env.type=oat",
         f"--env.task={TASK_IDS[a.task]}",
         f"--env.robot={a.robot}",
-        "--env.obs_type=state",
+        *(
+            [
+                "--env.obs_type=pixels_agent_pos",
+                f"--env.cameras={PIXEL_CAMERAS}",
+                f"--env.camera_height={a.camera_size.split('x')[0]}",
+                f"--env.camera_width={a.camera_size.split('x')[1]}",
+            ]
+            if pixels
+            else ["--env.obs_type=state"]
+        ),
         f"--env.action_mode={a.actions}",
         f"--env.state_velocity={str(a.state_velocity).lower()}",
         f"--env.hand_state={str(a.hand_state).lower()}",
@@ -453,7 +502,8 @@ def main(argv: list[str] | None = None) -> int:
         "task": a.task,
         "robot": a.robot,
         "policy": a.policy,
-        "obs": "state",
+        "obs": a.obs,
+        **({"cameras": PIXEL_CAMERAS, "camera_size": a.camera_size} if pixels else {}),
         "actions": a.actions,
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,

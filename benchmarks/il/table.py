@@ -300,6 +300,8 @@ def _settings(r: dict) -> str:
         out += ", no hand state"
     if r.get("hand_noise"):
         out += f", hand noise {r['hand_noise']:g} rad"
+    if r.get("obs") == "pixels":
+        out += f", cameras {r.get('cameras', '?')} {r.get('camera_size', '?')}"
     ev = r.get("eval_policy_args", {})
     te = ev.get("temporal_ensemble_coeff")
     out += f", eval: temporal ensemble {te}" if te else ""
@@ -314,11 +316,12 @@ def load(results: Path = RESULTS) -> list[dict]:
 def markdown(results: Path = RESULTS) -> str:
     runs = load(results)
     head = (
-        "### Imitation learning: lerobot-train -> lerobot-eval (state-based, CPU)\n\n"
+        "### Imitation learning: lerobot-train -> lerobot-eval (CPU)\n\n"
         "Each row is one `uv run python -m benchmarks.il.run ...` (the command is in its JSON "
         "under `benchmarks/results/il/`): demos recorded with `collect`, cameras dropped with "
         "`lerobot-edit-dataset`, trained with `lerobot-train`, evaluated with `lerobot-eval` in "
-        "`gym_oat/<Task>-v0` (`obs_type=state`, the task's full time limit) on seeds disjoint "
+        "`gym_oat/<Task>-v0` (`obs_type=state`, or `pixels_agent_pos` where the settings name "
+        "cameras; the task's full time limit) on seeds disjoint "
         "from the demos' (a *fit check* evaluates on the demos' own seeds: a diagnostic, not a "
         "result).\n"
     )

@@ -143,3 +143,35 @@ def test_bad_arguments_give_one_line(tmp_path):
     r = _il("--demos", "0", "--work", str(tmp_path))
     assert r.returncode != 0
     assert r.stderr.strip().splitlines()[-1].startswith("il: ")
+
+
+def test_pixel_recipe_trains_and_evaluates_on_the_cameras(tmp_path):
+    """`--obs pixels` (the image-based recipe) at toy size: the front + wrist cameras are
+    recorded, kept through the copy, seen by the policy in training and by the env in eval."""
+    results = tmp_path / "results"
+    r = _il(
+        *("--obs", "pixels", "--camera-size", "32x32", "--source", "expert"),
+        *("--task", "stack", "--demos", "2", "--steps", "2", "--batch-size", "2"),
+        *("--eval-episodes", "1", "--eval-steps", "5"),
+        *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
+        *("--work", str(tmp_path), "--results", str(results), "--name", "pix"),
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads((results / "pix.json").read_text())
+    assert (out["obs"], out["actions"], out["hand_state"]) == ("pixels", "absolute", True)
+    assert (out["cameras"], out["camera_size"]) == ("front,wrist", "32x32")
+    # the dataset the policy trained on: both cameras at the recorded size, no human signal
+    info = json.loads((tmp_path / "stack_expert_pix32x32_pixels" / "meta" / "info.json").read_text())
+    for cam in ("front", "wrist"):
+        assert info["features"][f"observation.images.{cam}"]["shape"][:2] == [32, 32]
+    assert not any(k.startswith("human.") for k in info["features"])
+    ckpt = tmp_path / "runs" / "pix" / "train" / "checkpoints" / "last" / "pretrained_model"
+    config = json.loads((ckpt / "config.json").read_text())
+    assert {"observation.images.front", "observation.images.wrist"} <= set(config["input_features"])
+    assert config["pretrained_backbone_weights"] is None  # offline: the backbone from scratch
+    ev = (tmp_path / "runs" / "pix" / "eval.log").read_text()
+    assert "--env.obs_type=pixels_agent_pos" in ev and "--env.camera_height=32" in ev
+    # a pixel run that asks for what the image recipe does not do is one line, before recording
+    r = _il("--obs", "pixels", "--actions", "relative", "--work", str(tmp_path / "bad"))
+    assert r.returncode != 0 and "--obs pixels" in r.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "bad").exists()
