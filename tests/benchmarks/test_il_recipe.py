@@ -161,7 +161,8 @@ def test_pixel_recipe_trains_and_evaluates_on_the_cameras(tmp_path):
     assert (out["obs"], out["actions"], out["hand_state"]) == ("pixels", "absolute", True)
     assert (out["cameras"], out["camera_size"]) == ("front,wrist", "32x32")
     # the dataset the policy trained on: both cameras at the recorded size, no human signal
-    info = json.loads((tmp_path / "stack_expert_pix32x32_pixels" / "meta" / "info.json").read_text())
+    copy = tmp_path / "stack_expert_pix32x32_pixels"
+    info = json.loads((copy / "meta" / "info.json").read_text())
     for cam in ("front", "wrist"):
         assert info["features"][f"observation.images.{cam}"]["shape"][:2] == [32, 32]
     assert not any(k.startswith("human.") for k in info["features"])
