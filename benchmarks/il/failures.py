@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         hand_state=recipe["hand_state"],
     )
     counts = dict.fromkeys((*STAGES, "done"), 0)
-    print(f"| seed | failed at | closest tcp to A [mm] | highest lift of A [mm] |")
+    print("| seed | failed at | closest tcp to A [mm] | highest lift of A [mm] |")
     print("| ---: | --- | ---: | ---: |")
     for seed in range(a.seed, a.seed + a.episodes):
         missed, fig = rollout(policy, pre, post, env, seed)
