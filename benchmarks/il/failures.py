@@ -33,19 +33,11 @@ CARRY_M = 0.02
 STAGES = ("reach", "grasp", "carry", "place", "success")
 
 
-def rollout(policy, pre, post, env, seed: int) -> tuple[str, dict]:
-    """One episode; returns (the first stage NOT reached, or "done", per-episode figures)."""
+def policy_actor(policy, pre, post):
+    """obs -> action of a LeRobot policy (its own action queue: `n_action_steps` per chunk)."""
     import torch
 
-    u = env.unwrapped
-    task = u.task
-    obs, _ = env.reset(seed=seed)
-    policy.reset()
-    z_rest = float(u.object_pose("cube_a")[0][2])
-    reached = dict.fromkeys(STAGES, False)
-    min_reach = np.inf
-    max_lift = 0.0
-    while True:
+    def act(obs: dict) -> np.ndarray:
         batch = pre(
             {
                 "observation.state": torch.tensor(obs["agent_pos"][None], dtype=torch.float32),
@@ -55,8 +47,25 @@ def rollout(policy, pre, post, env, seed: int) -> tuple[str, dict]:
             }
         )
         with torch.no_grad():
-            act = post(policy.select_action(batch))[0].numpy()
-        obs, _, term, trunc, info = env.step(act)
+            return post(policy.select_action(batch))[0].numpy()
+
+    act.reset = policy.reset
+    return act
+
+
+def rollout(act, env, seed: int) -> tuple[str, dict]:
+    """One episode of `act` (obs -> action, with a `reset()`) in the stack env `env`; returns
+    (the first stage NOT reached, or "done", per-episode figures)."""
+    u = env.unwrapped
+    task = u.task
+    obs, _ = env.reset(seed=seed)
+    act.reset()
+    z_rest = float(u.object_pose("cube_a")[0][2])
+    reached = dict.fromkeys(STAGES, False)
+    min_reach = np.inf
+    max_lift = 0.0
+    while True:
+        obs, _, term, trunc, info = env.step(act(obs))
         pa = u.object_pose("cube_a")[0]
         pb = u.object_pose("cube_b")[0]
         d = float(np.linalg.norm(u.tcp_position() - pa))
@@ -113,11 +122,12 @@ def main(argv: list[str] | None = None) -> int:
         state_velocity=recipe["state_velocity"],
         hand_state=recipe["hand_state"],
     )
+    actor = policy_actor(policy, pre, post)
     counts = dict.fromkeys((*STAGES, "done"), 0)
     print("| seed | failed at | closest tcp to A [mm] | highest lift of A [mm] |")
     print("| ---: | --- | ---: | ---: |")
     for seed in range(a.seed, a.seed + a.episodes):
-        missed, fig = rollout(policy, pre, post, env, seed)
+        missed, fig = rollout(actor, env, seed)
         counts[missed] += 1
         print(
             f"| {seed} | {missed if missed != 'done' else 'success'} | "
