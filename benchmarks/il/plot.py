@@ -1,0 +1,98 @@
+"""Data efficiency of the imitation-learning recipe: held-out success vs number of demos, one
+line per demo source, from the run JSONs under benchmarks/results/il/:
+
+    uv run python -m benchmarks.il.plot [--task stack] [--out PNG]
+
+Only held-out evaluations of the same recipe enter (ACT, the given action mode and hand-state
+setting, no velocities); where several runs share (source, demos), the one trained longest
+counts. Error bars: Wilson 95 % intervals over the evaluated episodes. Prints the table it
+plots (markdown) so that the page and the figure agree.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from benchmarks.il.table import RESULTS, load
+
+
+def points(runs: list[dict], task: str, actions: str, hand_state: bool) -> dict:
+    """{source: {demos: run}} of the held-out runs of this recipe (the longest-trained one)."""
+    out: dict[str, dict[int, dict]] = {}
+    for r in runs:
+        if (
+            r["task"] != task
+            or r["policy"] != "act"
+            or r.get("obs", "state") != "state"
+            or r.get("actions") != actions
+            or bool(r.get("hand_state", True)) != hand_state
+            or r.get("state_velocity")
+            or r.get("eval_on", "").startswith("training")
+            or r.get("eval_policy_args")
+        ):
+            continue
+        by_demos = out.setdefault(r["source"], {})
+        best = by_demos.get(r["demos"])
+        if best is None or r["train_steps"] > best["train_steps"]:
+            by_demos[r["demos"]] = r
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--task", default="stack")
+    p.add_argument("--actions", default="absolute", choices=("absolute", "relative"))
+    p.add_argument("--hand-state", action="store_true", help="runs whose policy saw the hand")
+    p.add_argument("--results", type=Path, default=RESULTS)
+    p.add_argument("--out", type=Path, default=None, help="PNG (default beside the JSONs)")
+    a = p.parse_args(argv)
+    from collect.bench import wilson_ci
+
+    pts = points(load(a.results), a.task, a.actions, a.hand_state)
+    if not pts:
+        raise SystemExit(f"plot: no held-out {a.task} runs with {a.actions} actions in {a.results}")
+    print("| source | demos | train steps | eval episodes | success | 95 % CI |")
+    print("| --- | ---: | ---: | ---: | ---: | --- |")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for source, by_demos in sorted(pts.items()):
+        xs, ys, lo, hi = [], [], [], []
+        for demos in sorted(by_demos):
+            r = by_demos[demos]
+            n = len(r["successes"])
+            k = sum(r["successes"])
+            low, high = wilson_ci(k, n)
+            xs.append(demos)
+            ys.append(100.0 * k / n)
+            lo.append(100.0 * k / n - 100.0 * low)
+            hi.append(100.0 * high - 100.0 * k / n)
+            print(
+                f"| {source} | {demos} | {r['train_steps']} | {n} | {100.0 * k / n:.0f} % | "
+                f"{100 * low:.0f}-{100 * high:.0f} % |"
+            )
+        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=source)
+    ax.set_xscale("log")
+    ax.set_xticks(sorted({d for b in pts.values() for d in b}))
+    ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.set_ylim(0, 100)
+    ax.set_xlabel("demonstrations")
+    ax.set_ylabel("held-out success [%]")
+    hand = "with" if a.hand_state else "without"
+    ax.set_title(f"{a.task}: ACT, {a.actions} actions, state {hand} the hand's joints")
+    ax.grid(alpha=0.3)
+    ax.legend(title="demos from")
+    out = a.out or a.results / f"{a.task}_success_vs_demos.png"
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    print(f"\nplot: {out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
