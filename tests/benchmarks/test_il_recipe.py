@@ -67,6 +67,7 @@ def test_toy_run_writes_the_result(toy_run):
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
         *("--eval-episodes", "2", "--eval-steps", "30", "--save-freq", "2"),
+        *("--actions", "relative"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -90,7 +91,7 @@ def test_toy_run_writes_the_result(toy_run):
     ev = json.loads((work / "runs" / "toy" / "eval" / "eval_info.json").read_text())
     assert ev["overall"]["n_episodes"] == 2
     assert ev["overall"]["pc_success"] == out["pc_success"]
-    # It trained on the relative copy (the default): same frames, the wrist position minus the
+    # It trained on the relative copy (asked for): same frames, the wrist position minus the
     # ee position of the frame's own state; and the std floor reached its stats.
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
