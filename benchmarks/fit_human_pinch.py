@@ -223,6 +223,11 @@ def main() -> None:
     p.add_argument("--restarts", type=int, default=3)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--maxfev", type=int, default=900, help="cost evaluations per restart")
+    p.add_argument(
+        "--report",
+        action="store_true",
+        help="no fit: the cost terms and clearances of the shipped shape and the expert's poses",
+    )
     a = p.parse_args()
     if a.robot not in ROBOTS:
         raise SystemExit(f"unknown robot {a.robot!r}; valid: {sorted(ROBOTS)}")
@@ -230,6 +235,19 @@ def main() -> None:
 
     fit = PinchFit(a.robot)
     x0 = vector_of(human_pinch(a.robot))
+    if a.report:
+        print(f"{a.robot}, shipped shape:")
+        fit.cost(x0, verbose=True)
+        g = fit.spec.grasp
+        for name, ctrl in (("open", g.open_ctrl), ("close", g.close_ctrl)):
+            cube, table = fit.clearances(ctrl)
+            th, ix, md, _ = fit.fk(ctrl)
+            print(
+                f"expert {name}: nearest geom to the cube {1000 * cube.min():.1f} mm, lowest above "
+                f"the table {1000 * table.min():.1f} mm, thumb -> index/middle "
+                f"{100 * np.linalg.norm((ix + md) / 2 - th):.1f} cm"
+            )
+        return
     best = (fit.cost(x0), x0)
     print("start", round(best[0], 3))
     rng = np.random.default_rng(a.seed)
@@ -239,8 +257,35 @@ def main() -> None:
         if r.fun < best[0]:
             best = (float(r.fun), r.x)
         print(f"restart {k}: {r.fun:.3f}", repr(shape_of(best[1])), flush=True)
-    fit.cost(best[1], verbose=True)
-    print(repr(shape_of(best[1])))
+    x = bound_close(fit, best[1])
+    fit.cost(x, verbose=True)
+    print(repr(shape_of(x)))
+
+
+def bound_close(fit: PinchFit, x: np.ndarray) -> np.ndarray:
+    """The shape `x` with its close shortened, if its retargeted pinch closes past the
+    expert's (`fit.closed`, thumb -> index/middle tips): the person stops closing where the
+    robot pinch meets the object as the expert's does (the open pose is kept). Bisection on
+    the fraction of the open -> close motion."""
+    s = shape_of(x)
+
+    def gap(c: float) -> float:
+        th, ix, md, _ = fit.robot_tips(s, c)
+        return float(np.linalg.norm((ix + md) / 2 - th))
+
+    if gap(1.0) >= fit.closed - 1e-3:
+        return x
+    lo, hi = 0.0, 1.0
+    for _ in range(12):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if gap(mid) > fit.closed else (lo, mid)
+    c = (lo + hi) / 2
+    y = np.array(x, float)
+    for o, k in ((0, 3), (6, 9), (12, 13)):  # finger, thumb (3 each), opposition (1)
+        n = 3 if o < 12 else 1
+        y[k : k + n] = y[o : o + n] + c * (y[k : k + n] - y[o : o + n])
+    print(f"close bounded at {c:.3f} of the fitted close: thumb -> fingers {100 * gap(c):.1f} cm")
+    return y
 
 
 if __name__ == "__main__":

@@ -67,6 +67,13 @@ RELEASE = PINCH | {j: PREGRASP[j] for j in ("thj0", "thj1", "thj2", "thj3")}
 # homes"). With the re-seed the command comes home from every sequence (`benchmarks/grasp_home.py`).
 HOME_ARM_Q = (-1.9457, -0.896, 0.73, 0.2681, -0.4816, -0.055)
 FINGER_GAIN = 4.0  # x Menagerie's kp 10 N m/rad, so that a pinch holds a cube
+# Finger torque: no limit. Menagerie's model has no forcerange (nor gear) on its servos, and no
+# Wonik spec sheet or manual giving the joint torque could be read through the search tool
+# (2026-12-23: the V3/V4 user manuals are indexed by their first page only), so no value is set
+# rather than a guessed one. The close is bounded by geometry instead: the synthetic person's
+# closed pinch retargets to the expert's closed aperture (6 cm thumb -> index/middle tips, ~1 cm
+# into the cube; `benchmarks/fit_human_pinch.py`), not through the cube (issue 12: the
+# uncapped 2.8 cm close threw the cube at 2.6 m/s).
 EDIT = vendored.grip_edit(FINGER_GAIN, ())
 
 
