@@ -394,23 +394,26 @@ class SimSpaceMouse(SimulatedDeltaOperator):
 #: the object (they watch the robot hand). Fitted with the retargeter of the robot's config: the
 #: open pinch's thumb-fingers line along the expert's pre-grasp one, its aperture the expert's,
 #: and the retargeted pinch centre at the expert's `grasp.tcp_offset` (within ~1 cm) both open
-#: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands").
+#: and closed (`benchmarks/README.md`, "Synthetic operator on the dexterous hands"), every
+#: collision geom of the open hand (phalanges too) clear of the cube and the table, and the
+#: close bounded to the expert's closed aperture (`benchmarks/fit_human_pinch.py`; issue 12,
+#: 2026-12-23: `--restarts 2 --maxfev 500`, the first restart's shape, then the close bound).
 PINCH_SHAPES: dict[str, dict] = {
     "ur5e_allegro": dict(
-        finger_open=(0.436, 0.987, 0.413),
-        finger_close=(0.934, 0.84, 0.372),
-        thumb_open=(0.0, 0.001, 0.0),
-        thumb_close=(0.254, 0.48, 0.008),
-        opposition_open=0.554,
-        opposition_close=0.551,
+        finger_open=(0.288, 1.045, 0.362),
+        finger_close=(0.804, 0.875, 0.372),
+        thumb_open=(0.001, 0.001, 0.001),
+        thumb_close=(0.14, 0.281, 0.005),
+        opposition_open=0.502,
+        opposition_close=0.496,
     ),
     "ur5e_shadow": dict(
-        finger_open=(1.49, 0.0, 0.305),
-        finger_close=(0.583, 1.609, 0.295),
-        thumb_open=(0.084, 0.363, 0.003),
-        thumb_close=(0.0, 0.229, 0.628),
-        opposition_open=0.0,
-        opposition_close=0.585,
+        finger_open=(1.596, 0.005, 0.0),
+        finger_close=(0.621, 1.493, 0.432),
+        thumb_open=(0.022, 0.369, 0.002),
+        thumb_close=(0.001, 0.23, 0.853),
+        opposition_open=0.001,
+        opposition_close=0.522,
     ),
 }
 
