@@ -201,8 +201,10 @@ class PinchFit:
         total = pen + sum(terms.values())
         if verbose:
             print({k: round(float(v), 3) for k, v in terms.items()}, "total", round(total, 3))
-            names = [mujoco.mj_id2name(self.cmodel, mujoco.mjtObj.mjOBJ_GEOM, g) or
-                     f"geom{g}" for g in self.hand_geoms]  # fmt: skip
+            m, obj = self.cmodel, mujoco.mjtObj
+            names = [mujoco.mj_id2name(m, obj.mjOBJ_GEOM, g) or
+                     mujoco.mj_id2name(m, obj.mjOBJ_BODY, m.geom_bodyid[g])
+                     for g in self.hand_geoms]  # fmt: skip
             near = sorted(zip(cube0, names, strict=True))[:4]
             print("open: nearest to the cube", [(n, round(1000 * v, 1)) for v, n in near],
                   "mm; lowest above the table", round(1000 * float(table0.min()), 1),
