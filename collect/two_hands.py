@@ -32,14 +32,17 @@ from oat_teleop.types import CameraIntrinsics, HandFrame
 HAND_OF_ARM: tuple[str, ...] = ("right", "left")  # arm0, arm1
 HOME_SIDE = 0.08  # m: each synthetic hand's offset from the image centre at rest ...
 HOME_DEPTH = 0.75  # m: ... and its distance from the camera (both hands stay in view)
-#: tasks whose object leaves an open parallel gripper little clearance, where each hand opens
-#: wide ("wide" grasp: thumb spread, thumb-index ~13.4 cm) rather than relaxed: a relaxed flat
-#: hand (~10.4 cm; the 2F-85 retarget's full-open spread is ~10.5 cm) leaves the jaws at ctrl
-#: 31/255, and with the detector's shape error 30-70/255, the pads ~1 cm inside their full
-#: opening: on LiftBox's 6 cm box 2-6 mm each side instead of 12.5 mm. A person sees the jaws
-#: half open over the box on the live view and opens the hand wider. (Handover's 3.5 cm bar
-#: keeps the relaxed hand: opened wide there, seeds 0-5 gave 2/6 against 5/6.)
-WIDE_OPEN_TASKS = frozenset({"LiftBox"})
+#: per task, the arms whose hand opens wide ("wide" grasp: thumb spread, thumb-index ~13.4 cm)
+#: rather than relaxed, where the object leaves an open parallel gripper little clearance: a
+#: relaxed flat hand (~10.4 cm; the 2F-85 retarget's full-open spread is ~10.5 cm) leaves the
+#: jaws at ctrl 31/255, and with the detector's shape error 30-70/255, the pads ~1 cm inside
+#: their full opening: on LiftBox's 6 cm box 2-6 mm each side instead of 12.5 mm, on
+#: Handover's 3.5 cm bar ~1 cm instead of 2.5 cm. A person sees the jaws half open over the
+#: object on the live view and opens the hand wider. On Handover only the receiving hand
+#: (arm1, closing on a bar end that the other hand holds in the air and moves): arm0 picks
+#: the bar off the table with the relaxed hand (both hands wide, seeds 0-5 gave 2/6 against
+#: 5/6, arm0 losing the bar as it lifted).
+WIDE_OPEN_ARMS: dict[str, tuple[int, ...]] = {"LiftBox": (0, 1), "Handover": (1,)}
 
 
 class TwoHandOAT:
@@ -118,7 +121,7 @@ class SyntheticTwoHands:
         self.operators = []
         pipelines = []
         camera_r_base = base_R_camera_for(placement).T
-        for arm, hand in zip(u.arms, HAND_OF_ARM, strict=True):
+        for i, (arm, hand) in enumerate(zip(u.arms, HAND_OF_ARM, strict=True)):
             # Each hand rests to its arm's side of the image (the arms' bases along world y).
             side = camera_r_base @ np.array([0.0, np.sign(arm.base_pos[1]), 0.0])
             side[2] = 0.0
@@ -134,7 +137,7 @@ class SyntheticTwoHands:
                     handedness=hand,
                     home_offset=tuple(side),
                     home_depth=HOME_DEPTH,
-                    grasp=self._grasp(u.task.name, arm.robot.end_effector),
+                    grasp=self._grasp(u.task.name, i, arm.robot.end_effector),
                 )
             )
             pipelines.append(robot_pipeline(arm.robot, self.intrinsics, placement, scale))
@@ -145,11 +148,12 @@ class SyntheticTwoHands:
         self._tcp_offsets = [np.asarray(a.robot.grasp.tcp_offset, float) for a in u.arms]
 
     @staticmethod
-    def _grasp(task: str, end_effector: str) -> str:
-        """The human grasp a hand makes (`WIDE_OPEN_TASKS`, else the one-handed operator's)."""
+    def _grasp(task: str, arm: int, end_effector: str) -> str:
+        """The human grasp arm `arm`'s hand makes (`WIDE_OPEN_ARMS`, else the one-handed
+        operator's)."""
         from collect.session import HUMAN_GRASP
 
-        if task in WIDE_OPEN_TASKS and end_effector == "parallel_gripper":
+        if arm in WIDE_OPEN_ARMS.get(task, ()) and end_effector == "parallel_gripper":
             return "wide"
         return HUMAN_GRASP[end_effector]
 
