@@ -1,11 +1,15 @@
 """Per-seed failure phases of the two-handed synthetic operator (issue 14).
 
     MUJOCO_GL=egl uv run python scripts/trace_bimanual.py --task LiftBox --seeds 0-9 [--workers 2]
+        [--log-every 15]
 
 For each seed: success, the plan phase the operator was in when the episode ended (its
 horizon), the phases where a retry started, and per arm the true grasp centre's distance to
 its grasp point when the hand began to close (lateral across the closing line and vertical).
-Prints a markdown table and the phase counts.
+Prints a markdown table and the phase counts; with `--log-every N`, also every N steps and at
+each phase change (to stderr, as the episode runs): time, phase, retries, the object's height
+and per arm its true grasp centre − grasp point in the gripper frame (along, across the closing
+line, down) [cm], whether its hand touches the object and its commanded hand ctrl.
 """
 
 from __future__ import annotations
@@ -48,7 +52,19 @@ def grasp_points(u, task: str) -> list[np.ndarray]:
     return [bar_point(p, q, -HG), bar_point(p, q, HG)]
 
 
-def episode(task: str, seed: int) -> dict:
+def offsets(u, plan, task: str, arms=(0, 1)) -> dict[int, np.ndarray]:
+    """Per arm: true grasp centre − its grasp point in the gripper frame (along, across the
+    closing line, down) [m]."""
+    pts = grasp_points(u, task)
+    out = {}
+    for a in arms:
+        _, rot = u.ee_pose(a)
+        g = rot @ plan.expert.r_grasp_ee[a].T  # gripper frame: y = closing line
+        out[a] = g.T @ (u.tcp_position(a) - pts[a])
+    return out
+
+
+def episode(task: str, seed: int, log_every: int = 0) -> dict:
     import oat_envs
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands
@@ -63,7 +79,8 @@ def episode(task: str, seed: int) -> dict:
     last, last_retries = None, 0
     ok, steps = False, env.spec.max_episode_steps
     for t in range(env.spec.max_episode_steps):
-        _, _, _, _, info = env.step(op.act(None))
+        action = op.act(None)
+        _, _, _, _, info = env.step(action)
         name, r = plan.expert.phase_name, plan.expert.retries
         if r != last_retries:
             retries.append(last)  # the phase in which the retry was decided
@@ -71,18 +88,26 @@ def episode(task: str, seed: int) -> dict:
         if name != last:
             phases.append((name, round(t / 30, 1)))
             if name.endswith("close") and name not in closes:
-                pts = grasp_points(u, task)
                 arm = 1 if name == "arm1_close" else 0
                 arms = [0, 1] if name == "close" else [arm]
-                d = {}
-                for a in arms:
-                    tcp = u.tcp_position(a)
-                    _, rot = u.ee_pose(a)
-                    g = rot @ plan.expert.r_grasp_ee[a].T  # gripper frame: y = closing line
-                    e = g.T @ (tcp - pts[a])
-                    d[a] = (round(100 * float(e[1]), 1), round(100 * float(e[2]), 1))
+                d = {
+                    a: (round(100 * float(e[1]), 1), round(100 * float(e[2]), 1))
+                    for a, e in offsets(u, plan, task, arms).items()
+                }
                 closes[name] = d
-            last = name
+        if log_every and (name != last or t % log_every == 0):
+            obj = "box" if task == "LiftBox" else "bar"
+            z = 100 * u.object_pose(obj)[0][2]
+            line = f"{task} {seed} {t / 30:5.1f} {name:13s} r{r} z {z:4.1f}"
+            hands = u.layout.unpack_arms(action)
+            for a, e in offsets(u, plan, task).items():
+                h = float(np.ravel(hands[a][2])[0])
+                line += (
+                    f" | arm{a} ({100 * e[0]:+5.1f},{100 * e[1]:+5.1f},{100 * e[2]:+5.1f})"
+                    f" touch {int(u.hand_touches(obj, a))} ctrl {h:3.0f}"
+                )
+            print(line, file=sys.stderr, flush=True)
+        last = name
         if info["is_success"]:
             ok, steps = True, t + 1
             break
@@ -96,8 +121,9 @@ def main() -> None:
     ap.add_argument("--task", nargs="+", default=["LiftBox", "Handover"])
     ap.add_argument("--seeds", default="0-19")
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--log-every", type=int, default=0, help="per-step lines every N steps")
     a = ap.parse_args()
-    jobs = [(t, s) for s in seed_range(a.seeds) for t in a.task]
+    jobs = [(t, s, a.log_every) for s in seed_range(a.seeds) for t in a.task]
     with ProcessPoolExecutor(max(1, a.workers)) as pool:
         results = []
         for r in pool.map(episode, *zip(*jobs, strict=True)):
