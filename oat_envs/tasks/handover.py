@@ -22,13 +22,6 @@ PAD_HALF = (0.06, 0.13, 0.002)  # m: the target pad (visual only)
 PAD_TOL = 0.03  # m
 HANDOVER_POINT = (0.48, 0.0, 0.22)  # m: the bar's centre while it changes hands
 ALIGN_HEIGHT = 0.05  # m: a tcp this far above its grasp point has the fingertips above the bar
-#: the bar end seen between arm1's open fingers: its grasp centre within RECEIVE_ACROSS across
-#: the closing line (the open 2F-85's pads, 4.26 cm either side of it, then clear the 1.75 cm
-#: half bar by >= 1.3 cm) and within RECEIVE_HEIGHT of the bar end's height (higher: a pad
-#: rests on the bar; lower: the bar sits at the fingertips)
-RECEIVE_ACROSS = 0.012  # m
-RECEIVE_HEIGHT = 0.012  # m
-MAX_REGRIPS = 2  # per attempt: arm1 lifted off, lined up again and lowered before closing
 
 
 def bar_point(pos: NDArray, quat: NDArray, along: float) -> NDArray:
@@ -157,20 +150,6 @@ class HandoverExpert(BimanualExpert):
         retreat0 = np.array([0.35, -0.35, 0.30])
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
-        self._regrip = (
-            DualPhase(
-                "arm1_hop",
-                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
-                timeout=3.0,
-            ),
-            DualPhase(
-                "arm1_descend",
-                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
-                timeout=2.0,
-            ),
-        )
         return [
             DualPhase(
                 "arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0, tol=0.02), None), timeout=3.0
@@ -254,45 +233,11 @@ class HandoverExpert(BimanualExpert):
             DualPhase("arm1_retreat", (None, ArmGoal(arm1_place(0.15), y1, r1, tol=0.05))),
         ]
 
-    def receiver_off(self) -> bool:
-        """Whether arm1's grasp centre is seen off the bar end it should hold (across its
-        closing line or in height, `RECEIVE_ACROSS` / `RECEIVE_HEIGHT`): what a person sees
-        of the bar between the fingers before closing them, and before the other hand opens."""
-        p, q = self.env.object_pose("bar")
-        d = self.env.tcp_position(1) - bar_point(p, q, GRASP_ALONG)
-        yaw = self.memo["yaw1"]
-        across = abs(float(d[0] * np.cos(yaw) + d[1] * np.sin(yaw)))
-        return across > RECEIVE_ACROSS or abs(float(d[2])) > RECEIVE_HEIGHT
-
-    def _advance(self, ph: DualPhase) -> None:
-        """arm1 closes only with the bar end seen between its fingers, and arm0 lets go only
-        once arm1's closed fingers are seen on it; otherwise arm1 (open) lifts off, lines up
-        on the bar end again and lowers (at most MAX_REGRIPS times per attempt), arm0 holding."""
-        start = self.timer == 0.0 and self.elapsed == 0.0
-        if ph.name in ("arm1_close", "arm0_release") and start and not self.memo.get(ph.name):
-            n = self.memo.get("regrips", 0)
-            if n < MAX_REGRIPS and self.receiver_off():
-                self.memo["regrips"] = n + 1
-                for done in ("arm1_hop", "arm1_descend", "arm1_close"):
-                    self.memo.pop(done, None)  # their goals are read again
-                again = list(self._regrip)
-                if ph.name == "arm0_release":
-                    again.append(self.phases[self.index - 1])  # arm1_close
-                self.phases[self.index : self.index] = again
-                ph = self.phases[self.index]
-        super()._advance(ph)
-
     def needs_retry(self) -> bool:
         """The bar is not in the hand that should carry it: arm0's from its lift to the
         handover, arm1's from the handover to the pad."""
         p, q = self.env.object_pose("bar")
-        if self.phase_name in (
-            "arm0_carry",
-            "arm1_above",
-            "arm1_align",
-            "arm1_hop",
-            "arm1_descend",
-        ):
+        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_align", "arm1_descend"):
             return not self.holds("bar", 0, bar_point(p, q, -GRASP_ALONG))
         if self.phase_name in ("arm1_carry", "arm1_lower"):
             return not self.holds("bar", 1, bar_point(p, q, GRASP_ALONG))
