@@ -32,7 +32,7 @@ STAGE = {
     "lift": "lift", "let_go": "retry", "hop": "approach",
     "arm0_above": "approach", "arm0_align": "approach", "arm0_descend": "approach",
     "arm0_close": "grasp close", "arm0_lift": "lift", "arm0_carry": "lift",
-    "arm1_above": "transfer", "arm1_align": "transfer",
+    "arm1_above": "transfer", "arm1_align": "transfer", "arm1_hop": "transfer",
     "arm1_descend": "transfer",
     "arm1_close": "transfer", "arm0_release": "transfer", "arm0_up": "transfer",
     "arm1_carry": "place", "arm1_lower": "place", "arm1_release": "place",

@@ -22,6 +22,10 @@ PAD_HALF = (0.06, 0.13, 0.002)  # m: the target pad (visual only)
 PAD_TOL = 0.03  # m
 HANDOVER_POINT = (0.48, 0.0, 0.22)  # m: the bar's centre while it changes hands
 ALIGN_HEIGHT = 0.05  # m: a tcp this far above its grasp point has the fingertips above the bar
+#: arm1's closed fingers seen on the bar: its grasp centre within this of the bar end across the
+#: closing line (closed jaws centre the bar between them; a miss leaves them 2-4 cm to one side)
+RECEIVE_ACROSS = 0.012  # m
+MAX_REGRIPS = 2  # per attempt: arm1 opened, lined up again, lowered and closed again
 
 
 def bar_point(pos: NDArray, quat: NDArray, along: float) -> NDArray:
@@ -150,6 +154,20 @@ class HandoverExpert(BimanualExpert):
         retreat0 = np.array([0.35, -0.35, 0.30])
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
+        self._regrip = (
+            DualPhase(
+                "arm1_hop",
+                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
+                on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
+                timeout=3.0,
+            ),
+            DualPhase(
+                "arm1_descend",
+                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
+                on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
+                timeout=2.0,
+            ),
+        )
         return [
             DualPhase(
                 "arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0, tol=0.02), None), timeout=3.0
@@ -233,11 +251,42 @@ class HandoverExpert(BimanualExpert):
             DualPhase("arm1_retreat", (None, ArmGoal(arm1_place(0.15), y1, r1, tol=0.05))),
         ]
 
+    def receiver_missed(self) -> bool:
+        """Whether arm1's closed fingers are seen off the bar end (its grasp centre more than
+        `RECEIVE_ACROSS` across its closing line from it): what a person sees before the
+        other hand lets go."""
+        p, q = self.env.object_pose("bar")
+        d = self.env.tcp_position(1) - bar_point(p, q, GRASP_ALONG)
+        yaw = self.memo["yaw1"]
+        return abs(float(d[0] * np.cos(yaw) + d[1] * np.sin(yaw))) > RECEIVE_ACROSS
+
+    def _advance(self, ph: DualPhase) -> None:
+        """arm0 lets go only once arm1's closed fingers are seen on the bar; otherwise arm1
+        opens, lifts to the align height, lines up on the bar end again, lowers and closes
+        (at most MAX_REGRIPS times per attempt), arm0 holding."""
+        start = self.timer == 0.0 and self.elapsed == 0.0
+        if ph.name == "arm0_release" and start and not self.memo.get(ph.name):
+            n = self.memo.get("regrips", 0)
+            if n < MAX_REGRIPS and self.receiver_missed():
+                self.memo["regrips"] = n + 1
+                for done in ("arm1_hop", "arm1_descend", "arm1_close"):
+                    self.memo.pop(done, None)  # their goals are read again
+                close = self.phases[self.index - 1]  # arm1_close
+                self.phases[self.index : self.index] = [*self._regrip, close]
+                ph = self.phases[self.index]
+        super()._advance(ph)
+
     def needs_retry(self) -> bool:
         """The bar is not in the hand that should carry it: arm0's from its lift to the
         handover, arm1's from the handover to the pad."""
         p, q = self.env.object_pose("bar")
-        if self.phase_name in ("arm0_carry", "arm1_above", "arm1_align", "arm1_descend"):
+        if self.phase_name in (
+            "arm0_carry",
+            "arm1_above",
+            "arm1_align",
+            "arm1_hop",
+            "arm1_descend",
+        ):
             return not self.holds("bar", 0, bar_point(p, q, -GRASP_ALONG))
         if self.phase_name in ("arm1_carry", "arm1_lower"):
             return not self.holds("bar", 1, bar_point(p, q, GRASP_ALONG))

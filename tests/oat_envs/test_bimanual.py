@@ -138,7 +138,9 @@ def _run(env, seed: int, keep_arm1_home: bool = False) -> tuple[bool, int]:
 
 @pytest.mark.parametrize("task", TWO_ARM_TASKS)
 def test_expert_solves_task_and_the_arms_never_touch(task: str, envs) -> None:
-    results = [_run(envs[task], seed) for seed in (100, 101, 102)]
+    # Handover's third seed: test_handover_giver_lets_go_only_once_the_receiver_holds
+    seeds = (100, 101) if task == "Handover" else (100, 101, 102)
+    results = [_run(envs[task], seed) for seed in seeds]
     assert all(ok for ok, _ in results), results  # 20-seed rates: bench_bimanual.py
     assert all(c == 0 for _, c in results), results
 
@@ -150,3 +152,49 @@ def test_one_arm_alone_cannot_lift_the_box_level(envs) -> None:
     from oat_envs.tasks.lift_box import tilt
 
     assert tilt(q) > np.deg2rad(8.0) or p[2] < 0.04 + 0.1
+
+
+def test_handover_giver_lets_go_only_once_the_receiver_holds(envs) -> None:
+    """arm1's first descent aimed 7 cm across the bar end (a misjudged bar: both its open pads
+    pass beside the bar) and it closes on nothing: arm0 does not let go, arm1 opens, lines up
+    again and closes around the bar, and only then arm0 opens; read from the simulator (the
+    true bar, the true grasp centre); the episode succeeds and the arms never touch."""
+    from oat_envs.tasks.handover import GRASP_ALONG, bar_point
+
+    env = envs["Handover"]
+    u = env.unwrapped
+    obs, _ = env.reset(seed=102)
+    expert = oat_envs.make_expert(env)
+    action = expert(obs)
+    descend = next(ph for ph in expert.phases if ph.name == "arm1_descend")
+    aim = descend.on_enter
+
+    def misjudged() -> None:
+        aim()
+        y = expert.memo["yaw1"]
+        expert.memo["down1"] = expert.memo["down1"] + 0.07 * np.array([np.cos(y), np.sin(y), 0])
+
+    descend.on_enter = misjudged
+    open1 = float(u.arms[1].robot.grasp.open_ctrl[0])
+    span1 = float(u.arms[1].robot.grasp.close_ctrl[0]) - open1
+    close0 = float(u.arms[0].robot.grasp.close_ctrl[0])
+    closings, releasing_at, worst, ok = 0, [], 0, False
+    for _ in range(env.spec.max_episode_steps):
+        obs, _, _, _, info = env.step(action)
+        worst = max(worst, _inter_arm_contacts(u.model, u.data))
+        if info["is_success"]:
+            ok = True
+            break
+        p, q = u.object_pose("bar")
+        y = expert.memo.get("yaw1", 0.0)
+        d = u.tcp_position(1) - bar_point(p, q, GRASP_ALONG)
+        across = abs(float(d[0] * np.cos(y) + d[1] * np.sin(y)))
+        prev = [float(np.ravel(c[2])[0]) for c in u.layout.unpack_arms(action)]
+        action = expert(obs)
+        now = [float(np.ravel(c[2])[0]) for c in u.layout.unpack_arms(action)]
+        closings += now[1] > prev[1] and prev[1] <= open1 + 0.02 * span1  # arm1 starts to close
+        if now[0] < prev[0] and prev[0] >= close0 - 1e-6:  # arm0 starts to open
+            releasing_at.append(across)
+    assert ok and worst == 0, (ok, worst)
+    assert closings >= 2, closings  # it closed beside the bar, then around it
+    assert len(releasing_at) >= 1 and max(releasing_at) < 0.012, releasing_at
