@@ -273,8 +273,8 @@ class OatEnv(gym.Env):
 
     def tcp_position(self) -> NDArray:
         """Grasp centre (3,) [m]: the ee pose applied to the robot's tcp_offset."""
-        p, r = self.ee_pose()
-        return p + r @ self.tcp_offset
+        s = self._ee_site  # read in place: ee_pose's copies are not needed here
+        return self.data.site_xmat[s].reshape(3, 3) @ self.tcp_offset + self.data.site_xpos[s]
 
     def contacts(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
         """Whether any active contact joins a geom of `geoms_a` and one of `geoms_b`."""
@@ -369,11 +369,12 @@ class OatEnv(gym.Env):
 
     def agent_pos(self) -> NDArray:
         """(n,) [arm q, hand q, ee pos, ee quat (w x y z)], names in `agent_pos_names`."""
-        d = self.data
-        pos, rot = self.ee_pose()
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, rot.reshape(-1))
-        return np.concatenate([d.qpos[self._arm_qadr], d.qpos[self._hand_qadr], pos, quat])
+        d, s = self.data, self._ee_site
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, d.site_xmat[s])  # read in place (concatenate copies)
+        return np.concatenate(
+            [d.qpos[self._arm_qadr], d.qpos[self._hand_qadr], d.site_xpos[s], quat]
+        )
 
     def environment_state(self) -> NDArray:
         """(m,) object poses [pos (3), quat (4)] per object + task extras."""

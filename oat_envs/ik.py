@@ -453,8 +453,12 @@ class ArmIK:
         self._watch_stall(res, position, rotation, dt)
         return res
 
-    def _result(self, position: NDArray, rotation: NDArray) -> IKResult:
-        pos_err, rot_err = self._pose_error(position, rotation)
+    def _result(
+        self, position: NDArray, rotation: NDArray, errors: tuple[float, float] | None = None
+    ) -> IKResult:
+        """The step's result; `errors` is the current configuration's `_pose_error` where the
+        caller has it already."""
+        pos_err, rot_err = errors if errors is not None else self._pose_error(position, rotation)
         tol_p, tol_r = self.config.reach_tolerance
         return IKResult(
             arm_q=self.arm_q,
@@ -466,7 +470,11 @@ class ArmIK:
     def _track(self, position: NDArray, rotation: NDArray, dt: float) -> IKResult:
         """Up to `iterations` frame-task QP iterations from the last command."""
         conf = self.configuration
-        conf.update(self._q)
+        # The configuration is left at the last command by the previous `_track` (most steps):
+        # its kinematics are then current and are not recomputed. Whatever else moved it
+        # (`fk`, a solve from home, a re-seed step, `reset`) left another qpos.
+        if not np.array_equal(conf.data.qpos, self._q):
+            conf.update(self._q)
         sub_dt = dt / self.config.iterations
         conv_p, conv_r = self.config.converged_tolerance
         pos_err, rot_err = self._pose_error(position, rotation)
@@ -474,14 +482,21 @@ class ArmIK:
             if pos_err <= conv_p and rot_err <= conv_r:
                 break
             if i == 0:  # the target only matters to a QP iteration (most steps have none)
-                self.frame_task.set_target(
-                    mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
-                )
+                self._set_frame_target(position, rotation)
             conf.update(conf.data.qpos + self.qp_step(sub_dt))  # hinges: q + dq
             self.iterations_run += 1
             pos_err, rot_err = self._pose_error(position, rotation)
         self._q = conf.data.qpos.copy()
-        return self._result(position, rotation)
+        return self._result(position, rotation, (pos_err, rot_err))
+
+    def _set_frame_target(self, position: NDArray, rotation: NDArray) -> None:
+        """The frame task's target pose: what `mink.SE3.from_rotation_and_translation(
+        mink.SO3.from_matrix(rotation), position)` gives (the same `mju_mat2Quat`), written
+        straight into the 7-vector without mink's intermediate objects and copies."""
+        wxyz_xyz = np.empty(7)
+        mujoco.mju_mat2Quat(wxyz_xyz[:4], np.ascontiguousarray(rotation, dtype=float).ravel())
+        wxyz_xyz[4:] = position
+        self.frame_task.set_target(mink.SE3(wxyz_xyz=wxyz_xyz))
 
     def _at_bound(self) -> bool:
         """Whether an arm joint of the command is within `bound_margin` of its (window) bound."""

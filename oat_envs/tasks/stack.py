@@ -56,9 +56,9 @@ class StackTask(Task):
             and pb[2] < CUBE_B_HALF + 0.005
         )
         self._count = self._count + 1 if resting else 0
-        d_reach = math.dist(scene.tcp_position().tolist(), pa.tolist())
-        goal = pb + np.array([0.0, 0.0, CUBE_A_HALF + CUBE_B_HALF])
-        d_goal = math.dist(pa.tolist(), goal.tolist())
+        pa_l, (bx, by, bz) = pa.tolist(), pb.tolist()
+        d_reach = math.dist(scene.tcp_position().tolist(), pa_l)
+        d_goal = math.dist(pa_l, (bx, by, bz + (CUBE_A_HALF + CUBE_B_HALF)))  # A resting on B
         terms = {
             "reward_reach": 0.1 * (1.0 - math.tanh(10.0 * d_reach)),
             "reward_align": 0.2 * (1.0 - math.tanh(10.0 * d_goal)),
