@@ -17,6 +17,77 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 5 (2026-12-23, 18:10-20:20 UTC): absolute actions and 100 demos, 56 % held-out
+
+Machine: the same 2-core VM, load average 13-22 (three other engineers' jobs, their CPU group
+at autogroup nice 10; the trainings at nice 0, two at a time, `OMP_NUM_THREADS=1`, 2 data
+workers, batch 64: 0.5-1.0 s per step). The recipe is round 4's (ACT `dim_model` 128, no VAE,
+chunk 40 / 20 action steps, lr 3e-4, no hand joints in the state); every evaluation is on the
+50 held-out seeds 100000-100049 unless said. Commands are in the JSONs (names below).
+
+- **Absolute actions beat relative at equal training** (expert, 30 demos): 2000 steps **14 %**
+  (`abs30_s2000`) vs 4 %; 3000 steps **30 %** (`abs30`, loss 0.075, 37 min) vs 24 %. So
+  `--actions absolute` is now the default. A chunk of absolute targets executed open loop
+  points at places (cube A's xy, B's top) that the state names; a chunk of relative offsets
+  integrates, and round 4's slow descent was its self-consistent slow fixed point.
+- **The hand's joints still hurt** with absolute actions: 3000 steps with `--hand-state`
+  (`abs30h`, loss 0.073): **14 %** vs 30 % without.
+- **Temporal ensembling does not help**: `abs30` evaluated with `--eval-arg
+  temporal_ensemble_coeff=0.01 --eval-arg n_action_steps=1` (`abs30_te`): 28 % vs 30 %.
+- **100 demos: 44 % at 2000 steps, 56 % at 4000.** `collect --task stack --interface expert`
+  kept 60 of 60 more demos (seeds 40-99, 6 min, 107 Hz loop); the same recipe on the first 100
+  (`abs100`: 12 epochs, loss 0.071, 51 min of training at load ~15; `abs100_s2000` is its
+  2000-step checkpoint): **56 % (28 of 50)**, the best policy of this recipe so far; target
+  80 %, not met. Resumed with `lerobot-train --config_path=<abs100>/train/checkpoints/004000/
+  pretrained_model/train_config.json --resume=true --steps=6000` and evaluated with
+  `--from-run abs100:6000` (`abs100_s6000`): ABS100_6000.
+- **Where the rollouts fail** (`uv run python -m benchmarks.il.failures <work>/runs/<name>
+  [--step N] --episodes 20`, new: the held-out seeds 100000-100019 stepped in-process and
+  classified from the simulator's poses by the first stage not reached; its rollouts are not
+  lerobot-eval's batched ones, so a seed near a threshold can land differently: `abs30` has 6
+  of 20 here, 5 of 20 in its lerobot-eval on the same seeds):
+
+  | run | never reached A (3 cm) | reached, never lifted | lifted, never over B | over B, never on it | on B, not released | success |
+  | --- | ---: | ---: | ---: | ---: | ---: | ---: |
+  | relative, 30 demos, 3000 steps (round 4) | 5 | 2 | 8 | 1 | 1 | 3 |
+  | absolute, 30 demos, 2000 steps | 9 | 3 | 5 | 1 | 0 | 2 |
+  | absolute, 30 demos, 3000 steps | 8 | 1 | 3 | 1 | 1 | 6 |
+  | absolute + hand joints, 30 demos, 3000 | 9 | 1 | 7 | 0 | 0 | 3 |
+  | **absolute, 100 demos, 4000 steps** | **3** | 0 | 3 | 3 | 0 | **11** |
+  | synthetic operator, absolute, 30 demos, 3000 | 15 | 4 | 1 | 0 | 0 | 0 |
+
+  With 30 demos the first failure is the reach: the arm stops 3-8 cm from cube A. The policy
+  has seen 30 cube placements in a five-dimensional space (A's x, y, yaw, B's x, y) and does
+  not interpolate between them; 100 demos cut the reach failures from 8 to 3 of 20. The data
+  count, not the architecture, is the lever at this size (`uv run python -m benchmarks.il.plot`
+  makes `stack_success_vs_demos.png` and the table below from the JSONs).
+- **Demo count** (expert, absolute, held-out 50): SWEEP_TABLE
+- **The synthetic operator's demos do not teach yet**: the first 30 of the 33 recorded in round
+  4 (`syn30abs`, absolute, 3000 steps = 14 epochs of its 429-frame demos, loss 0.188 where the
+  expert's data reach 0.075): **0 of 50**; 15 of 20 never reach cube A. `inspect_demos`: idle
+  frames 16 % (expert 47 %), close -> lift 38 frames (27). Its demos are twice as long and the
+  loss three times as high: the operator's approach wanders (detector noise, the wrist
+  estimate's drift, its corrections), so at equal steps the policy sees half as many
+  demonstrations' worth of epochs and a noisier target. Not fixed this round; the next
+  experiment is 100 of them (the issue's budget) at the expert's epochs.
+- **Keyboard and SpaceMouse sources** can now be recorded (`collect --interface keyboard
+  --source synthetic`, `--interface spacemouse --source synthetic`: `collect bench`'s operator
+  model on the simulated device; `benchmarks.il.run --source keyboard|spacemouse`), tested in
+  `tests/collect/test_simulated_devices.py`. Not trained: beside two trainings (load ~18) each
+  recorder kept 2-3 episodes in its first 5 minutes, so 30 of each would have taken ~50 min of
+  the CPU the trainings needed; stopped there. The source table of deliverable 3 is not made.
+- **Image-based recipe** (`--obs pixels`, new: the front + wrist cameras recorded at
+  `--camera-size` (96x128 default), kept through `lerobot-edit-dataset`, ACT with its ResNet-18
+  trained from scratch (no pretrained weights offline), `lerobot-eval --env.obs_type=
+  pixels_agent_pos`; toy test in `test_il_recipe.py`). Bounded run (`pix10`): 10 expert demos,
+  batch 8, 300 steps, 637 s of training (2.1 s per step at load ~15), loss 0.245: **0 of 10**
+  held-out, as expected at 1.1 epochs. What a run that could work needs, from the state-based
+  runs (no claim beyond that): the 100 demos at >= 12 epochs, i.e. 21,300 frames x 12 / 8 =
+  ~32,000 steps at batch 8, which is ~19 h at this CPU's 2.1 s per step; not run here (no GPU
+  is lent to this task).
+- **Not reached**: PickPlace, TakeKnife, Diffusion Policy (the recipe has its settings, no run
+  fitted in the CPU left), the source comparison.
+
 #### Round 4 (2026-12-23): the gripper's joints out of the policy's state, and what that leaves
 
 Machine: the same 2-core VM, load average 10-32 from the other engineers' jobs; each training in

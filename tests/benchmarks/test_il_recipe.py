@@ -134,6 +134,22 @@ def test_toy_run_writes_the_result(toy_run):
     assert (again["actions"], again["hand_state"]) == ("relative", False)
     step2 = work / "runs" / "toy" / "train" / "checkpoints" / "000002" / "pretrained_model"
     assert f"--policy.path={step2}" in (work / "runs" / "toy_at2" / "eval.log").read_text()
+    # benchmarks.il.failures classifies the toy policy's rollout (one row, a known stage) and
+    # agrees with the run's own recipe (relative actions, no hand state) without being told.
+    cmd = [sys.executable, "-m", "benchmarks.il.failures", str(work / "runs" / "toy")]
+    f = subprocess.run(
+        [*cmd, "--episodes", "1", "--seed", "200000"],
+        cwd=REPO,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert f.returncode == 0, f.stderr[-2000:]
+    row = [x for x in f.stdout.splitlines() if x.startswith("| 200000 |")]
+    assert len(row) == 1 and row[0].split("|")[2].strip() in (
+        "reach", "grasp", "carry", "place", "success"
+    )  # fmt: skip
     # A --from-run that would overwrite its own source is refused before anything runs.
     r = _il("--from-run", "toy", "--name", "toy", "--work", str(work))
     assert r.returncode != 0 and "would overwrite" in r.stderr.strip().splitlines()[-1]

@@ -1,0 +1,70 @@
+"""`python -m benchmarks.il.plot`: the table it prints (and plots) from run JSONs, checked
+against the runs' own per-episode successes and an independent Wilson interval."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _run_json(path: Path, demos: int, steps: int, successes: list[bool], **extra) -> None:
+    r = {
+        "task": "stack",
+        "policy": "act",
+        "obs": "state",
+        "actions": "absolute",
+        "hand_state": False,
+        "state_velocity": False,
+        "source": "expert",
+        "demos": demos,
+        "train_steps": steps,
+        "eval_on": "held-out seeds",
+        "eval_policy_args": {},
+        "successes": successes,
+        "pc_success": 100.0 * sum(successes) / len(successes),
+    }
+    path.write_text(json.dumps(r | extra))
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return centre - half, centre + half
+
+
+def test_plot_prints_the_longest_trained_held_out_run_per_demo_count(tmp_path):
+    _run_json(tmp_path / "a.json", 10, 2000, [True] + [False] * 9)
+    _run_json(tmp_path / "b.json", 100, 2000, [True] * 10 + [False] * 10)
+    _run_json(tmp_path / "c.json", 100, 4000, [True] * 14 + [False] * 6)  # the longest: counts
+    _run_json(tmp_path / "d.json", 100, 9000, [True] * 20, eval_on="training seeds (fit check)")
+    _run_json(tmp_path / "e.json", 100, 9000, [True] * 20, actions="relative")
+    png = tmp_path / "out.png"
+    cmd = [
+        sys.executable,
+        "-m",
+        "benchmarks.il.plot",
+        "--results",
+        str(tmp_path),
+        "--out",
+        str(png),
+    ]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rows = [line.split("|")[1:-1] for line in r.stdout.splitlines() if line.startswith("| expert")]
+    cells = [[c.strip() for c in row] for row in rows]
+    assert [c[1:5] for c in cells] == [["10", "2000", "10", "10 %"], ["100", "4000", "20", "70 %"]]
+    lo, hi = _wilson(14, 20)
+    assert cells[1][5] == f"{100 * lo:.0f}-{100 * hi:.0f} %"
+    assert png.stat().st_size > 10_000
+
+
+def test_plot_without_matching_runs_is_one_line(tmp_path):
+    cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
