@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 5 (2026-12-23, 18:10-20:20 UTC): absolute actions and 100 demos, 56 % held-out
+#### Round 5 (2026-12-23, 18:10-20:25 UTC): absolute actions and 100 expert demos: 84 % held-out
 
 Machine: the same 2-core VM, load average 13-22 (three other engineers' jobs, their CPU group
 at autogroup nice 10; the trainings at nice 0, two at a time, `OMP_NUM_THREADS=1`, 2 data
@@ -40,20 +40,29 @@ chunk 40 / 20 action steps, lr 3e-4, no hand joints in the state); every evaluat
   2000-step checkpoint): **56 % (28 of 50)**, the best policy of this recipe so far; target
   80 %, not met. Resumed with `lerobot-train --config_path=<abs100>/train/checkpoints/004000/
   pretrained_model/train_config.json --resume=true --steps=6000` and evaluated with
-  `--from-run abs100:6000` (`abs100_s6000`): ABS100_6000.
+  `--from-run abs100:6000` (`abs100_s6000`; 6000 steps = 18 epochs, loss 0.061, 77 min of
+  training in all, 26 of them resumed at load ~6): **84 % (42 of 50) on seeds 100000-100049**
+  and **82 % (41 of 50)** on the next 50 (`--eval-seed 100050`, `abs100_s6000_b`). **The
+  Stack target (80 %) is met for the scripted expert's demos** (the clean-data control),
+  not yet for the synthetic operator's, which is what the issue's target names (below).
+  Held-out success vs training steps at 100 demos: 44 % (2000), 56 % (4000), 84 % (6000):
+  still rising.
 - **Where the rollouts fail** (`uv run python -m benchmarks.il.failures <work>/runs/<name>
   [--step N] --episodes 20`, new: the held-out seeds 100000-100019 stepped in-process and
-  classified from the simulator's poses by the first stage not reached; its rollouts are not
+  classified from the simulator's poses by the first stage not reached (reach: tcp within 3
+  cm of A; lift: A 2 cm up, touched; over B: within 2 cm laterally, held); its rollouts are not
   lerobot-eval's batched ones, so a seed near a threshold can land differently: `abs30` has 6
   of 20 here, 5 of 20 in its lerobot-eval on the same seeds):
 
-  | run | never reached A (3 cm) | reached, never lifted | lifted, never over B | over B, never on it | on B, not released | success |
+  | run | A not reached | not lifted | not over B | not on B | not released | success |
   | --- | ---: | ---: | ---: | ---: | ---: | ---: |
   | relative, 30 demos, 3000 steps (round 4) | 5 | 2 | 8 | 1 | 1 | 3 |
   | absolute, 30 demos, 2000 steps | 9 | 3 | 5 | 1 | 0 | 2 |
   | absolute, 30 demos, 3000 steps | 8 | 1 | 3 | 1 | 1 | 6 |
   | absolute + hand joints, 30 demos, 3000 | 9 | 1 | 7 | 0 | 0 | 3 |
-  | **absolute, 100 demos, 4000 steps** | **3** | 0 | 3 | 3 | 0 | **11** |
+  | absolute, 100 demos, 4000 steps | 3 | 0 | 3 | 3 | 0 | 11 |
+  | **absolute, 100 demos, 6000 steps** | **0** | 2 | 1 | 0 | 1 | **16** |
+  | absolute, 10 demos, 2000 steps (10 seeds) | 7 | 1 | 2 | 0 | 0 | 0 |
   | synthetic operator, absolute, 30 demos, 3000 | 15 | 4 | 1 | 0 | 0 | 0 |
 
   With 30 demos the first failure is the reach: the arm stops 3-8 cm from cube A. The policy
@@ -61,7 +70,19 @@ chunk 40 / 20 action steps, lr 3e-4, no hand joints in the state); every evaluat
   not interpolate between them; 100 demos cut the reach failures from 8 to 3 of 20. The data
   count, not the architecture, is the lever at this size (`uv run python -m benchmarks.il.plot`
   makes `stack_success_vs_demos.png` and the table below from the JSONs).
-- **Demo count** (expert, absolute, held-out 50): SWEEP_TABLE
+- **Demo count** (expert, absolute, no hand joints, held-out 50; the longest-trained run per
+  count; the counts were not trained for equal steps: each ran as long as the CPU allowed):
+
+  | demos | train steps (epochs) | success | 95 % CI |
+  | ---: | ---: | ---: | --- |
+  | 10 (`abs10`) | 2000 (60) | 0 % | 0-7 % |
+  | 30 (`abs30`) | 3000 (30) | 30 % | 19-44 % |
+  | 100 (`abs100_s6000`) | 6000 (18) | 84 % | 71-92 % |
+
+  (`uv run python -m benchmarks.il.plot` prints it and draws
+  `benchmarks/results/il/stack_success_vs_demos.png`, with the synthetic operator's 30-demo
+  point.) 10 demos do not generalise at any length (60 epochs, 7 of 10 never reach cube A); 25
+  and 50 were not run.
 - **The synthetic operator's demos do not teach yet**: the first 30 of the 33 recorded in round
   4 (`syn30abs`, absolute, 3000 steps = 14 epochs of its 429-frame demos, loss 0.188 where the
   expert's data reach 0.075): **0 of 50**; 15 of 20 never reach cube A. `inspect_demos`: idle
