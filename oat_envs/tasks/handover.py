@@ -154,20 +154,26 @@ class HandoverExpert(BimanualExpert):
         retreat0 = np.array([0.35, -0.35, 0.30])
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
-        self._regrip = (
-            DualPhase(
-                "arm1_hop",
-                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
-                timeout=3.0,
-            ),
-            DualPhase(
-                "arm1_descend",
-                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
-                timeout=2.0,
-            ),
-        )
+
+        def arm1_line_up(name: str) -> tuple[DualPhase, DualPhase]:
+            """arm1 lined up just clear of the bar end (`name`), then down onto it: the first
+            approach's last two moves and a regrip's (fresh phases each call)."""
+            return (
+                DualPhase(
+                    name,
+                    (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
+                    on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
+                    timeout=3.0,
+                ),
+                DualPhase(
+                    "arm1_descend",
+                    (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
+                    on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
+                    timeout=2.0,
+                ),
+            )
+
+        self._regrip = arm1_line_up("arm1_hop")
         return [
             DualPhase(
                 "arm0_above", (ArmGoal(at0 + [0, 0, 0.12], yaw0, o0, tol=0.02), None), timeout=3.0
@@ -203,18 +209,7 @@ class HandoverExpert(BimanualExpert):
                 on_enter=lambda: self.memo.update(above1=arm1_at(0.10)()),
                 timeout=4.0,
             ),
-            DualPhase(
-                "arm1_align",
-                (None, ArmGoal(lambda: self.memo["align1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(align1=arm1_at(ALIGN_HEIGHT)()),
-                timeout=3.0,
-            ),
-            DualPhase(
-                "arm1_descend",
-                (None, ArmGoal(lambda: self.memo["down1"], y1, o1, tol=0.01)),
-                on_enter=lambda: self.memo.update(down1=arm1_at(0.0)()),
-                timeout=2.0,
-            ),
+            *arm1_line_up("arm1_align"),
             DualPhase(
                 "arm1_close",
                 (None, ArmGoal(lambda: self.memo["grip1"], y1, c1, tol=0.05)),
