@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -58,22 +59,13 @@ def operator_env(
     return env, iface
 
 
-def run_task(
-    task: str,
-    seeds: int,
-    robot: str = "ur5e_2f85",
-    exact: bool = False,
-    error_model: str = "mild",
-    refit: bool = False,
-    error_overrides: dict[str, float] | None = None,
-    refit_rotation: bool = False,
-) -> dict:
-    """`seeds` trials of the synthetic operator in one setting (`operator_env`'s arguments)."""
+def run_task(task: str, seeds: int, **setting: Any) -> dict:
+    """`seeds` trials of the synthetic operator in one setting (`operator_env`'s keyword
+    arguments: robot, exact, error_model, refit, error_overrides, refit_rotation)."""
     from collect.bench import run_trial, wilson_ci
 
-    env, iface = operator_env(
-        task, robot, exact, error_model, refit, error_overrides, refit_rotation
-    )
+    exact = bool(setting.get("exact", False))
+    env, iface = operator_env(task, **setting)
     errors: list[float] = []
     results = []
     for s in range(seeds):
@@ -170,7 +162,16 @@ if __name__ == "__main__":
     print(
         markdown(
             [
-                run_task(t, a.seeds, a.robot, x, a.errors, a.refit, overrides, a.refit_rotation)
+                run_task(
+                    t,
+                    a.seeds,
+                    robot=a.robot,
+                    exact=bool(x),
+                    error_model=a.errors,
+                    refit=a.refit,
+                    error_overrides=overrides,
+                    refit_rotation=a.refit_rotation,
+                )
                 for t in a.tasks.split(",")
                 for x in {"both": (0, 1), "guess": (0,), "exact": (1,)}[a.intrinsics]
             ]
