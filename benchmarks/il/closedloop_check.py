@@ -45,11 +45,11 @@ def main(argv: list[str] | None = None) -> int:
     if not log.is_file():
         raise SystemExit(f"closedloop_check: no oat_episodes.jsonl in {a.dataset}")
     import gymnasium as gym
-    import torch
     from lerobot.policies.act.modeling_act import ACTPolicy
     from lerobot.policies.factory import make_pre_post_processors
 
     import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
+    from benchmarks.il.failures import policy_actor
     from benchmarks.il.inspect_demos import load
     from gym_oat.state import hand_state_names, policy_state_names
 
@@ -87,18 +87,10 @@ def main(argv: list[str] | None = None) -> int:
             f"closedloop_check: the dataset's state has {states.shape[1]} elements, the env's "
             f"{len(labels)}: give the --state-velocity / --hand-state the run trained with"
         )
+    actor = policy_actor(policy, pre, post)
     obs, _ = env.reset(seed=seeds[a.episode])
     for t in range(a.steps):
-        batch = pre(
-            {
-                "observation.state": torch.tensor(obs["agent_pos"][None], dtype=torch.float32),
-                "observation.environment_state": torch.tensor(
-                    obs["environment_state"][None], dtype=torch.float32
-                ),
-            }
-        )
-        with torch.no_grad():
-            act = post(policy.select_action(batch))[0].numpy()
+        act = actor(obs)
         k = min(t, len(actions) - 1)
         diff = np.abs(obs["agent_pos"] - states[k])
         i = int(diff.argmax())
