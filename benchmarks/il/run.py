@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--actions",
         choices=("absolute", "relative"),
-        default=None,
+        default="absolute",
         help="train on the recorded absolute wrist positions or on offsets from the current "
         "ee position (gym_oat.actions; eval then runs with --env.action_mode=relative); "
         "absolute by default (held-out stack success 14 %% vs 4 %% at 2000 steps, 30 %% vs "
@@ -309,7 +309,6 @@ def main(argv: list[str] | None = None) -> int:
         )
     if pixels and not re.fullmatch(r"\d+x\d+", a.camera_size):
         raise SystemExit(f"il: --camera-size wants HxW, e.g. 96x128, got {a.camera_size!r}")
-    a.actions = a.actions or "absolute"
     a.hand_state = pixels if a.hand_state is None else a.hand_state
     if a.hand_noise < 0 or (a.hand_noise and not a.hand_state):
         raise SystemExit("il: --hand-noise wants a std >= 0 and --hand-state")
