@@ -119,7 +119,13 @@ def kept_seeds(root: Path) -> list[int]:
 
 
 def record(
-    task: str, source: str, demos: int, work: Path, env: dict, pixels: str | None = None
+    task: str,
+    source: str,
+    demos: int,
+    work: Path,
+    env: dict,
+    pixels: str | None = None,
+    workers: int = 1,
 ) -> Path:
     """A state-only dataset of at least `demos` episodes under `work` (recorded once, reused);
     with `pixels` (a camera size HxW) one that keeps the front and wrist cameras at that size."""
@@ -134,9 +140,9 @@ def record(
     if (raw / "meta" / "info.json").is_file():
         have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
         if have < demos:  # append the missing episodes (collect continues the seeds)
-            _collect(task, source, demos - have, raw, env, True, work, pixels)
+            _collect(task, source, demos - have, raw, env, True, work, pixels, workers)
     else:
-        _collect(task, source, demos, raw, env, False, work, pixels)
+        _collect(task, source, demos, raw, env, False, work, pixels, workers)
     have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
     if have < demos:
         raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
@@ -166,8 +172,11 @@ def _collect(
     resume: bool,
     log: Path,
     pixels: str | None = None,
+    workers: int = 1,
 ) -> None:
     cmd = [str(BIN / "collect"), "--task", task, *SOURCES[source], "--episodes", str(n)]
+    if workers > 1:  # Ray workers; the same seeds give the same episodes (collect --workers)
+        cmd += ["--workers", str(workers)]
     cmd += ["--cameras", PIXEL_CAMERAS, "--camera-size", pixels] if pixels else RECORD_CAMERAS
     cmd += ["--root", str(root), "--view", "none", "--quiet"]
     if resume:
@@ -261,6 +270,13 @@ def main(argv: list[str] | None = None) -> int:
         help="also checkpoint every this many steps (default: only at the end)",
     )
     p.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
+    p.add_argument(
+        "--collect-workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="record the demos with `collect --workers N` (Ray; needs the distributed extra)",
+    )
     p.add_argument(
         "--policy-arg",
         action="append",
@@ -378,7 +394,15 @@ def main(argv: list[str] | None = None) -> int:
     }
     (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
-    dataset = record(a.task, a.source, a.demos, a.work, env, a.camera_size if pixels else None)
+    dataset = record(
+        a.task,
+        a.source,
+        a.demos,
+        a.work,
+        env,
+        a.camera_size if pixels else None,
+        a.collect_workers,
+    )
     relative = a.actions == "relative"
     if relative or a.state_velocity or not a.hand_state or a.hand_noise:
         suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
