@@ -44,6 +44,7 @@ def training_copy(
     velocity: bool = False,
     hand_state: bool = True,
     hand_noise: float = 0.0,
+    smooth: int = 0,
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
     add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
@@ -56,7 +57,11 @@ def training_copy(
       (with `hand_state`; seeded, so a copy is reproducible; the env at evaluation shows the
       true joints). It hides the small changes that feed the copycat loop (an early close
       command moves the gripper 0.03-0.1 rad) and keeps the large one that says the hand has
-      closed (0.45-0.78 rad on the 2F-85)."""
+      closed (0.45-0.78 rad on the 2F-85);
+    - `smooth` (odd, frames): the wrist target (position and rotation 6D, not the hand) is a
+      centred moving average over this many frames of the episode (`smooth_wrist`): what the
+      operator meant, without the detector's frame-to-frame jitter, which no policy can
+      predict from the state."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -97,6 +102,8 @@ def training_copy(
         rows = np.flatnonzero(episode == e)  # in frame order
         states = columns["observation.state"][rows]
         actions = columns["action"][rows]
+        if smooth:
+            actions = smooth_wrist(actions, smooth)
         if relative:
             actions = to_relative(actions, states, index)
         if noisy:  # after the relative actions (they read the ee, never the hand)
@@ -116,6 +123,24 @@ def training_copy(
         out.save_episode()
     out.finalize()
     return Path(dst)
+
+
+def smooth_wrist(actions, window: int):
+    """(T, 9 + n) actions with columns 0-8 (wrist position, rotation 6D) replaced by their
+    centred moving average over `window` frames (odd); near the episode's ends the window
+    shrinks symmetrically, so the first and last targets are kept and nothing is shifted in
+    time. The hand columns are returned as they are."""
+    import numpy as np
+
+    if window < 1 or window % 2 == 0:
+        raise ValueError(f"smoothing window must be an odd number of frames, got {window}")
+    a = np.array(actions, dtype=np.float64, copy=True)
+    wrist = a[:, :9]
+    c = np.vstack([np.zeros((1, 9)), np.cumsum(wrist, axis=0)])
+    t = np.arange(len(a))
+    half = np.minimum(window // 2, np.minimum(t, len(a) - 1 - t))
+    a[:, :9] = (c[t + half + 1] - c[t - half]) / (2 * half + 1)[:, None]
+    return a.astype(np.asarray(actions).dtype)
 
 
 def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:

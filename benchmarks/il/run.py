@@ -260,6 +260,15 @@ def main(argv: list[str] | None = None) -> int:
         help="with --hand-state: train on the hand's joints plus Gaussian noise of this std "
         "[rad] (benchmarks.il.prepare; the env shows the true joints)",
     )
+    p.add_argument(
+        "--smooth-actions",
+        type=int,
+        default=0,
+        metavar="FRAMES",
+        help="train on wrist targets averaged over this many frames (odd; centred, per "
+        "episode; benchmarks.il.prepare.smooth_wrist): the operator's intent without the "
+        "detector's frame-to-frame jitter; 0 = as recorded",
+    )
     p.add_argument("--policy", choices=sorted(POLICY_ARGS), default="act")
     p.add_argument("--steps", type=int, default=4000, help="lerobot-train steps")
     p.add_argument("--batch-size", type=int, default=64)
@@ -328,6 +337,14 @@ def main(argv: list[str] | None = None) -> int:
     a.hand_state = pixels if a.hand_state is None else a.hand_state
     if a.hand_noise < 0 or (a.hand_noise and not a.hand_state):
         raise SystemExit("il: --hand-noise wants a std >= 0 and --hand-state")
+    if a.smooth_actions < 0 or (a.smooth_actions and a.smooth_actions % 2 == 0):
+        raise SystemExit(
+            f"il: --smooth-actions wants an odd number of frames, got {a.smooth_actions}"
+        )
+    if a.smooth_actions and pixels:
+        raise SystemExit(
+            "il: --smooth-actions makes a state-only training copy; not with --obs pixels"
+        )
     if a.demos < 1 or a.steps < 1 or a.eval_episodes < 1:
         raise SystemExit("il: --demos, --steps and --eval-episodes must be at least 1")
     if a.robot != "ur5e_2f85":
@@ -366,12 +383,14 @@ def main(argv: list[str] | None = None) -> int:
         a.state_velocity = trained_with["state_velocity"]
         a.hand_state = trained_with["hand_state"]
         a.hand_noise = trained_with.get("hand_noise", 0.0)
+        a.smooth_actions = trained_with.get("smooth_actions", 0)
         a.obs = trained_with.get("obs", "state")
         a.camera_size = trained_with.get("camera_size", a.camera_size)
         pixels = a.obs == "pixels"
     vel = "_vel" if a.state_velocity else ""
     vel += "" if a.hand_state else "_nohand"
     vel += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
+    vel += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
     vel += f"_pixels{a.camera_size}" if pixels else ""
     name = (
         a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
@@ -389,6 +408,7 @@ def main(argv: list[str] | None = None) -> int:
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
         "hand_noise": a.hand_noise,
+        "smooth_actions": a.smooth_actions,
         "obs": a.obs,
         **({"camera_size": a.camera_size} if pixels else {}),
     }
@@ -404,10 +424,11 @@ def main(argv: list[str] | None = None) -> int:
         a.collect_workers,
     )
     relative = a.actions == "relative"
-    if relative or a.state_velocity or not a.hand_state or a.hand_noise:
+    if relative or a.state_velocity or not a.hand_state or a.hand_noise or a.smooth_actions:
         suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
         suffix += "" if a.hand_state else "_nohand"
         suffix += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
+        suffix += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
         copy = dataset.with_name(dataset.name + suffix)
         have = (
             json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
@@ -425,6 +446,7 @@ def main(argv: list[str] | None = None) -> int:
                 a.state_velocity,
                 a.hand_state,
                 a.hand_noise,
+                a.smooth_actions,
             )
             shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
         dataset = copy
@@ -532,6 +554,7 @@ def main(argv: list[str] | None = None) -> int:
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
         "hand_noise": a.hand_noise,
+        "smooth_actions": a.smooth_actions,
         "source": a.source,
         "demos": a.demos,
         "train_seeds": train_seeds,

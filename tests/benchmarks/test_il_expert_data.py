@@ -138,3 +138,21 @@ def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
     np.testing.assert_allclose(out["action"][:, :3], want, atol=1e-6)
     with pytest.raises(ValueError, match="needs hand_state"):
         training_copy(root, tmp_path / "x", "local/x", hand_state=False, hand_noise=0.1)
+
+
+def test_smoothed_copy_is_a_centred_moving_average_of_the_wrist_only(expert_dataset, tmp_path):
+    from benchmarks.il.prepare import training_copy
+
+    root, _ = expert_dataset
+    copy = training_copy(root, tmp_path / "smooth", "local/smooth", relative=False, smooth=9)
+    raw, out = _columns(root), _columns(copy)
+    for e in np.unique(raw["episode_index"]):
+        a, b = raw["action"][raw["episode_index"] == e], out["action"][out["episode_index"] == e]
+        for k in range(9):  # interior frames: numpy's own 9-tap box filter
+            want = np.convolve(a[:, k].astype(float), np.ones(9) / 9, mode="valid")
+            np.testing.assert_allclose(b[4:-4, k], want, atol=1e-6)
+        np.testing.assert_allclose(b[[0, -1], :9], a[[0, -1], :9], atol=1e-6)  # ends kept
+        np.testing.assert_array_equal(b[:, 9:], a[:, 9:])  # the hand command untouched
+    np.testing.assert_array_equal(out["observation.state"], raw["observation.state"])
+    with pytest.raises(ValueError, match="odd"):
+        training_copy(root, tmp_path / "x", "local/x", smooth=4)
