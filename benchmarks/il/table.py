@@ -17,6 +17,43 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 6 (2026-12-23, 21:22-23:45 UTC): 100 synthetic-operator demos: 12 % held-out
+
+Machine: the same 2-core VM, quiet at the start (load 1-2); each training ran alone at nice 0
+(`OMP_NUM_THREADS=1`, 2 data workers, batch 64: 0.29 s per step), with niced experiments
+beside it (load 5-7). The recipe is round 5's (ACT `dim_model` 128, no VAE, chunk 40 / 20,
+lr 3e-4, absolute actions, no hand joints); evaluation on the 50 held-out seeds
+100000-100049.
+
+- **Recording**: `uv run collect --task stack --interface oat --source synthetic --episodes
+  100 --cameras front --camera-size 32x32 --workers 2` kept 100 of 142 attempts (the synthetic
+  operator's own Stack success here is 70 %) in 7 min with the merge (`benchmarks.il.run
+  --collect-workers N` now does the same).
+- **100 synthetic demos, 12000 steps** (`syn100`; 18 epochs, the same as `abs100` at 6000
+  steps, since these demos are twice as long: 424 vs 212 frames median), **59 min of
+  training** (inside the issue's 60): **12 % (6 of 50)**, loss 0.167 (the expert's 0.061);
+  its 3000-step checkpoint 0 % (`syn100_s3000`). **The Stack target is not met for the
+  synthetic operator's demos** (84 % for the expert's at the same epochs).
+- Where it fails (`benchmarks.il.failures`, 20 seeds): A not reached 3, not lifted 6, not over
+  B 3, not on B 4, not released 1, success 3 (30 synthetic demos: 15 never reached A). More
+  demos fixed the reach, as for the expert; the grasp is now the first failure.
+- **What differs in the data** (`benchmarks.il.inspect_demos` and the parquet columns): the
+  wrist target's frame-to-frame second difference is 1.9 mm median / 7.0 mm p95 (the
+  expert's 0 / 3.3: the detector error model's jitter and the operator's corrections, which
+  the state cannot predict); close -> lift takes 33 frames median, 45 p90, 48 max (the expert
+  27 always), so a 40-frame chunk re-planned every 20 frames often ends before the lift.
+- **Smoothing the wrist target does not help at 3000 steps**: `--smooth-actions 9` (a centred
+  9-frame moving average of position and rotation, per episode; new) gives 2 % (1 of 50,
+  loss 0.216) vs 0 % unsmoothed at the same 3000 steps (loss 0.224): the jitter is not what
+  makes these demos hard to fit.
+- **A chunk that spans the longer grasp does**: chunk 80 / 40 action steps (`--policy-arg
+  chunk_size=80 --policy-arg n_action_steps=40`, `syn100_c80_s3000`), the same 100 demos and
+  3000 steps: **12 % (6 of 50)**, what chunk 40 reached only after 12000 steps, and 0 % for
+  chunk 40 at 3000 (6 vs 0 of 50: Fisher p 0.03; 33 min of training at load ~6 beside the test
+  suite: 0.67 s/step, the longer chunks cost data-loading time). Failures (20 seeds): A not
+  reached 3, not lifted 5, not over B 7, not on B 2, not released 2, success 1. Next: chunk 80
+  trained to 12000 steps (~60 min quiet), and the grasp hold itself (the stabiliser's 27-48
+  frames of a still wrist, which the state cannot time without the hand's joints).
 #### Round 5 (2026-12-23, 18:10-20:25 UTC): absolute actions and 100 expert demos: 84 % held-out
 
 Machine: the same 2-core VM, load average 13-22 (three other engineers' jobs, their CPU group
@@ -392,6 +429,8 @@ def _settings(r: dict) -> str:
         out += ", no hand state"
     if r.get("hand_noise"):
         out += f", hand noise {r['hand_noise']:g} rad"
+    if r.get("smooth_actions"):
+        out += f", wrist target smoothed over {r['smooth_actions']} frames"
     if r.get("obs") == "pixels":
         out += f", cameras {r.get('cameras', '?')} {r.get('camera_size', '?')}"
     ev = r.get("eval_policy_args", {})
