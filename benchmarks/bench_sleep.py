@@ -11,29 +11,30 @@ the expert's actions of seed 0 from a sleep-off env, up to the env's time limit,
 both envs from the same reset, rounds alternating the order; CPU time of `step`.
 """
 
+import argparse
 import json
-import sys
 import time
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-from oat_envs.tasks import make_expert
+from oat_envs.tasks import TASKS, make_expert
 
 SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-ID = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "TakeKnife-v0"}
+SINGLE_ARM = [e.slug for e in TASKS.with_arms(1).values()]  # "pick-place", ...
+
+
+def enable_sleep(env: gym.Env) -> None:
+    """Switch sleeping on in the env's compiled model (the only difference between the pair)."""
+    env.unwrapped.model.opt.enableflags |= SLEEP
 
 
 def make(task, sleep):
-    env = gym.make(f"oat_envs/{ID[task]}", obs_type="state")
+    env = gym.make(TASKS.resolve(task).env_id, obs_type="state")
     if sleep:
-        env.unwrapped.model.opt.enableflags |= SLEEP
+        enable_sleep(env)
     return env
-
-
-def act(ex, obs):
-    return ex.act(obs) if hasattr(ex, "act") else ex(obs)
 
 
 def expert_run(env, seed):
@@ -42,7 +43,7 @@ def expert_run(env, seed):
     acts = []
     ok = False
     while True:
-        a = act(ex, obs)
+        a = ex(obs)
         acts.append(a)
         obs, r, term, trunc, info = env.step(a)
         ok = ok or bool(info.get("is_success"))
@@ -91,7 +92,7 @@ def operator(task, seeds):
     for s in (False, True):
         env, iface = operator_env(task)
         if s:
-            env.unwrapped.model.opt.enableflags |= SLEEP
+            enable_sleep(env)
         res["sleep" if s else "base"] = [
             bool(run_trial(env, iface, seed=k)[0]) for k in range(seeds)
         ]
@@ -99,21 +100,20 @@ def operator(task, seeds):
     return res
 
 
-if __name__ == "__main__":
-    what, n = sys.argv[1], int(sys.argv[2])
-    tasks = sys.argv[3:] or list(ID)
-    for t in tasks:
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("what", choices=("timing", "experts", "operator"))
+    p.add_argument("n", type=int, help="timing: rounds; experts / operator: seeds per task")
+    p.add_argument("tasks", nargs="*", choices=SINGLE_ARM, help="default: all three")
+    a = p.parse_args(argv)
+    run = {"timing": timing, "experts": experts, "operator": operator}[a.what]
+    for t in a.tasks or SINGLE_ARM:
         t0 = time.time()
-        r = {"timing": timing, "experts": experts, "operator": operator}[what](t, n)
-        print(
-            json.dumps(
-                {
-                    "what": what,
-                    "task": t,
-                    "n": n,
-                    "wall_s": round(time.time() - t0),
-                    **(r if isinstance(r, dict) else {}),
-                }
-            ),
-            flush=True,
-        )
+        r = run(t, a.n)
+        row = {"what": a.what, "task": t, "n": a.n, "wall_s": round(time.time() - t0), **r}
+        print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
