@@ -387,11 +387,13 @@ def main(argv: list[str] | None = None) -> int:
         a.obs = trained_with.get("obs", "state")
         a.camera_size = trained_with.get("camera_size", a.camera_size)
         pixels = a.obs == "pixels"
-    vel = "_vel" if a.state_velocity else ""
-    vel += "" if a.hand_state else "_nohand"
-    vel += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
-    vel += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
-    vel += f"_pixels{a.camera_size}" if pixels else ""
+    # What the training copy changes in the recording (state layout, noise, smoothing): it
+    # names the copy (with "_rel" for relative actions) and, with the cameras, the run.
+    layout_tag = "_vel" if a.state_velocity else ""
+    layout_tag += "" if a.hand_state else "_nohand"
+    layout_tag += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
+    layout_tag += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
+    vel = layout_tag + (f"_pixels{a.camera_size}" if pixels else "")
     name = (
         a.name or f"{a.task}_{a.source}_{a.policy}_{a.actions}{vel}_{a.demos}demos_{a.steps}steps"
     )
@@ -424,12 +426,8 @@ def main(argv: list[str] | None = None) -> int:
         a.collect_workers,
     )
     relative = a.actions == "relative"
-    if relative or a.state_velocity or not a.hand_state or a.hand_noise or a.smooth_actions:
-        suffix = ("_rel" if relative else "") + ("_vel" if a.state_velocity else "")
-        suffix += "" if a.hand_state else "_nohand"
-        suffix += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
-        suffix += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
-        copy = dataset.with_name(dataset.name + suffix)
+    if relative or layout_tag:
+        copy = dataset.with_name(dataset.name + ("_rel" if relative else "") + layout_tag)
         have = (
             json.loads((copy / "meta" / "info.json").read_text())["total_episodes"]
             if (copy / "meta" / "info.json").is_file()
