@@ -141,8 +141,3 @@ def smooth_wrist(actions, window: int):
     half = np.minimum(window // 2, np.minimum(t, len(a) - 1 - t))
     a[:, :9] = (c[t + half + 1] - c[t - half]) / (2 * half + 1)[:, None]
     return a.astype(np.asarray(actions).dtype)
-
-
-def relative_copy(src: Path, dst: Path, repo_id: str) -> Path:
-    """`training_copy` with relative actions and the recorded state."""
-    return training_copy(src, dst, repo_id, relative=True, velocity=False)
