@@ -7,7 +7,8 @@ pair on the same seeds. Not shipped (benchmarks/README.md, issue 15 round 5).
     uv run python -m benchmarks.bench_sleep operator 20 stack     # synthetic operator, seeds
 
 Sleeping is switched on at run time in the compiled model (`opt.enableflags`); the replay is
-the expert's actions of seed 0 from a sleep-off env, up to the env's time limit, stepped in
+the expert's actions of seed 0 from a sleep-off env, up to 10 steps after its first success
+(the part of an episode `collect` records; round 5 replayed to the time limit), stepped in
 both envs from the same reset, rounds alternating the order; CPU time of `step`.
 """
 
@@ -22,6 +23,7 @@ import numpy as np
 from oat_envs.tasks import TASKS, make_expert
 
 SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+SUCCESS_TAIL = 10  # the replay stops this many steps into success: no resting tail
 SINGLE_ARM = [e.slug for e in TASKS.with_arms(1).values()]  # "pick-place", ...
 
 
@@ -37,23 +39,26 @@ def make(task, sleep):
     return env
 
 
-def expert_run(env, seed):
+def expert_run(env, seed, tail=None):
+    """(success, actions) of the expert's episode; with `tail`, cut `tail` steps after the first
+    success (what `collect` records with its default success hold), else to the time limit."""
     obs, _ = env.reset(seed=seed)
     ex = make_expert(env)
     acts = []
-    ok = False
+    first = None
     while True:
         a = ex(obs)
         acts.append(a)
         obs, r, term, trunc, info = env.step(a)
-        ok = ok or bool(info.get("is_success"))
-        if term or trunc:
-            return ok, acts
+        if first is None and info.get("is_success"):
+            first = len(acts)
+        if term or trunc or (tail is not None and first is not None and len(acts) >= first + tail):
+            return first is not None, acts
 
 
 def timing(task, rounds):
     envs = {s: make(task, s).unwrapped for s in (False, True)}
-    _, acts = expert_run(make(task, False), 0)
+    _, acts = expert_run(make(task, False), 0, tail=SUCCESS_TAIL)
     per = {False: [], True: []}
     for r in range(rounds):
         for s in (False, True) if r % 2 == 0 else (True, False):

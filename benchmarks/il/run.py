@@ -32,14 +32,17 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from benchmarks.il.prepare import STD_FLOOR, floor_std, training_copy
+from oat_envs.tasks import TASKS
 
 REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / "benchmarks" / "results" / "il"
 BIN = Path(sys.executable).parent
-TASK_IDS = {"stack": "Stack-v0", "pick-place": "PickPlace-v0", "take-knife": "TakeKnife-v0"}
+# the single-arm tasks by their command-line name -> gym_oat's task id ("stack" -> "Stack-v0")
+TASK_IDS = {e.slug: f"{e.name}-v0" for e in TASKS.with_arms(1).values()}
 # Who demonstrates, as `collect` records it without a person: the synthetic operator through
 # the OAT pipeline, or the task's scripted expert driving the env directly (the clean control).
 SOURCES = {
@@ -118,37 +121,69 @@ def kept_seeds(root: Path) -> list[int]:
     return [r["seed"] for r in rows if r["kept"]]
 
 
-def record(
-    task: str,
-    source: str,
-    demos: int,
-    work: Path,
-    env: dict,
-    pixels: str | None = None,
-    workers: int = 1,
-) -> Path:
-    """A state-only dataset of at least `demos` episodes under `work` (recorded once, reused);
-    with `pixels` (a camera size HxW) one that keeps the front and wrist cameras at that size."""
-    tag = f"_pix{pixels}" if pixels else ""
-    raw = work / f"{task}_{source}{tag}_raw"
-    state = work / f"{task}_{source}{tag}_{'pixels' if pixels else 'state'}"
+@dataclass(frozen=True)
+class Recording:
+    """Where and how the demos of one (task, operator) are recorded: `collect` into `raw`, and
+    LeRobot's `remove_feature` copy of them that the policy trains on (`dataset`); with `pixels`
+    (a camera size HxW) both keep the front and wrist cameras at that size."""
+
+    task: str
+    source: str
+    work: Path
+    env: dict
+    pixels: str | None = None
+    workers: int = 1  # collect --workers (Ray); the same seeds give the same episodes
+
+    @property
+    def raw(self) -> Path:
+        tag = f"_pix{self.pixels}" if self.pixels else ""
+        return self.work / f"{self.task}_{self.source}{tag}_raw"
+
+    @property
+    def dataset(self) -> Path:
+        return self.raw.with_name(
+            self.raw.name[: -len("raw")] + ("pixels" if self.pixels else "state")
+        )
+
+    def collect(self, n: int, resume: bool) -> None:
+        """`n` more episodes into `raw` with `collect` (appended with --resume: the seeds go on)."""
+        cmd = [str(BIN / "collect"), "--task", self.task, *SOURCES[self.source]]
+        cmd += ["--episodes", str(n)]
+        if self.workers > 1:
+            cmd += ["--workers", str(self.workers)]
+        cmd += (
+            ["--cameras", PIXEL_CAMERAS, "--camera-size", self.pixels]
+            if self.pixels
+            else RECORD_CAMERAS
+        )
+        cmd += ["--root", str(self.raw), "--view", "none", "--quiet"]
+        if resume:
+            cmd.append("--resume")
+        _run(cmd, self.work / f"{self.raw.name}.collect.log", self.env)
+
+
+def _episodes(root: Path) -> int:
+    return json.loads((root / "meta" / "info.json").read_text())["total_episodes"]
+
+
+def record(rec: Recording, demos: int) -> Path:
+    """The training dataset of at least `demos` episodes (recorded once, reused by later runs)."""
+    raw, state = rec.raw, rec.dataset
     if (state / "meta" / "info.json").is_file():
-        have = json.loads((state / "meta" / "info.json").read_text())["total_episodes"]
-        if have >= demos:
+        if _episodes(state) >= demos:
             return state
         shutil.rmtree(state)
     if (raw / "meta" / "info.json").is_file():
-        have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
-        if have < demos:  # append the missing episodes (collect continues the seeds)
-            _collect(task, source, demos - have, raw, env, True, work, pixels, workers)
+        if _episodes(raw) < demos:  # append the missing episodes (collect continues the seeds)
+            rec.collect(demos - _episodes(raw), resume=True)
     else:
-        _collect(task, source, demos, raw, env, False, work, pixels, workers)
-    have = json.loads((raw / "meta" / "info.json").read_text())["total_episodes"]
+        rec.collect(demos, resume=False)
+    have = _episodes(raw)
     if have < demos:
         raise SystemExit(f"il: collect kept only {have} of {demos} demos in {raw}; see its log")
     # LeRobot's own tool makes the state-only copy (the policy never sees the cameras).
     present = json.loads((raw / "meta" / "info.json").read_text())["features"]
-    dropped = [k for k in (HUMAN if pixels else DROPPED) if k in present]
+    dropped = [k for k in (HUMAN if rec.pixels else DROPPED) if k in present]
     cmd = [
         str(BIN / "lerobot-edit-dataset"),
         f"--repo_id=local/{raw.name}",
@@ -158,30 +193,9 @@ def record(
         "--operation.type=remove_feature",
         f"--operation.feature_names=[{','.join(dropped)}]",
     ]
-    _run(cmd, work / f"{state.name}.log", env)
+    _run(cmd, rec.work / f"{state.name}.log", rec.env)
     shutil.copy(raw / "oat_episodes.jsonl", state / "oat_episodes.jsonl")
     return state
-
-
-def _collect(
-    task: str,
-    source: str,
-    n: int,
-    root: Path,
-    env: dict,
-    resume: bool,
-    log: Path,
-    pixels: str | None = None,
-    workers: int = 1,
-) -> None:
-    cmd = [str(BIN / "collect"), "--task", task, *SOURCES[source], "--episodes", str(n)]
-    if workers > 1:  # Ray workers; the same seeds give the same episodes (collect --workers)
-        cmd += ["--workers", str(workers)]
-    cmd += ["--cameras", PIXEL_CAMERAS, "--camera-size", pixels] if pixels else RECORD_CAMERAS
-    cmd += ["--root", str(root), "--view", "none", "--quiet"]
-    if resume:
-        cmd.append("--resume")
-    _run(cmd, log / f"{root.name}.collect.log", env)
 
 
 def final_loss(train_log: Path) -> float | None:
@@ -416,15 +430,10 @@ def main(argv: list[str] | None = None) -> int:
     }
     (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
-    dataset = record(
-        a.task,
-        a.source,
-        a.demos,
-        a.work,
-        env,
-        a.camera_size if pixels else None,
-        a.collect_workers,
+    recording = Recording(
+        a.task, a.source, a.work, env, a.camera_size if pixels else None, a.collect_workers
     )
+    dataset = record(recording, a.demos)
     relative = a.actions == "relative"
     if relative or layout_tag:
         copy = dataset.with_name(dataset.name + ("_rel" if relative else "") + layout_tag)
