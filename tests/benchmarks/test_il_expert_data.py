@@ -43,6 +43,7 @@ def _columns(root: Path) -> dict[str, np.ndarray]:
     return {k: np.asarray(hf[k]) for k in keys if k in hf.column_names}
 
 
+@pytest.mark.xdist_group("il_expert_dataset")
 def test_expert_interface_records_the_experts_own_actions(expert_dataset):
     root, seed = expert_dataset
     cols = _columns(root)
@@ -63,6 +64,7 @@ def test_expert_interface_records_the_experts_own_actions(expert_dataset):
     assert settings["sessions"][-1]["interface"] == "expert"
 
 
+@pytest.mark.xdist_group("il_expert_dataset")
 def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp_path):
     from benchmarks.il.prepare import training_copy
     from gym_oat.actions import ee_position_index
@@ -113,6 +115,7 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
     assert np.abs(out["observation.state"][:, len(kept) :]).max() > 0.1  # velocities not zero
 
 
+@pytest.mark.xdist_group("il_expert_dataset")
 def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
     from benchmarks.il.prepare import training_copy
 
@@ -140,6 +143,7 @@ def test_hand_noise_touches_only_the_hand_joints(expert_dataset, tmp_path):
         training_copy(root, tmp_path / "x", "local/x", hand_state=False, hand_noise=0.1)
 
 
+@pytest.mark.xdist_group("il_expert_dataset")
 def test_smoothed_copy_is_a_centred_moving_average_of_the_wrist_only(expert_dataset, tmp_path):
     from benchmarks.il.prepare import training_copy
 

@@ -39,6 +39,7 @@ def stack_dataset(tmp_path_factory) -> Path:
     return root
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_dataset_has_the_promised_features_and_episodes(stack_dataset: Path):
     from collect.recorder import HUMAN_KEYS
 
@@ -65,6 +66,7 @@ def test_dataset_has_the_promised_features_and_episodes(stack_dataset: Path):
     assert [e["kept"] for e in log].count(True) == 3 and all(e["success"] for e in log if e["kept"])
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_episodes_end_in_success_with_monotonic_timestamps(stack_dataset: Path):
     ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
     hf = ds.hf_dataset.with_format("numpy")
@@ -80,6 +82,7 @@ def test_episodes_end_in_success_with_monotonic_timestamps(stack_dataset: Path):
         assert valid[sel].mean() > 0.8  # the synthetic operator drops a few frames on purpose
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_video_frame_counts_equal_dataset_frame_counts(stack_dataset: Path):
     ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=stack_dataset, video_backend="pyav")
     for cam in ("front", "wrist"):
@@ -92,6 +95,7 @@ def test_video_frame_counts_equal_dataset_frame_counts(stack_dataset: Path):
         assert n_video == len(ds), f"{key}: {n_video} video frames for {len(ds)} dataset frames"
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_recorded_actions_replay_to_the_recorded_trajectory(stack_dataset: Path):
     import gymnasium as gym
 
@@ -161,6 +165,7 @@ def test_existing_root_without_resume_and_unwritable_root_are_refused(tmp_path: 
     assert r.returncode == 2 and "cannot write" in r.stderr
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_lerobot_train_and_eval_run_offline_on_a_collected_dataset(stack_dataset: Path, tmp_path):
     """The imitation-learning feed: ACT trains a few steps on the CPU, and the checkpoint runs
     back in our env through lerobot-eval (the gym_oat plugin)."""
@@ -199,6 +204,7 @@ def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
     np.testing.assert_array_equal(act_a, act_b)
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 def test_lerobot_dataset_viz_saves_a_rerun_recording(stack_dataset: Path, tmp_path):
     """`lerobot-dataset-viz` (rerun-sdk is a dependency) runs headless on a recorded dataset."""
     cmd = ["lerobot-dataset-viz", "--repo-id", "local/oat_stack_ur5e_2f85",
@@ -226,6 +232,7 @@ def _one_robot_per_hand_kind() -> list[str]:
     return out
 
 
+@pytest.mark.xdist_group("collect_stack_dataset")
 @pytest.mark.parametrize("robot", _one_robot_per_hand_kind())
 def test_collect_records_with_every_robot(tmp_path: Path, robot: str):
     """`collect --robot <name>` as a user runs it (the default robot: `stack_dataset`), one

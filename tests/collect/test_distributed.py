@@ -75,6 +75,7 @@ def reference(tmp_path_factory) -> Path:
     return root
 
 
+@pytest.mark.xdist_group("distributed_reference")
 def test_two_workers_give_the_episodes_of_one_process(reference: Path, tmp_path: Path):
     root = tmp_path / "two_workers"
     r = _collect(*TINY, "--root", str(root), "--workers", "2")
@@ -90,6 +91,7 @@ def test_two_workers_give_the_episodes_of_one_process(reference: Path, tmp_path:
     assert ds[len(ds) - 1]["observation.images.front"].shape == (3, 32, 32)
 
 
+@pytest.mark.xdist_group("distributed_reference")
 def test_a_killed_worker_keeps_its_finished_episodes_and_its_seeds_are_redone(
     reference: Path, tmp_path: Path
 ):
@@ -118,6 +120,7 @@ def test_a_killed_worker_keeps_its_finished_episodes_and_its_seeds_are_redone(
     assert [e["seed"] for e in _log(root)] == list(range(6))
 
 
+@pytest.mark.xdist_group("distributed_reference")
 def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path, tmp_path: Path):
     bob = tmp_path / "desk_bob"
     r = _collect(*TINY, "--root", str(bob), "--operator", "bob", "--seed", "10")
@@ -242,6 +245,7 @@ def ray_cluster():
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+@pytest.mark.xdist_group("distributed_reference")
 def test_ray_address_runs_on_a_running_cluster(reference: Path, ray_cluster, tmp_path: Path):
     address, env, cluster_dir = ray_cluster
     root = tmp_path / "on_cluster"

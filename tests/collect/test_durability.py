@@ -38,6 +38,7 @@ def killed(tmp_path_factory) -> tuple[Path, object]:
     return root, kill_run(root, after_kept=1, fraction=0.5)
 
 
+@pytest.mark.xdist_group("durability_killed")
 def test_sigkill_keeps_every_reported_episode(killed, tmp_path):
     _, r = killed
     assert not r.exited_before_kill
@@ -47,6 +48,7 @@ def test_sigkill_keeps_every_reported_episode(killed, tmp_path):
     assert late.ok, late
 
 
+@pytest.mark.xdist_group("durability_killed")
 def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
     root, r = killed
     before = _load(root).num_episodes
@@ -62,6 +64,7 @@ def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
     assert not noise, noise
 
 
+@pytest.mark.xdist_group("durability_killed")
 def test_repair_rebuilds_a_torn_info_json_and_episode_log(killed):
     root, r = killed
     ds = _load(root)

@@ -45,6 +45,7 @@ def _columns(root: Path) -> dict[str, np.ndarray]:
     return {k: np.asarray(h[k]) for k in ds.meta.features if not k.startswith("observation.im")}
 
 
+@pytest.mark.xdist_group("handover_dataset")
 def test_two_hand_dataset_has_per_arm_human_features(handover_dataset: Path):
     import oat_envs
 
@@ -105,6 +106,7 @@ def _follow_error(c: dict, names: list[str], arm: str, hand: str, lag: int = 20)
     )
 
 
+@pytest.mark.xdist_group("handover_dataset")
 def test_each_arms_recorded_target_follows_its_own_hand(handover_dataset: Path):
     """arm0's recorded ee target moves as the right hand's recorded wrist does (mapped by the
     clutch's scale and the camera placement), arm1's as the left hand's; paired the other way
@@ -120,6 +122,7 @@ def test_each_arms_recorded_target_follows_its_own_hand(handover_dataset: Path):
         assert swapped[arm] > 2.5 * own[arm], (own, swapped)
 
 
+@pytest.mark.xdist_group("handover_dataset")
 def test_each_arms_landmarks_and_wrist_are_of_one_hand(handover_dataset: Path):
     """Per arm, the recorded wrist position projects (through the recorded camera intrinsics)
     onto that arm's own recorded wrist landmark, not the other hand's; frames without a hand
@@ -145,6 +148,7 @@ def test_each_arms_landmarks_and_wrist_are_of_one_hand(handover_dataset: Path):
     assert dist["arm0", "arm1"] > 60 and dist["arm1", "arm0"] > 60, dist
 
 
+@pytest.mark.xdist_group("handover_dataset")
 def test_lerobot_eval_runs_a_policy_trained_on_two_hand_demos(handover_dataset: Path, tmp_path):
     """ACT trains 3 steps on the two-episode dataset, and `lerobot-eval` runs the checkpoint in
     `gym_oat/Handover-v0` (both arms) for 2 episodes; pc_success agrees with the per-episode

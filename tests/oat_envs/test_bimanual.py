@@ -51,6 +51,7 @@ def test_registered_through_the_task_registry() -> None:
     assert oat_envs.TASKS["LiftBox"].slug == "lift-box"
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 def test_action_is_the_two_arm_blocks(envs) -> None:
     u = envs["Handover"].unwrapped
     layout = u.layout
@@ -65,6 +66,7 @@ def test_action_is_the_two_arm_blocks(envs) -> None:
         u.step(np.zeros(10))
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 @pytest.mark.parametrize("task", TWO_ARM_TASKS)
 def test_check_env(task: str, envs) -> None:
     env = envs[task]
@@ -73,6 +75,7 @@ def test_check_env(task: str, envs) -> None:
     assert obs["agent_pos"].shape == (len(env.unwrapped.agent_pos_names),) == (2 * 15,)
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 def test_both_arm_ik_reaches_targets(envs) -> None:
     """Both arms hold random targets at once: each simulated ee ends <= 2 mm, <= 1 deg off."""
     env = envs["LiftBox"]
@@ -99,6 +102,7 @@ def test_both_arm_ik_reaches_targets(envs) -> None:
     assert np.rad2deg(worst_r) <= 1.0, np.rad2deg(worst_r)
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 def test_ik_keeps_the_arms_apart_when_sent_to_the_same_point(envs) -> None:
     """Both wrists commanded to one point: the QP's inter-arm limit stops them short (the
     targets are flagged unreachable) and the simulated arms never touch."""
@@ -136,6 +140,7 @@ def _run(env, seed: int, keep_arm1_home: bool = False) -> tuple[bool, int]:
     return False, worst
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 @pytest.mark.parametrize("task", TWO_ARM_TASKS)
 def test_expert_solves_task_and_the_arms_never_touch(task: str, envs) -> None:
     # Handover's third seed: test_handover_giver_lets_go_only_once_the_receiver_holds
@@ -145,6 +150,7 @@ def test_expert_solves_task_and_the_arms_never_touch(task: str, envs) -> None:
     assert all(c == 0 for _, c in results), results
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 def test_one_arm_alone_cannot_lift_the_box_level(envs) -> None:
     ok, _ = _run(envs["LiftBox"], 100, keep_arm1_home=True)
     assert not ok
@@ -154,6 +160,7 @@ def test_one_arm_alone_cannot_lift_the_box_level(envs) -> None:
     assert tilt(q) > np.deg2rad(8.0) or p[2] < 0.04 + 0.1
 
 
+@pytest.mark.xdist_group("bimanual_envs")
 def test_handover_giver_lets_go_only_once_the_receiver_holds(envs) -> None:
     """arm1's first descent aimed 7 cm across the bar end (a misjudged bar: both its open pads
     pass beside the bar) and it closes on nothing: arm0 does not let go, arm1 opens, lines up
