@@ -67,7 +67,7 @@ def test_toy_run_writes_the_result(toy_run):
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
         *("--eval-episodes", "2", "--eval-steps", "30", "--save-freq", "2"),
-        *("--actions", "relative"),
+        *("--actions", "relative", "--num-workers", "0"),  # no data-loader processes to start
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -169,7 +169,7 @@ def test_pixel_recipe_trains_and_evaluates_on_the_cameras(tmp_path):
     r = _il(
         *("--obs", "pixels", "--camera-size", "32x32", "--source", "expert"),
         *("--task", "stack", "--demos", "2", "--steps", "2", "--batch-size", "2"),
-        *("--eval-episodes", "1", "--eval-steps", "5"),
+        *("--eval-episodes", "1", "--eval-steps", "5", "--num-workers", "0"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(tmp_path), "--results", str(results), "--name", "pix"),
     )
