@@ -17,6 +17,42 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 7 (2026-12-24, 00:33-01:48 UTC): chunk 80 trained longer: 22 % at 45 min, 30 % at 72 min
+
+Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
+`OMP_NUM_THREADS=1`, 2 data workers, batch 64, 0.38-0.45 s per step; the 6000-step
+checkpoint's evaluation and `failures` ran beside it, 0.53 s per step over steps 6000-9000).
+The recipe is round 6's `syn100_c80_s3000` (ACT dim 128, no VAE, chunk 80 / 40 action steps,
+lr 3e-4, absolute actions, no hand joints) on the same 100 synthetic demos, trained in one run
+with checkpoints every 3000 steps (`uv run python -m benchmarks.il.run --work /work/il-syn
+--name syn100_c80 --task stack --source synthetic --demos 100 --policy-arg chunk_size=80
+--policy-arg n_action_steps=40 --steps 12000 --save-freq 3000`), each checkpoint evaluated on
+the held-out seeds 100000-100049 with `--from-run syn100_c80:STEP`. The run was stopped after
+the 9000-step checkpoint for the CPU (the test suite); 12000 was not reached.
+
+- **6000 steps (45 min of training, inside the issue's 60): 22 % (11 of 50)**, loss 0.205
+  (`syn100_c80_s6000`); **9000 steps (72 min): 30 % (15 of 50)**, loss 0.187
+  (`syn100_c80_s9000`). Chunk 40 needed 12000 steps (59 min) for 12 %; 30 % vs that 12 %:
+  Fisher p 0.048; 22 % vs 12 %: p 0.29. Still rising with training at the stop. **The Stack
+  target (>= 80 % within 60 min) is not met for the synthetic operator's demos.**
+- Where the 6000-step policy fails (`uv run python -m benchmarks.il.failures
+  /work/il-syn/runs/syn100_c80 --step 6000 --episodes 20`): **A not reached 8** (its tcp stops
+  30-54 mm from cube A and never comes closer), not lifted 2, not over B 1, not on B 1, placed
+  but not stacked 4, success 4 (8 of 20 seeds reached the last stage). The reach is back as the
+  first failure with the longer chunk (chunk 40 at 12000 steps: 3): 40 actions run open loop
+  from a state 1.3 s old, and the synthetic demos' reach is slow and corrected late.
+- **What differs in the data, per phase** (100 demos each, the parquet columns; close = the
+  hand command crossing 120 of 255, lift = cube A 1 cm up): the reach takes 171 frames median
+  (the expert 81), close -> lift 46 (34), lift -> release 178 (84), release -> end 18 (13);
+  **both sources close exactly once in every demo** (no retries); the frames with the wrist
+  target still for >= 10 frames are fewer in the synthetic demos (30 median vs the expert's
+  58). At the close the tcp is 8.8 mm median / 16 mm p90 off cube A's centre in x-y (the expert
+  0.2 mm): the operator's misjudged cube position on the focal guess, a per-episode offset the
+  state cannot show. The open hand retargets to a command of 31 median (p90 63) of 255 (the
+  expert 0). So the synthetic demos are slower and vary per episode, not idle or multimodal in
+  their sequence. Our hypothesis, not yet tested: ACT without its VAE (the recipe, sized for
+  the unimodal expert demos) regresses to their mean. Next: the VAE back on for these demos (`--policy-arg use_vae=true`, fewer VAE
+  encoder layers to keep it inside the CPU budget), and chunk 80 to 12000 steps.
 #### Round 6 (2026-12-23, 21:22-23:45 UTC): 100 synthetic-operator demos: 12 % held-out
 
 Machine: the same 2-core VM, quiet at the start (load 1-2); each training ran alone at nice 0
