@@ -135,15 +135,16 @@ class Recording:
     workers: int = 1  # collect --workers (Ray); the same seeds give the same episodes
 
     @property
+    def _stem(self) -> str:
+        return f"{self.task}_{self.source}" + (f"_pix{self.pixels}" if self.pixels else "")
+
+    @property
     def raw(self) -> Path:
-        tag = f"_pix{self.pixels}" if self.pixels else ""
-        return self.work / f"{self.task}_{self.source}{tag}_raw"
+        return self.work / f"{self._stem}_raw"
 
     @property
     def dataset(self) -> Path:
-        return self.raw.with_name(
-            self.raw.name[: -len("raw")] + ("pixels" if self.pixels else "state")
-        )
+        return self.work / f"{self._stem}_{'pixels' if self.pixels else 'state'}"
 
     def collect(self, n: int, resume: bool) -> None:
         """`n` more episodes into `raw` with `collect` (appended with --resume: the seeds go on)."""
