@@ -4,9 +4,10 @@ line per demo source, from the run JSONs under benchmarks/results/il/:
     uv run python -m benchmarks.il.plot [--task stack] [--out PNG]
 
 Only held-out evaluations of the same recipe enter (ACT, the given action mode and hand-state
-setting, no velocities); where several runs share (source, demos), the one trained longest
-counts. Error bars: Wilson 95 % intervals over the evaluated episodes. Prints the table it
-plots (markdown) so that the page and the figure agree.
+setting, no velocities), one line per source and per chunk size other than the recipe's;
+where several runs share (line, demos), the one trained longest counts. Error bars: Wilson 95 %
+intervals over the evaluated episodes. Prints the table it plots (markdown) so that the page
+and the figure agree.
 """
 
 from __future__ import annotations
@@ -15,11 +16,21 @@ import argparse
 import sys
 from pathlib import Path
 
+from benchmarks.il.run import POLICY_ARGS
 from benchmarks.il.table import RESULTS, load
+
+RECIPE_CHUNK = POLICY_ARGS["act"]["chunk_size"]
+
+
+def line_label(run: dict) -> str:
+    """One line per demo source, and per action chunk where a run's differs from the recipe's
+    (a run's settings are a different recipe, not a longer training of the same one)."""
+    chunk = run.get("policy_args", {}).get("chunk_size", RECIPE_CHUNK)
+    return run["source"] if chunk == RECIPE_CHUNK else f"{run['source']}, chunk {chunk}"
 
 
 def points(runs: list[dict], task: str, actions: str, hand_state: bool) -> dict:
-    """{source: {demos: run}} of the held-out runs of this recipe (the longest-trained one)."""
+    """{line: {demos: run}} of the held-out runs of this recipe (the longest-trained one)."""
     out: dict[str, dict[int, dict]] = {}
     for r in runs:
         if (
@@ -33,7 +44,7 @@ def points(runs: list[dict], task: str, actions: str, hand_state: bool) -> dict:
             or r.get("eval_policy_args")
         ):
             continue
-        by_demos = out.setdefault(r["source"], {})
+        by_demos = out.setdefault(line_label(r), {})
         best = by_demos.get(r["demos"])
         if best is None or r["train_steps"] > best["train_steps"]:
             by_demos[r["demos"]] = r
@@ -53,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     pts = points(load(a.results), a.task, a.actions, a.hand_state)
     if not pts:
         raise SystemExit(f"plot: no held-out {a.task} runs with {a.actions} actions in {a.results}")
-    print("| source | demos | train steps | eval episodes | success | 95 % CI |")
+    print("| demos from | demos | train steps | eval episodes | success | 95 % CI |")
     print("| --- | ---: | ---: | ---: | ---: | --- |")
     import matplotlib
 

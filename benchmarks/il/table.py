@@ -53,6 +53,9 @@ the 9000-step checkpoint for the CPU (the test suite); 12000 was not reached.
   their sequence. Our hypothesis, not yet tested: ACT without its VAE (the recipe, sized for
   the unimodal expert demos) regresses to their mean. Next: the VAE back on for these demos (`--policy-arg use_vae=true`, fewer VAE
   encoder layers to keep it inside the CPU budget), and chunk 80 to 12000 steps.
+- `uv run python -m benchmarks.il.plot` now draws a run whose chunk differs from the recipe's
+  as its own line (`stack_success_vs_demos.png`: synthetic, chunk 80, 100 demos: 30 %, 9000
+  steps); it had taken the longest-trained run per (source, demos) whatever its settings.
 #### Round 6 (2026-12-23, 21:22-23:45 UTC): 100 synthetic-operator demos: 12 % held-out
 
 Machine: the same 2-core VM, quiet at the start (load 1-2); each training ran alone at nice 0

@@ -68,3 +68,20 @@ def test_plot_without_matching_runs_is_one_line(tmp_path):
     cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_run_with_another_chunk_is_its_own_line_not_a_longer_training(tmp_path):
+    recipe = {"chunk_size": 40, "n_action_steps": 20}
+    _run_json(tmp_path / "a.json", 100, 12000, [True] * 3 + [False] * 17, policy_args=recipe)
+    _run_json(tmp_path / "b.json", 100, 9000, [True] * 6 + [False] * 14,
+              policy_args={"chunk_size": 80, "n_action_steps": 40})  # fmt: skip
+    cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
+    cmd += ["--out", str(tmp_path / "out.png")]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rows = [[c.strip() for c in line.split("|")[1:-1]] for line in r.stdout.splitlines()]
+    rows = [c for c in rows if c and c[0].startswith("expert")]
+    assert [c[:5] for c in rows] == [
+        ["expert", "100", "12000", "20", "15 %"],
+        ["expert, chunk 80", "100", "9000", "20", "30 %"],
+    ]
