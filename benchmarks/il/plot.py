@@ -4,10 +4,10 @@ line per demo source, from the run JSONs under benchmarks/results/il/:
     uv run python -m benchmarks.il.plot [--task stack] [--out PNG]
 
 Only held-out evaluations of the same recipe enter (ACT, the given action mode and hand-state
-setting, no velocities), one line per source and per chunk size other than the recipe's;
-where several runs share (line, demos), the one trained longest counts. Error bars: Wilson 95 %
-intervals over the evaluated episodes. Prints the table it plots (markdown) so that the page
-and the figure agree.
+setting, no velocities), one line per source and per chunk size / VAE setting other than the
+recipe's; where several runs share (line, demos), the one trained longest counts. Error bars:
+Wilson 95 % intervals over the evaluated episodes. Prints the table it plots (markdown) so that
+the page and the figure agree.
 """
 
 from __future__ import annotations
@@ -20,13 +20,19 @@ from benchmarks.il.run import POLICY_ARGS
 from benchmarks.il.table import RESULTS, load
 
 RECIPE_CHUNK = POLICY_ARGS["act"]["chunk_size"]
+RECIPE_VAE = POLICY_ARGS["act"]["use_vae"]
 
 
 def line_label(run: dict) -> str:
-    """One line per demo source, and per action chunk where a run's differs from the recipe's
-    (a run's settings are a different recipe, not a longer training of the same one)."""
-    chunk = run.get("policy_args", {}).get("chunk_size", RECIPE_CHUNK)
-    return run["source"] if chunk == RECIPE_CHUNK else f"{run['source']}, chunk {chunk}"
+    """One line per demo source, and per action chunk and VAE setting where a run's differ from
+    the recipe's (another setting is another recipe, not a longer training of the same one)."""
+    args = run.get("policy_args", {})
+    chunk = int(args.get("chunk_size", RECIPE_CHUNK))  # "80" as `--policy-arg` records it
+    vae = str(args.get("use_vae", RECIPE_VAE)).lower() == "true"
+    parts = [run["source"]]
+    parts += [f"chunk {chunk}"] if chunk != RECIPE_CHUNK else []
+    parts += ["VAE" if vae else "no VAE"] if vae != RECIPE_VAE else []
+    return ", ".join(parts)
 
 
 def points(runs: list[dict], task: str, actions: str, hand_state: bool) -> dict:
@@ -87,13 +93,17 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {source} | {demos} | {r['train_steps']} | {n} | {100.0 * k / n:.0f} % | "
                 f"{100 * low:.0f}-{100 * high:.0f} % |"
             )
-        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=source)
+        line = ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=source)
+        for x, y, demos in zip(xs, ys, sorted(by_demos), strict=True):
+            steps = by_demos[demos]["train_steps"]
+            ax.annotate(f"{steps / 1000:g}k", (x, y), xytext=(5, 3), textcoords="offset points",
+                        fontsize=7, color=line[0].get_color())  # fmt: skip
     ax.set_xscale("log")
     ax.set_xticks(sorted({d for b in pts.values() for d in b}))
     ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
     ax.set_ylim(0, 100)
     ax.set_xlabel("demonstrations")
-    ax.set_ylabel("held-out success [%]")
+    ax.set_ylabel("held-out success [%]  (labels: training steps)")
     hand = "with" if a.hand_state else "without"
     ax.set_title(f"{a.task}: ACT, {a.actions} actions, state {hand} the hand's joints")
     ax.grid(alpha=0.3)

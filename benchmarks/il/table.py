@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 7 (2026-12-24, 00:33-01:48 UTC): chunk 80 trained longer: 22 % at 45 min, 30 % at 72 min
+#### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80 trained longer: 22 % at 45 min, 30 % at 72 min; with the VAE 26 % at 30 min
 
 Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
 `OMP_NUM_THREADS=1`, 2 data workers, batch 64, 0.38-0.45 s per step; the 6000-step
@@ -50,12 +50,22 @@ the 9000-step checkpoint for the CPU (the test suite); 12000 was not reached.
   0.2 mm): the operator's misjudged cube position on the focal guess, a per-episode offset the
   state cannot show. The open hand retargets to a command of 31 median (p90 63) of 255 (the
   expert 0). So the synthetic demos are slower and vary per episode, not idle or multimodal in
-  their sequence. Our hypothesis, not yet tested: ACT without its VAE (the recipe, sized for
-  the unimodal expert demos) regresses to their mean. Next: the VAE back on for these demos (`--policy-arg use_vae=true`, fewer VAE
-  encoder layers to keep it inside the CPU budget), and chunk 80 to 12000 steps.
+  their sequence. Our hypothesis: ACT without its VAE (the recipe, sized for the unimodal
+  expert demos) regresses to their mean.
+- **ACT's VAE back on, one VAE encoder layer** (to keep the step affordable: 0.6 s per step
+  vs 0.4 without), the same 100 demos, chunk 80 / 40, 3000 steps (`uv run python -m
+  benchmarks.il.run --work /work/il-syn --name syn100_c80_vae1_s3000 --task stack --source
+  synthetic --demos 100 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --policy-arg
+  use_vae=true --policy-arg n_vae_encoder_layers=1 --steps 3000`, 02:06-02:40 UTC, 30 min of
+  training, part of it beside a niced test run): **26 % (13 of 50)** vs 12 % without the VAE at
+  the same 3000 steps (Fisher p 0.13), about what the run without it reached at 9000 steps (30
+  %, 72 min). Consistent with the hypothesis, not yet significant; loss 0.234 (L1 + 10 x KL,
+  not comparable with the runs without the VAE). Next: the VAE run trained to 6000-9000 steps
+  (45-90 min here) and its failures; chunk 80 without it to 12000.
 - `uv run python -m benchmarks.il.plot` now draws a run whose chunk differs from the recipe's
   as its own line (`stack_success_vs_demos.png`: synthetic, chunk 80, 100 demos: 30 %, 9000
-  steps); it had taken the longest-trained run per (source, demos) whatever its settings.
+  steps; with the VAE its own line too), each point labelled with its training steps; it had
+  taken the longest-trained run per (source, demos) whatever its settings.
 #### Round 6 (2026-12-23, 21:22-23:45 UTC): 100 synthetic-operator demos: 12 % held-out
 
 Machine: the same 2-core VM, quiet at the start (load 1-2); each training ran alone at nice 0

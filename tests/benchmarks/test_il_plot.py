@@ -70,11 +70,13 @@ def test_plot_without_matching_runs_is_one_line(tmp_path):
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
 
 
-def test_a_run_with_another_chunk_is_its_own_line_not_a_longer_training(tmp_path):
-    recipe = {"chunk_size": 40, "n_action_steps": 20}
+def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(tmp_path):
+    recipe = {"chunk_size": "40", "n_action_steps": "20"}  # as `--policy-arg` records them
     _run_json(tmp_path / "a.json", 100, 12000, [True] * 3 + [False] * 17, policy_args=recipe)
     _run_json(tmp_path / "b.json", 100, 9000, [True] * 6 + [False] * 14,
               policy_args={"chunk_size": 80, "n_action_steps": 40})  # fmt: skip
+    _run_json(tmp_path / "c.json", 100, 3000, [True] * 5 + [False] * 15,
+              policy_args={"chunk_size": "80", "use_vae": "true"})  # fmt: skip
     cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
     cmd += ["--out", str(tmp_path / "out.png")]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
@@ -84,4 +86,5 @@ def test_a_run_with_another_chunk_is_its_own_line_not_a_longer_training(tmp_path
     assert [c[:5] for c in rows] == [
         ["expert", "100", "12000", "20", "15 %"],
         ["expert, chunk 80", "100", "9000", "20", "30 %"],
+        ["expert, chunk 80, VAE", "100", "3000", "20", "25 %"],
     ]
