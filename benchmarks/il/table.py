@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80 trained longer: 22 % at 45 min, 30 % at 72 min; with the VAE 26 % at 30 min
+#### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80: 22 % at 45 min, 30 % at 72 min; VAE 26 % at 30
 
 Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
 `OMP_NUM_THREADS=1`, 2 data workers, batch 64, 0.38-0.45 s per step; the 6000-step
