@@ -60,7 +60,11 @@ the 9000-step checkpoint for the CPU (the test suite); 12000 was not reached.
   training, part of it beside a niced test run): **26 % (13 of 50)** vs 12 % without the VAE at
   the same 3000 steps (Fisher p 0.13), about what the run without it reached at 9000 steps (30
   %, 72 min). Consistent with the hypothesis, not yet significant; loss 0.234 (L1 + 10 x KL,
-  not comparable with the runs without the VAE). Next: the VAE run trained to 6000-9000 steps
+  not comparable with the runs without the VAE). Its failures (`uv run python -m
+  benchmarks.il.failures /work/il-syn/runs/syn100_c80_vae1_s3000 --episodes 20`): A not
+  reached 1 (the no-VAE policy at 6000 steps: 8), not lifted 2, not over B 3, not on B 5,
+  placed but not stacked 5, success 4: the reach is no longer the first failure; placing is.
+  Next: the VAE run trained to 6000-9000 steps
   (45-90 min here) and its failures; chunk 80 without it to 12000.
 - `uv run python -m benchmarks.il.plot` now draws a run whose chunk differs from the recipe's
   as its own line (`stack_success_vs_demos.png`: synthetic, chunk 80, 100 demos: 30 %, 9000
