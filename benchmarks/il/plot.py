@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.il.run import POLICY_ARGS
-from benchmarks.il.table import RESULTS, load
+from benchmarks.il.table import RESULTS, load, uses_vae
 
 RECIPE_CHUNK = POLICY_ARGS["act"]["chunk_size"]
 RECIPE_VAE = POLICY_ARGS["act"]["use_vae"]
@@ -28,7 +28,7 @@ def line_label(run: dict) -> str:
     the recipe's (another setting is another recipe, not a longer training of the same one)."""
     args = run.get("policy_args", {})
     chunk = int(args.get("chunk_size", RECIPE_CHUNK))  # "80" as `--policy-arg` records it
-    vae = str(args.get("use_vae", RECIPE_VAE)).lower() == "true"
+    vae = uses_vae(run)
     parts = [run["source"]]
     parts += [f"chunk {chunk}"] if chunk != RECIPE_CHUNK else []
     parts += ["VAE" if vae else "no VAE"] if vae != RECIPE_VAE else []

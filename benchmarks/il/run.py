@@ -175,8 +175,9 @@ def record(rec: Recording, demos: int) -> Path:
             return state
         shutil.rmtree(state)
     if (raw / "meta" / "info.json").is_file():
-        if _episodes(raw) < demos:  # append the missing episodes (collect continues the seeds)
-            rec.collect(demos - _episodes(raw), resume=True)
+        have = _episodes(raw)
+        if have < demos:  # append the missing episodes (collect continues the seeds)
+            rec.collect(demos - have, resume=True)
     else:
         rec.collect(demos, resume=False)
     have = _episodes(raw)

@@ -468,12 +468,18 @@ def _seeds(seeds: list[int]) -> str:
     return ",".join(map(str, seeds[:5])) + ("..." if len(seeds) > 5 else "")
 
 
+def uses_vae(run: dict) -> bool:
+    """Whether the run's ACT trained with its VAE: `use_vae` as recorded (a bool, or the string
+    `--policy-arg` gave); a run that did not set it had LeRobot's default, the VAE on."""
+    return str(run.get("policy_args", {}).get("use_vae", True)).lower() != "false"
+
+
 def _settings(r: dict) -> str:
     """The policy settings that differ between runs (ACT: VAE, chunk / action steps, lr)."""
     a = r.get("policy_args", {})
     if r["policy"] != "act":
         return f"horizon {a.get('horizon', '?')}/{a.get('n_action_steps', '?')}"
-    vae = "no VAE" if str(a.get("use_vae", True)).lower() == "false" else "VAE"
+    vae = "VAE" if uses_vae(r) else "no VAE"
     chunk = f"chunk {a.get('chunk_size', '?')}/{a.get('n_action_steps', '?')}"
     out = f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}, batch {r.get('batch_size', '?')}"
     if r.get("state_velocity"):

@@ -25,6 +25,7 @@ def _run_json(path: Path, demos: int, steps: int, successes: list[bool], **extra
         "train_steps": steps,
         "eval_on": "held-out seeds",
         "eval_policy_args": {},
+        "policy_args": {"chunk_size": 40, "use_vae": False},  # the recipe's, as run.py records
         "successes": successes,
         "pc_success": 100.0 * sum(successes) / len(successes),
     }
@@ -71,12 +72,15 @@ def test_plot_without_matching_runs_is_one_line(tmp_path):
 
 
 def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(tmp_path):
-    recipe = {"chunk_size": "40", "n_action_steps": "20"}  # as `--policy-arg` records them
+    recipe = {"chunk_size": "40", "n_action_steps": "20", "use_vae": False}  # as run.py records
     _run_json(tmp_path / "a.json", 100, 12000, [True] * 3 + [False] * 17, policy_args=recipe)
     _run_json(tmp_path / "b.json", 100, 9000, [True] * 6 + [False] * 14,
-              policy_args={"chunk_size": 80, "n_action_steps": 40})  # fmt: skip
+              policy_args={"chunk_size": 80, "n_action_steps": 40, "use_vae": False})  # fmt: skip
     _run_json(tmp_path / "c.json", 100, 3000, [True] * 5 + [False] * 15,
               policy_args={"chunk_size": "80", "use_vae": "true"})  # fmt: skip
+    # an early run that left use_vae unset trained with LeRobot's default: the VAE on
+    _run_json(tmp_path / "d.json", 50, 1200, [True] * 2 + [False] * 18,
+              policy_args={"chunk_size": 40})  # fmt: skip
     cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
     cmd += ["--out", str(tmp_path / "out.png")]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
@@ -84,7 +88,8 @@ def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(t
     rows = [[c.strip() for c in line.split("|")[1:-1]] for line in r.stdout.splitlines()]
     rows = [c for c in rows if c and c[0].startswith("expert")]
     assert [c[:5] for c in rows] == [
-        ["expert", "100", "12000", "20", "15 %"],
+        ["expert", "100", "12000", "20", "15 %"],  # lines in the order of their labels
+        ["expert, VAE", "50", "1200", "20", "10 %"],
         ["expert, chunk 80", "100", "9000", "20", "30 %"],
         ["expert, chunk 80, VAE", "100", "3000", "20", "25 %"],
     ]
