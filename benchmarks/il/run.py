@@ -18,8 +18,10 @@ expert`, the clean-data control); the policy's state leaves out the hand's own j
 unless `--hand-state` (`gym_oat.state`: they are a lagged copy of the hand command, and a
 policy that sees them copies them); `--state-velocity` trains and evaluates on the state plus its
 finite-difference velocities (`gym_oat.state`); `--from-run NAME:STEP` evaluates checkpoint
-STEP of an earlier (or stopped) run. `benchmarks.il.closedloop_check` steps a checkpoint on
-one of its demo's seeds beside the demo, to see where a rollout leaves it.
+STEP of an earlier (or stopped) run, and `--resume NAME --steps N` trains run NAME on to N
+steps in all (LeRobot's `--resume`) and evaluates that checkpoint.
+`benchmarks.il.closedloop_check` steps a checkpoint on one of its demo's seeds beside the demo,
+to see where a rollout leaves it.
 """
 
 from __future__ import annotations
@@ -205,21 +207,96 @@ def final_loss(train_log: Path) -> float | None:
     return float(losses[-1]) if losses else None
 
 
+def _step(checkpoint_dir: Path) -> int:
+    """The training step of a checkpoint folder (`<run>/train/checkpoints/<step or last>`)."""
+    state = checkpoint_dir / "training_state" / "training_step.json"
+    return int(json.loads(state.read_text())["step"])
+
+
+def train_segments(run: Path) -> list[dict]:
+    """The run's training, one entry per `lerobot-train` process: `from` / `to` step, `start`
+    (epoch s), `log` (under the run), and once it finished `wall_s` and `loss`. A run trained
+    only once (or by an older recipe) has one, made from `train_start.txt` and
+    `train_info.json`; `--resume` appends one per continuation."""
+    info_path = run / "train_info.json"
+    info = json.loads(info_path.read_text()) if info_path.is_file() else {}
+    if "segments" in info:
+        return info["segments"]
+    first = {"from": 0, "start": float((run / "train_start.txt").read_text()), "log": "train.log"}
+    if info:  # finished: it ended at the run's last checkpoint
+        first |= {"to": _step(run / "train" / "checkpoints" / "last")}
+        first |= {"wall_s": info["train_wall_s"], "loss": info["loss"]}
+    return [first]
+
+
+def _write_segments(run: Path, segments: list[dict]) -> None:
+    done = [s for s in segments if "wall_s" in s]
+    info = {
+        "train_wall_s": round(sum(s["wall_s"] for s in done), 1),
+        "loss": done[-1]["loss"] if done else None,
+        "segments": segments,
+    }
+    (run / "train_info.json").write_text(json.dumps(info) + "\n")
+
+
 def checkpoint_info(run: Path, checkpoint: Path) -> tuple[int, dict]:
-    """(training steps, {train_wall_s, loss}) of a checkpoint of the run at `run`: the run's
-    own record if it finished at that checkpoint, else the checkpoint's step, the wall time
-    from the run's start to the checkpoint's weights, and the last loss logged by then."""
-    state = checkpoint.parent / "training_state" / "training_step.json"
-    step = int(json.loads(state.read_text())["step"])
-    done = run / "train_info.json"
-    if done.is_file() and (run / "train" / "checkpoints" / "last").resolve() == checkpoint.parent:
-        return step, json.loads(done.read_text())
-    start = float((run / "train_start.txt").read_text())
-    wall = (checkpoint / "model.safetensors").stat().st_mtime - start
-    # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
-    losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / "train.log").read_text())
-    losses = [float(v) for v in losses[: step // LOG_FREQ]]
-    return step, {"train_wall_s": round(wall, 1), "loss": losses[-1] if losses else None}
+    """(training steps, {train_wall_s, loss}) of a checkpoint of the run at `run`: the time
+    spent training up to it, summed over the `lerobot-train` processes that made it (the pauses
+    between a stop and a `--resume` left out), and the last loss logged by then. A checkpoint
+    that ends a finished process takes that process's own record; one saved on the way (or by
+    a process still running) its weights' time since the process started."""
+    step = _step(checkpoint.parent)
+    before = 0.0
+    for seg in train_segments(run):
+        if step > seg.get("to", step):  # an earlier process: all of its time counts
+            before += seg["wall_s"]
+            continue
+        if step == seg.get("to") and "wall_s" in seg:
+            return step, {"train_wall_s": round(before + seg["wall_s"], 1), "loss": seg["loss"]}
+        wall = (checkpoint / "model.safetensors").stat().st_mtime - seg["start"]
+        # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
+        losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / seg["log"]).read_text())
+        losses = [float(v) for v in losses[: (step - seg["from"]) // LOG_FREQ]]
+        return step, {
+            "train_wall_s": round(before + wall, 1),
+            "loss": losses[-1] if losses else None,
+        }
+    raise SystemExit(f"il: {checkpoint}: step {step} is in none of {run}'s trainings")
+
+
+def resumable(run: Path, steps: int) -> tuple[list[dict], int]:
+    """(the run's training segments, its last checkpoint's step), or a one-line refusal."""
+    last = run / "train" / "checkpoints" / "last"
+    if not (last / "pretrained_model" / "train_config.json").is_file():
+        raise SystemExit(f"il: --resume: no checkpoint to go on from at {last}")
+    segments = train_segments(run)
+    if "wall_s" not in segments[-1]:
+        raise SystemExit(f"il: --resume: {run.name} is still training (or was stopped); wait")
+    now = _step(last)
+    if steps <= now:
+        raise SystemExit(f"il: --resume: {run.name} has trained {now} steps; ask --steps > {now}")
+    return segments, now
+
+
+def resume_training(run: Path, steps: int, save_freq: int | None, env: dict) -> None:
+    """Train the run at `run` on from its last checkpoint to `steps` with LeRobot's own
+    `lerobot-train --resume=true` (its optimiser, scheduler and data order go on), and record
+    the continuation as a segment of the run's training."""
+    segments, now = resumable(run, steps)
+    last = run / "train" / "checkpoints" / "last"
+    seg = {"from": now, "to": steps, "start": round(time.time(), 1)}
+    seg["log"] = f"train_resume_{steps}.log"
+    _write_segments(run, [*segments, seg])
+    cmd = [
+        str(BIN / "lerobot-train"),
+        f"--config_path={last / 'pretrained_model' / 'train_config.json'}",
+        "--resume=true",
+        f"--steps={steps}",
+        *([f"--save_freq={save_freq}"] if save_freq else []),
+    ]
+    seg["wall_s"] = round(_run(cmd, run / seg["log"], env), 1)
+    seg["loss"] = final_loss(run / seg["log"])
+    _write_segments(run, [*segments, seg])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -323,6 +400,14 @@ def main(argv: list[str] | None = None) -> int:
         help="skip training: evaluate the policy of the earlier run NAME (under --work/runs); "
         "NAME:STEP takes its checkpoint at STEP (of a run still training, or stopped)",
     )
+    p.add_argument(
+        "--resume",
+        default=None,
+        metavar="NAME",
+        help="train the earlier run NAME (under --work/runs) on from its last checkpoint to "
+        "--steps in all (LeRobot's own lerobot-train --resume; its training time adds up "
+        "without the pause), then evaluate that checkpoint as --from-run NAME:STEPS does",
+    )
     p.add_argument("--eval-episodes", type=int, default=50)
     p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed")
     p.add_argument(
@@ -365,6 +450,10 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("il: --demos, --steps and --eval-episodes must be at least 1")
     if a.robot != "ur5e_2f85":
         raise SystemExit("il: collect records the synthetic operator for ur5e_2f85 only here")
+    if a.resume is not None:
+        if a.from_run is not None or ":" in a.resume:
+            raise SystemExit("il: --resume NAME goes on from NAME's last checkpoint; no --from-run")
+        a.from_run = f"{a.resume}:{a.steps}"  # what gets evaluated once it is trained
     overrides = dict(POLICY_ARGS[a.policy])
     for kv in a.policy_arg:
         if "=" not in kv:
@@ -417,7 +506,10 @@ def main(argv: list[str] | None = None) -> int:
         name += "_fitcheck"
     run_dir = a.work / "runs" / name
     if a.from_run is not None and name == a.from_run.partition(":")[0]:
-        raise SystemExit(f"il: --from-run {a.from_run} would overwrite that run; give a --name")
+        flag = f"--resume {a.resume}" if a.resume else f"--from-run {a.from_run}"
+        raise SystemExit(f"il: {flag} would overwrite that run; give a --name")
+    if a.resume is not None:
+        resumable(a.work / "runs" / a.resume, a.steps)  # refused before anything runs
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
@@ -496,15 +588,17 @@ def main(argv: list[str] | None = None) -> int:
     ]
     steps = a.steps
     if a.from_run is None:
-        (run_dir / "train_start.txt").write_text(f"{time.time():.1f}\n")
+        start = round(time.time(), 1)
+        (run_dir / "train_start.txt").write_text(f"{start}\n")
         train_wall = _run(train, run_dir / "train.log", env)
-        train_info = {
-            "train_wall_s": round(train_wall, 1),
-            "loss": final_loss(run_dir / "train.log"),
-        }
-        (run_dir / "train_info.json").write_text(json.dumps(train_info))
+        seg = {"from": 0, "to": a.steps, "start": start, "log": "train.log"}
+        seg |= {"wall_s": round(train_wall, 1), "loss": final_loss(run_dir / "train.log")}
+        _write_segments(run_dir, [seg])
+        train_info = {"train_wall_s": seg["wall_s"], "loss": seg["loss"]}
         checkpoint = run_dir / "train" / "checkpoints" / "last" / "pretrained_model"
     else:  # evaluate another run's policy (other inference settings, an earlier checkpoint)
+        if a.resume:  # ... once it has trained on to --steps
+            resume_training(a.work / "runs" / a.resume, a.steps, a.save_freq, env)
         src_name, _, at = a.from_run.partition(":")
         src = a.work / "runs" / src_name
         folder = f"{int(at):06d}" if at else "last"

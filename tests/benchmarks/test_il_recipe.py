@@ -155,6 +155,44 @@ def test_toy_run_writes_the_result(toy_run):
     assert r.returncode != 0 and "would overwrite" in r.stderr.strip().splitlines()[-1]
     assert (work / "runs" / "toy" / "train" / "checkpoints" / "000004").is_dir()
 
+    # --resume trains the run on with LeRobot's own resume (step 4 -> 6, in the run's own
+    # folder) and evaluates the new checkpoint; its training time is both processes' sum.
+    resume = ("--task", "stack", "--demos", "2", "--resume", "toy", "--steps")
+    common = ("--eval-episodes", "1", "--eval-steps", "5", "--eval-seed", "200000")
+    common += ("--work", str(work), "--results", str(results))
+    r = _il(*resume, "4", "--name", "toy_to4", *common)  # nothing to go on to: refused
+    assert r.returncode != 0 and "--steps > 4" in r.stderr.strip().splitlines()[-1]
+    r = _il(*resume, "6", "--name", "toy_to6", *common)
+    assert r.returncode == 0, r.stderr[-3000:]
+    on = json.loads((results / "toy_to6.json").read_text())
+    ckpts = work / "runs" / "toy" / "train" / "checkpoints"
+    assert on["train_steps"] == 6 and (ckpts / "000006").is_dir()
+    assert (
+        f"--policy.path={ckpts / '000006'}" in (work / "runs" / "toy_to6" / "eval.log").read_text()
+    )
+    resumed_log = (work / "runs" / "toy" / "train_resume_6.log").read_text()
+    assert "--resume=true" in resumed_log.splitlines()[0]
+    # the weights at step 4 are the toy run's own: the resume went on from them
+    from safetensors.numpy import load_file
+
+    before, after = (
+        load_file(ckpts / s / "pretrained_model" / "model.safetensors")
+        for s in ("000004", "000006")
+    )
+    assert before.keys() == after.keys() and any(
+        not np.array_equal(before[k], after[k]) for k in before
+    )
+    segments = json.loads((work / "runs" / "toy" / "train_info.json").read_text())["segments"]
+    assert [(s["from"], s["to"]) for s in segments] == [(0, 4), (4, 6)]
+    assert on["train_wall_s"] == pytest.approx(
+        out["train_wall_s"] + segments[1]["wall_s"], abs=0.11
+    )
+    # ... and the checkpoint at 4 still reads as the first process left it
+    r = _il("--task", "stack", "--demos", "2", "--from-run", "toy:4", "--name", "toy_at4", *common)
+    assert r.returncode == 0, r.stderr[-3000:]
+    at4 = json.loads((results / "toy_at4.json").read_text())
+    assert (at4["train_steps"], at4["train_wall_s"]) == (4, out["train_wall_s"])
+
 
 def test_bad_arguments_give_one_line(tmp_path):
     r = _il("--demos", "0", "--work", str(tmp_path))
