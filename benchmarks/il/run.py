@@ -95,9 +95,20 @@ POLICY_ARGS = {
 def _arg(value: object) -> str:
     if value is None:
         return "null"
+    if isinstance(value, bool):
+        return str(value).lower()
     if isinstance(value, list):
         return "[" + ",".join(str(v) for v in value) + "]"
     return str(value)
+
+
+def _value(text: str) -> object:
+    """A `--policy-arg` / `--eval-arg` value as the JSON records it: a number, bool, null or
+    list where it reads as one (`80`, `true`, `3e-4`, `[128,256]`), else the text."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
 
 
 def _run(cmd: list[str], log: Path, env: dict) -> float:
@@ -459,13 +470,13 @@ def main(argv: list[str] | None = None) -> int:
         if "=" not in kv:
             raise SystemExit(f"il: --policy-arg wants KEY=VALUE, got {kv!r}")
         k, v = kv.split("=", 1)
-        overrides[k] = v
+        overrides[k] = _value(v)
     eval_overrides = {}
     for kv in a.eval_arg:
         if "=" not in kv:
             raise SystemExit(f"il: --eval-arg wants KEY=VALUE, got {kv!r}")
         k, v = kv.split("=", 1)
-        eval_overrides[k] = v
+        eval_overrides[k] = _value(v)
 
     env = {
         **os.environ,
@@ -616,7 +627,7 @@ def main(argv: list[str] | None = None) -> int:
         str(BIN / "lerobot-eval"),
         f"--policy.path={checkpoint}",
         "--policy.device=cpu",
-        *(f"--policy.{k}={v}" for k, v in eval_overrides.items()),
+        *(f"--policy.{k}={_arg(v)}" for k, v in eval_overrides.items()),
         "--env.discover_packages_path=gym_oat",
         "--env.type=oat",
         f"--env.task={TASK_IDS[a.task]}",

@@ -76,6 +76,8 @@ def test_toy_run_writes_the_result(toy_run):
     assert set(out) >= KEYS
     assert out["task"] == "stack" and out["obs"] == "state" and out["policy"] == "act"
     assert out["demos"] == 2 and out["train_steps"] == 4
+    # the settings as values (`--policy-arg dim_model=32` is the number), the recipe's beside
+    assert (out["policy_args"]["dim_model"], out["policy_args"]["use_vae"]) == (32, False)
     # The training seeds are the ones collect logged for the kept episodes.
     log = work / "stack_synthetic_raw" / "oat_episodes.jsonl"
     kept = [json.loads(x)["seed"] for x in log.read_text().splitlines() if json.loads(x)["kept"]]
