@@ -4,14 +4,22 @@ dataset's shapes), for sizing the model before a long `lerobot-train`:
     OMP_NUM_THREADS=1 uv run python -m benchmarks.il.step_cost [--batch 64] [--steps 6]
 
 Prints one row per configuration (interleaved, so that the ratios hold under load). The data
-loader's share of a real step is in lerobot-train's own log (`data_s` next to `updt_s`).
+loader's share of a real step is in lerobot-train's own log (`data_s` next to `updt_s`), and
+
+    OMP_NUM_THREADS=1 uv run python -m benchmarks.il.step_cost --dataset ROOT [--chunks 20,40,80]
+
+prints what LeRobot's reader costs per sample of the dataset at ROOT (`LeRobotDataset[i]` with
+the action chunk's `delta_timestamps`, as `lerobot-train` asks for it), per chunk size: the
+other half of a training step's CPU, done by the data-loader workers.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
+from pathlib import Path
 
 CONFIGS = {  # name -> ACTConfig overrides
     "act dim128 vae chunk20": {"use_vae": True, "chunk_size": 20},
@@ -45,6 +53,41 @@ def _policy(overrides: dict):
     return ACTPolicy(cfg), cfg
 
 
+def loader_cost(root: Path, chunks: list[int], samples: int, rounds: int) -> int:
+    """Print the CPU ms per sample of LeRobot's reader on the dataset at `root`, per chunk."""
+    import numpy as np
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    if not (root / "meta" / "info.json").is_file():
+        raise SystemExit(f"step_cost: no LeRobot dataset at {root} (no meta/info.json)")
+    fps = json.loads((root / "meta" / "info.json").read_text())["fps"]
+    readers = {
+        c: LeRobotDataset(
+            "local/step_cost",
+            root=root,
+            delta_timestamps={"action": [i / fps for i in range(c)]},
+            video_backend="pyav",
+        )
+        for c in chunks
+    }
+    n = len(next(iter(readers.values())))
+    rng = np.random.default_rng(0)
+    times: dict[int, list[float]] = {c: [] for c in chunks}
+    for _ in range(rounds):  # interleaved: the same random frames for every chunk size
+        idx = [int(i) for i in rng.integers(0, n, samples)]
+        for c, ds in readers.items():
+            t0 = time.process_time()
+            for i in idx:
+                ds[i]
+            times[c].append((time.process_time() - t0) / samples)
+    columns = len(json.loads((root / "meta" / "info.json").read_text())["features"])
+    print(f"| chunk ({n} frames, {columns} columns) | CPU ms / sample | x 64 (a batch) [s] |")
+    print("| ---: | ---: | ---: |")
+    for c, t in times.items():
+        print(f"| {c} | {1e3 * min(t):.2f} | {64 * min(t):.3f} |")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     import torch
 
@@ -52,9 +95,25 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch", type=int, default=64)
     p.add_argument("--steps", type=int, default=6, help="timed updates per configuration")
     p.add_argument("--rounds", type=int, default=2, help="interleaved rounds")
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        metavar="ROOT",
+        help="time LeRobot's reader on this dataset instead of the model's update",
+    )
+    p.add_argument("--chunks", default="20,40,80", help="with --dataset: action chunk sizes")
+    p.add_argument("--samples", type=int, default=64, help="with --dataset: samples per round")
     a = p.parse_args(argv)
-    if a.batch < 1 or a.steps < 1 or a.rounds < 1:
-        raise SystemExit("step_cost: --batch, --steps and --rounds must be at least 1")
+    if a.batch < 1 or a.steps < 1 or a.rounds < 1 or a.samples < 1:
+        raise SystemExit("step_cost: --batch, --steps, --rounds and --samples must be >= 1")
+    if a.dataset is not None:
+        try:
+            chunks = [int(c) for c in a.chunks.split(",")]
+        except ValueError:
+            msg = f"step_cost: --chunks wants sizes like 20,40,80, got {a.chunks!r}"
+            raise SystemExit(msg) from None
+        return loader_cost(a.dataset, chunks, a.samples, a.rounds)
     torch.manual_seed(0)
     models = {}
     for name, over in CONFIGS.items():

@@ -160,3 +160,29 @@ def test_smoothed_copy_is_a_centred_moving_average_of_the_wrist_only(expert_data
     np.testing.assert_array_equal(out["observation.state"], raw["observation.state"])
     with pytest.raises(ValueError, match="odd"):
         training_copy(root, tmp_path / "x", "local/x", smooth=4)
+
+
+@pytest.mark.xdist_group("il_expert_dataset")
+def test_step_cost_times_lerobots_reader_per_chunk(expert_dataset, tmp_path):
+    """`benchmarks.il.step_cost --dataset` as a user runs it: one row per chunk size, and a
+    longer chunk reads more frames per sample, so it never costs less than a much shorter one."""
+    root, _ = expert_dataset
+    cmd = [sys.executable, "-m", "benchmarks.il.step_cost", "--dataset", str(root)]
+    r = subprocess.run(
+        [*cmd, "--chunks", "1,160", "--samples", "16", "--rounds", "2"],
+        cwd=REPO, env=ENV, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [
+        x.split("|")
+        for x in r.stdout.splitlines()
+        if x.startswith("| 1 |") or x.startswith("| 160 |")
+    ]
+    assert [int(x[1]) for x in rows] == [1, 160]
+    ms = [float(x[2]) for x in rows]
+    assert 0 < ms[0] < ms[1]
+    bad = subprocess.run(
+        [sys.executable, "-m", "benchmarks.il.step_cost", "--dataset", str(tmp_path)],
+        cwd=REPO, env=ENV, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode != 0 and bad.stderr.strip().splitlines()[-1].startswith("step_cost: no")
