@@ -63,6 +63,7 @@ HUMAN = ("human.landmarks_2d", "human.landmarks_3d", "human.wrist_pose", "human.
 # policy input; every extra column costs per-sample decode time).
 DROPPED = ("observation.images.front", "observation.images.wrist", *HUMAN)
 LOG_FREQ = 100  # lerobot-train steps between logged losses
+STOPPED_AFTER_S = 300  # a training whose log is older than this is taken as stopped (--resume)
 EVAL_SEED = 100_000  # far above any seed `collect` uses for a few hundred attempts
 
 # The recipe that trains on this CPU (see benchmarks/README.md for why each setting).
@@ -264,15 +265,19 @@ def checkpoint_info(run: Path, checkpoint: Path) -> tuple[int, dict]:
             continue
         if step == seg.get("to") and "wall_s" in seg:
             return step, {"train_wall_s": round(before + seg["wall_s"], 1), "loss": seg["loss"]}
-        wall = (checkpoint / "model.safetensors").stat().st_mtime - seg["start"]
-        # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
-        losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / seg["log"]).read_text())
-        losses = [float(v) for v in losses[: (step - seg["from"]) // LOG_FREQ]]
-        return step, {
-            "train_wall_s": round(before + wall, 1),
-            "loss": losses[-1] if losses else None,
-        }
+        wall, loss = _partial(run, seg, checkpoint, step)
+        return step, {"train_wall_s": round(before + wall, 1), "loss": loss}
     raise SystemExit(f"il: {checkpoint}: step {step} is in none of {run}'s trainings")
+
+
+def _partial(run: Path, seg: dict, checkpoint: Path, step: int) -> tuple[float, float | None]:
+    """(seconds from the segment's start to `checkpoint`'s weights, the loss logged by `step`)
+    for a checkpoint saved on the way through the training segment `seg`."""
+    wall = (checkpoint / "model.safetensors").stat().st_mtime - seg["start"]
+    # lerobot-train logs every LOG_FREQ steps (its step counter reads "2K" past 1000)
+    losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", (run / seg["log"]).read_text())
+    losses = [float(v) for v in losses[: (step - seg["from"]) // LOG_FREQ]]
+    return wall, (losses[-1] if losses else None)
 
 
 def resumable(run: Path, steps: int) -> tuple[list[dict], int]:
@@ -281,9 +286,17 @@ def resumable(run: Path, steps: int) -> tuple[list[dict], int]:
     if not (last / "pretrained_model" / "train_config.json").is_file():
         raise SystemExit(f"il: --resume: no checkpoint to go on from at {last}")
     segments = train_segments(run)
-    if "wall_s" not in segments[-1]:
-        raise SystemExit(f"il: --resume: {run.name} is still training (or was stopped); wait")
     now = _step(last)
+    if "wall_s" not in segments[-1]:  # still training, or stopped (killed) on the way
+        seg = segments[-1]
+        if time.time() - (run / seg["log"]).stat().st_mtime < STOPPED_AFTER_S:
+            raise SystemExit(f"il: --resume: {run.name} is still training (its log is fresh); wait")
+        # stopped: what it trained after its last checkpoint is lost; LeRobot resumes there
+        if now <= seg["from"]:  # it saved nothing: none of its time made the checkpoint
+            segments.pop()
+        else:
+            wall, loss = _partial(run, seg, last / "pretrained_model", now)
+            seg |= {"to": now, "wall_s": round(wall, 1), "loss": loss, "stopped": True}
     if steps <= now:
         raise SystemExit(f"il: --resume: {run.name} has trained {now} steps; ask --steps > {now}")
     return segments, now

@@ -17,6 +17,42 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 8 (2026-12-24, 03:29-05:30 UTC): ACT's VAE does nothing here (its latent collapses); PickPlace
+
+Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
+`OMP_NUM_THREADS=1`, 2 data workers, batch 64). No GPU lent.
+
+- **The VAE run trained on to 6000 steps: 24 % (12 of 50)**, loss 0.208 (`syn100_c80_vae1_s6000`;
+  LeRobot's own resume of `syn100_c80_vae1_s3000`, `lerobot-train --config_path=<run>/train/
+  checkpoints/003000/pretrained_model/train_config.json --resume=true --steps=6000
+  --save_freq=1500`, 03:29-04:01 UTC, 1902 s, 7 min of it beside a niced test; then `--from-run
+  syn100_c80_vae1_s3000:6000`): 62 min of training in all, vs 26 % at its 3000 steps and 22 %
+  at 6000 steps without the VAE (45 min). `benchmarks.il.run --resume NAME --steps N` now does
+  this resume and the evaluation in one command and sums the processes' training time
+  (`train_info.json` segments); this run's second segment was written from its start / end
+  times (the command came after it).
+- **Why the VAE changes nothing: its latent collapses.** `lerobot-train`'s own log of the run
+  reads `kld_loss:0.000` from step ~400 to 6000 (0.414 at step 100): the posterior equals the
+  prior, so the latent carries no information, and at inference (z = 0) the policy is a
+  deterministic decoder like the one without the VAE. Their L1 losses agree step for step
+  (0.237 at 3000 both; 0.208 vs 0.205 at 6000). Round 7's reading (the VAE models the
+  per-episode offsets) is refuted by that log: 26 % vs 12 % at 3000 steps was run-to-run
+  spread (p 0.13), and at 6000 steps the two are 24 % and 22 %. The VAE costs 1.5x per step
+  for nothing on these demos; the recipe keeps `use_vae=false`.
+- Its failures at 6000 steps (`uv run python -m benchmarks.il.failures
+  /work/il-syn/runs/syn100_c80_vae1_s3000 --step 6000 --episodes 20`): A not reached 1, not
+  lifted 4, not over B 4, not on B 5, placed but not stacked 3, success 3. The no-VAE policy at
+  6000 steps failed the reach 8 times: which stage fails first moves between runs of the same
+  loss, another sign that the 20-seed failure mix is mostly spread.
+- **What half of a training step is: LeRobot's reader.** `OMP_NUM_THREADS=1 uv run python -m
+  benchmarks.il.step_cost --dataset /work/il-syn/stack_synthetic_state_nohand --samples 32
+  --rounds 2` (new `--dataset`; beside the PickPlace training): 2.99 / 4.77 / 7.42 CPU ms per
+  sample at chunk 20 / 40 / 80, i.e. 0.48 s of data-loader CPU per batch of 64 at chunk 80,
+  as much as the update itself (0.41 s): each sample's chunk is 80 Arrow rows formatted
+  through `datasets` (a copy without the three `next.*` columns read at 1.04x, a side
+  script). On 2 cores the loader and the update share the machine, so a longer chunk costs
+  in both halves.
+PICKPLACE_TBD
 #### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80: 22 % at 45 min, 30 % at 72 min; VAE 26 % at 30
 
 Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
