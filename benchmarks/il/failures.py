@@ -2,6 +2,7 @@
 stage it reached, from the simulator's own object poses (not the policy's view):
 
     uv run python -m benchmarks.il.failures RUN_DIR [--step 3000] [--episodes 20]
+        [--training-seeds]    (on the demos' own seeds: can the policy redo its training episodes?)
 
 RUN_DIR is a `benchmarks.il.run` run folder (`<work>/runs/<name>`; its `recipe.json` gives the
 state layout and action mode it trained with). The rollouts are the ones `lerobot-eval` makes
@@ -94,6 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--step", type=int, default=None, help="checkpoint step (default: last)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=100_000, help="first seed (held-out by default)")
+    p.add_argument(
+        "--training-seeds",
+        action="store_true",
+        help="roll out on the seeds of the policy's own demos instead (the first --episodes of "
+        "them, in dataset order): a fit check, not a result",
+    )
     p.add_argument("--task", default="Stack-v0", help="gym_oat task id (stack stages only)")
     a = p.parse_args(argv)
     recipe_path = a.run / "recipe.json"
@@ -111,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
 
     import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
 
+    seeds = list(range(a.seed, a.seed + a.episodes))
+    if a.training_seeds:  # the demos this checkpoint trained on, as collect logged their seeds
+        from benchmarks.il.run import kept_seeds
+
+        data = json.loads((ckpt / "train_config.json").read_text())["dataset"]
+        kept = kept_seeds(Path(data["root"]))
+        seeds = [kept[i] for i in (data.get("episodes") or range(len(kept)))][: a.episodes]
     config = json.loads((ckpt / "config.json").read_text())
     policy = get_policy_class(config["type"]).from_pretrained(ckpt)
     policy.eval()
@@ -126,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     counts = dict.fromkeys((*STAGES, "done"), 0)
     print("| seed | failed at | closest tcp to A [mm] | highest lift of A [mm] |")
     print("| ---: | --- | ---: | ---: |")
-    for seed in range(a.seed, a.seed + a.episodes):
+    for seed in seeds:
         missed, fig = rollout(actor, env, seed)
         counts[missed] += 1
         print(

@@ -152,6 +152,18 @@ def test_toy_run_writes_the_result(toy_run):
     assert len(row) == 1 and row[0].split("|")[2].strip() in (
         "reach", "grasp", "carry", "place", "success"
     )  # fmt: skip
+    # ... and with --training-seeds on the seeds its demos were recorded with (collect's log)
+    f = subprocess.run(
+        [*cmd, "--episodes", "1", "--training-seeds"],
+        cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert f.returncode == 0, f.stderr[-2000:]
+    seeds = [
+        int(x.split("|")[1])
+        for x in f.stdout.splitlines()
+        if x.startswith("| ") and x[2:3].isdigit()
+    ]
+    assert seeds == out["train_seeds"][:1]
     # A --from-run that would overwrite its own source is refused before anything runs.
     r = _il("--from-run", "toy", "--name", "toy", "--work", str(work))
     assert r.returncode != 0 and "would overwrite" in r.stderr.strip().splitlines()[-1]
