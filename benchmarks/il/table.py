@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 8 (2026-12-24, 03:29-05:30 UTC): ACT's VAE does nothing here (its latent collapses); PickPlace
+#### Round 8 (2026-12-24, 03:29-05:30 UTC): the VAE's latent collapses; PickPlace
 
 Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
 `OMP_NUM_THREADS=1`, 2 data workers, batch 64). No GPU lent.
