@@ -52,7 +52,13 @@ Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one 
   through `datasets` (a copy without the three `next.*` columns read at 1.04x, a side
   script). On 2 cores the loader and the update share the machine, so a longer chunk costs
   in both halves.
-PICKPLACE_TBD
+- **PickPlace, first run**: `collect --task pick-place --interface oat --source synthetic
+  --workers 2` (through `benchmarks.il.run --collect-workers 2`) kept 100 of 119 attempts in
+  9 min (04:01-04:10 UTC, beside the VAE run's evaluation); 424 frames per demo, close -> lift
+  38 frames median, 1-2 closes per demo. Trained without the VAE, chunk 80 / 40 (`uv run python
+  -m benchmarks.il.run --work /work/il-syn --name pp100_c80 --task pick-place --source
+  synthetic --demos 100 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 8000
+  --save-freq 2000`).
 #### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80: 22 % at 45 min, 30 % at 72 min; VAE 26 % at 30
 
 Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
