@@ -58,7 +58,24 @@ Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one 
   38 frames median, 1-2 closes per demo. Trained without the VAE, chunk 80 / 40 (`uv run python
   -m benchmarks.il.run --work /work/il-syn --name pp100_c80 --task pick-place --source
   synthetic --demos 100 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 8000
-  --save-freq 2000`).
+  --save-freq 2000`, 04:12-05:02 UTC, 0.36-0.61 s per step, slower as it went; stopped at ~6100
+  steps for the session's time, so `--resume pp100_c80 --steps 8000` can go on from 6000),
+  each checkpoint evaluated with `--from-run pp100_c80:STEP` on seeds 100000-100049:
+  **4000 steps (30 min): 38 % (19 of 50)**, loss 0.220; **6000 steps (48 min, inside the
+  issue's 60): 42 % (21 of 50)**, loss 0.202. **The PickPlace target (>= 80 %) is not met**;
+  the same recipe gives the synthetic operator's PickPlace demos about twice Stack's success
+  at equal training (22 % at 6000 steps). Its failures were not classified (`failures` knows
+  Stack's stages only).
+- **A fit check: the Stack policy does not redo its own demos either.** `uv run python -m
+  benchmarks.il.failures /work/il-syn/runs/syn100_c80 --step 9000 --episodes 30
+  --training-seeds` (new: the rollouts on the first 30 demos' own seeds, which lerobot-eval's
+  consecutive seeds cannot reach, since collect skipped the seeds it did not keep): **15 of 30
+  succeed (50 %)**, vs 30 % held-out; failed at reach 1, grasp 2, carry 1, place 7 (cube A
+  carried over B but never resting on it), placed but not stacked 4. So at 9000 steps the
+  policy has not fit the synthetic demos in closed loop. 9000 steps x 64 samples are 13.5
+  epochs of these demos (twice the expert's length), where the expert's 100 reached 84 %
+  held-out at 18 epochs: the next suspects are the epochs (which the 60 min do not buy on
+  this CPU) and the placing (the synthetic carry -> release is 178 frames vs the expert's 84).
 #### Round 7 (2026-12-24, 00:33-02:40 UTC): chunk 80: 22 % at 45 min, 30 % at 72 min; VAE 26 % at 30
 
 Machine: the same 2-core VM, quiet (load 1.3 before the start, ~3 with the training alone:
