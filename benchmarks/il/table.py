@@ -58,7 +58,7 @@ Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one 
   38 frames median, 1-2 closes per demo. Trained without the VAE, chunk 80 / 40 (`uv run python
   -m benchmarks.il.run --work /work/il-syn --name pp100_c80 --task pick-place --source
   synthetic --demos 100 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 8000
-  --save-freq 2000`, 04:12-05:02 UTC, 0.36-0.61 s per step, slower as it went; stopped at ~6100
+  --save-freq 2000`, 04:12-05:02 UTC, 0.34-0.61 s per step, slower as it went; stopped at ~6100
   steps for the session's time, so `--resume pp100_c80 --steps 8000` can go on from 6000),
   each checkpoint evaluated with `--from-run pp100_c80:STEP` on seeds 100000-100049:
   **4000 steps (30 min): 38 % (19 of 50)**, loss 0.220; **6000 steps (48 min, inside the
