@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 8 (2026-12-24, 03:29-05:30 UTC): the VAE's latent collapses; PickPlace
+#### Round 8 (2026-12-24, 03:29-05:50 UTC): the VAE's latent collapses; PickPlace
 
 Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
 `OMP_NUM_THREADS=1`, 2 data workers, batch 64). No GPU lent.
@@ -59,10 +59,13 @@ Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one 
   -m benchmarks.il.run --work /work/il-syn --name pp100_c80 --task pick-place --source
   synthetic --demos 100 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 8000
   --save-freq 2000`, 04:12-05:02 UTC, 0.34-0.61 s per step, slower as it went; stopped at ~6100
-  steps for the session's time, so `--resume pp100_c80 --steps 8000` can go on from 6000),
-  each checkpoint evaluated with `--from-run pp100_c80:STEP` on seeds 100000-100049:
+  steps), each checkpoint evaluated with `--from-run pp100_c80:STEP` on seeds 100000-100049:
   **4000 steps (30 min): 38 % (19 of 50)**, loss 0.220; **6000 steps (48 min, inside the
-  issue's 60): 42 % (21 of 50)**, loss 0.202. **The PickPlace target (>= 80 %) is not met**;
+  issue's 60): 42 % (21 of 50)**, loss 0.202. Then trained on from the stopped run's 6000-step
+  checkpoint with the new `--resume` (`... --resume pp100_c80 --steps 8000 --save-freq 2000
+  --name pp100_c80_s8000`, 05:27-05:46 UTC, 1105 s; the stopped first process closed at its
+  6000-step checkpoint, 2874 s): **8000 steps (66 min): 38 %**, loss 0.189: flat from 4000
+  on, within the spread. **The PickPlace target (>= 80 %) is not met**;
   the same recipe gives the synthetic operator's PickPlace demos about twice Stack's success
   at equal training (22 % at 6000 steps). Its failures were not classified (`failures` knows
   Stack's stages only).

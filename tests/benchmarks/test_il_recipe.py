@@ -201,11 +201,12 @@ def test_toy_run_writes_the_result(toy_run):
     assert on["train_wall_s"] == pytest.approx(
         out["train_wall_s"] + segments[1]["wall_s"], abs=0.11
     )
-    # ... and the checkpoint at 4 still reads as the first process left it
-    r = _il("--task", "stack", "--demos", "2", "--from-run", "toy:4", "--name", "toy_at4", *common)
-    assert r.returncode == 0, r.stderr[-3000:]
-    at4 = json.loads((results / "toy_at4.json").read_text())
-    assert (at4["train_steps"], at4["train_wall_s"]) == (4, out["train_wall_s"])
+    # ... and the checkpoint at 4 still reads as the first process left it (what --from-run
+    # toy:4 would report; its evaluation is tested above)
+    from benchmarks.il.run import checkpoint_info
+
+    step, at4 = checkpoint_info(work / "runs" / "toy", ckpts / "000004" / "pretrained_model")
+    assert (step, at4["train_wall_s"]) == (4, out["train_wall_s"])
 
 
 def test_bad_arguments_give_one_line(tmp_path):
