@@ -53,14 +53,15 @@ def _policy(overrides: dict):
     return ACTPolicy(cfg), cfg
 
 
-def loader_cost(root: Path, chunks: list[int], samples: int, rounds: int) -> int:
+def loader_cost(root: Path, chunks: list[int], samples: int, rounds: int, batch: int) -> int:
     """Print the CPU ms per sample of LeRobot's reader on the dataset at `root`, per chunk."""
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     if not (root / "meta" / "info.json").is_file():
         raise SystemExit(f"step_cost: no LeRobot dataset at {root} (no meta/info.json)")
-    fps = json.loads((root / "meta" / "info.json").read_text())["fps"]
+    info = json.loads((root / "meta" / "info.json").read_text())
+    fps = info["fps"]
     readers = {
         c: LeRobotDataset(
             "local/step_cost",
@@ -80,11 +81,11 @@ def loader_cost(root: Path, chunks: list[int], samples: int, rounds: int) -> int
             for i in idx:
                 ds[i]
             times[c].append((time.process_time() - t0) / samples)
-    columns = len(json.loads((root / "meta" / "info.json").read_text())["features"])
-    print(f"| chunk ({n} frames, {columns} columns) | CPU ms / sample | x 64 (a batch) [s] |")
+    columns = len(info["features"])
+    print(f"| chunk ({n} frames, {columns} columns) | CPU ms / sample | x {batch} (a batch) [s] |")
     print("| ---: | ---: | ---: |")
     for c, t in times.items():
-        print(f"| {c} | {1e3 * min(t):.2f} | {64 * min(t):.3f} |")
+        print(f"| {c} | {1e3 * min(t):.2f} | {batch * min(t):.3f} |")
     return 0
 
 
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             msg = f"step_cost: --chunks wants sizes like 20,40,80, got {a.chunks!r}"
             raise SystemExit(msg) from None
-        return loader_cost(a.dataset, chunks, a.samples, a.rounds)
+        return loader_cost(a.dataset, chunks, a.samples, a.rounds, a.batch)
     torch.manual_seed(0)
     models = {}
     for name, over in CONFIGS.items():
