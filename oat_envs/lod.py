@@ -13,25 +13,37 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+def _rows_as_keys(rows: NDArray) -> NDArray:
+    """(N, 3) non-negative int64 rows -> (N,) int64 keys in the rows' lexicographic order (so
+    `np.unique` on the keys orders like `np.unique(rows, axis=0)`, ~10x faster)."""
+    span = rows.max(axis=0) + 1 if rows.size else np.ones(3, np.int64)
+    if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0**62:
+        raise ValueError("cluster_decimate: grid too fine for 64-bit keys")
+    return (rows[:, 0] * span[1] + rows[:, 1]) * span[2] + rows[:, 2]
+
+
 def cluster_decimate(verts: NDArray, faces: NDArray, cell: float) -> tuple[NDArray, NDArray]:
     """Vertex clustering: merge the vertices in each `cell`-sized voxel [m], drop dead faces.
 
     Args:
         verts: (V, 3) vertices; faces: (F, 3) vertex indices.
     Returns:
-        (V', 3) merged vertices (cluster means), (F', 3) faces.
+        (V', 3) merged vertices (cluster means, clusters in voxel order), (F', 3) faces (the
+        first of each set of faces on the same three clusters, in their original order).
     """
     keys = np.floor(verts / cell).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    keys -= keys.min(axis=0)
+    _, inverse, counts = np.unique(_rows_as_keys(keys), return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
-    new_verts = np.zeros((counts.size, 3))
-    np.add.at(new_verts, inverse, verts)
+    new_verts = np.stack(
+        [np.bincount(inverse, weights=verts[:, k], minlength=counts.size) for k in range(3)], 1
+    )
     new_verts /= counts[:, None]
     f = inverse[faces]
     keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
-    f = np.unique(np.sort(f[keep], axis=1), axis=0, return_index=True)[1]
-    f = inverse[faces][keep][np.sort(f)]
-    return new_verts, f
+    f = f[keep]
+    first = np.unique(_rows_as_keys(np.sort(f, axis=1)), return_index=True)[1]
+    return new_verts, f[np.sort(first)]
 
 
 def _quat_mat(q: NDArray) -> NDArray:
