@@ -1,22 +1,25 @@
-"""Where a trained stack policy's rollouts fail: each held-out episode classified by the last
-stage it reached, from the simulator's own object poses (not the policy's view):
+"""Where a trained policy's rollouts fail: each held-out episode classified by the last stage
+it reached, from the simulator's own object poses (not the policy's view):
 
     uv run python -m benchmarks.il.failures RUN_DIR [--step 3000] [--episodes 20]
         [--training-seeds]    (on the demos' own seeds: can the policy redo its training episodes?)
 
 RUN_DIR is a `benchmarks.il.run` run folder (`<work>/runs/<name>`; its `recipe.json` gives the
-state layout and action mode it trained with). The rollouts are the ones `lerobot-eval` makes
-(the same env, seeds `--seed`.., the policy's own `n_action_steps`), stepped here so that every
-step's poses can be read. Stages, in order (cube A is the one to pick, B the base):
+task, the state layout and action mode it trained with). The rollouts are the ones
+`lerobot-eval` makes (the same env, seeds `--seed`.., the policy's own `n_action_steps`),
+stepped here so that every step's poses can be read. Stages, in order, per task ("the object"
+is cube A on Stack, the cube on PickPlace, the knife on TakeKnife):
 
-    reach    the tcp came within REACH_M of cube A's centre
-    grasp    cube A rose LIFT_M above its resting height while the hand touched it
-    carry    cube A (held) came within CARRY_M laterally of B's centre, above B's top
-    place    cube A rested on B (the task's own `a_on_b`)
-    success  the task's success (A on B, released, still, for its hold)
+    reach    the tcp came within REACH_M of the object's centre
+    grasp    the object rose LIFT_M above its resting height while the hand touched it
+    carry    Stack: cube A (held) within CARRY_M laterally of B's centre, above B's top;
+             PickPlace: the cube (held) over the bin's inner square (the task's own margin)
+    lift     TakeKnife: the knife held by its handle at the task's LIFT_HEIGHT
+    place    Stack: A rests on B (the task's `a_on_b`); PickPlace: in the bin (`in_bin`)
+    success  the task's own success (released and still, or held, for its hold)
 
-A failure is reported as the stage after the last one reached (e.g. "grasp" = reached A but
-never lifted it), with the episode's seed, so a seed can be traced with `closedloop_check`.
+A failure is reported as the stage after the last one reached (e.g. "grasp" = reached the object
+but never lifted it), with the episode's seed, so a seed can be traced with `closedloop_check`.
 """
 
 from __future__ import annotations
@@ -31,7 +34,36 @@ import numpy as np
 REACH_M = 0.03
 LIFT_M = 0.02
 CARRY_M = 0.02
-STAGES = ("reach", "grasp", "carry", "place", "success")
+
+
+def _stack_carried(u, pa) -> bool:
+    pb = u.object_pose("cube_b")[0]
+    return float(np.hypot(pa[0] - pb[0], pa[1] - pb[1])) < CARRY_M and pa[2] > pb[2]
+
+
+def _over_bin(u, pa) -> bool:
+    from oat_envs.tasks.pick_place import BIN_INNER_HALF
+
+    return bool(np.all(np.abs(pa[:2] - u.task.bin_position(u)[:2]) < BIN_INNER_HALF - 0.01))
+
+
+def _knife_up(u, pa) -> bool:
+    from oat_envs.tasks.take_knife import LIFT_HEIGHT
+
+    return u.task.lift(u) >= LIFT_HEIGHT and u.task.held_by_handle(u)
+
+
+# Per task: the object, the stages after "grasp" before "success" with their tests (the
+# object held, its position) and the task's own "placed" test, in order.
+TASK_STAGES = {
+    "Stack-v0": ("cube_a", (("carry", _stack_carried), ("place", None)), "a_on_b"),
+    "PickPlace-v0": ("object", (("carry", _over_bin), ("place", None)), "in_bin"),
+    "TakeKnife-v0": ("knife", (("lift", _knife_up),), None),
+}
+
+
+def stages(task_id: str) -> tuple[str, ...]:
+    return ("reach", "grasp", *(n for n, _ in TASK_STAGES[task_id][1]), "success")
 
 
 def policy_actor(policy, pre, post):
@@ -55,35 +87,53 @@ def policy_actor(policy, pre, post):
 
 
 def rollout(act, env, seed: int) -> tuple[str, dict]:
-    """One episode of `act` (obs -> action, with a `reset()`) in the stack env `env`; returns
-    (the first stage NOT reached, or "done", per-episode figures)."""
+    """One episode of `act` (obs -> action, with a `reset()`) in `env` (a gym_oat single-arm
+    task); returns (the first stage NOT reached, or "done", per-episode figures)."""
     u = env.unwrapped
-    task = u.task
+    task_id = env.spec.id.split("/")[-1]
+    obj, middle, placed_test = TASK_STAGES[task_id]
+    names = stages(task_id)
     obs, _ = env.reset(seed=seed)
     act.reset()
-    z_rest = float(u.object_pose("cube_a")[0][2])
-    reached = dict.fromkeys(STAGES, False)
+    z_rest = float(u.object_pose(obj)[0][2])
+    reached = dict.fromkeys(names, False)
     min_reach = np.inf
     max_lift = 0.0
     while True:
         obs, _, term, trunc, info = env.step(act(obs))
-        pa = u.object_pose("cube_a")[0]
-        pb = u.object_pose("cube_b")[0]
+        pa = u.object_pose(obj)[0]
         d = float(np.linalg.norm(u.tcp_position() - pa))
         min_reach = min(min_reach, d)
         reached["reach"] |= d < REACH_M
         lift = float(pa[2]) - z_rest
         max_lift = max(max_lift, lift)
-        held = u.hand_touches("cube_a")
+        held = u.hand_touches(obj)
         reached["grasp"] |= reached["reach"] and held and lift > LIFT_M
-        lateral = float(np.hypot(pa[0] - pb[0], pa[1] - pb[1]))
-        reached["carry"] |= reached["grasp"] and held and lateral < CARRY_M and pa[2] > pb[2]
-        reached["place"] |= reached["carry"] and task.a_on_b(u)
+        before = "grasp"
+        for name, test in middle:
+            ok = test(u, pa) and held if test is not None else getattr(u.task, placed_test)(u)
+            reached[name] |= reached[before] and bool(ok)
+            before = name
         reached["success"] |= bool(info.get("is_success"))
         if term or trunc or reached["success"]:
             break
-    first_missed = next((s for s in STAGES if not reached[s]), "done")
+    first_missed = next((s for s in names if not reached[s]), "done")
     return first_missed, {"min_reach_mm": 1e3 * min_reach, "max_lift_mm": 1e3 * max_lift}
+
+
+def run_task(recipe: dict, ckpt: Path) -> str:
+    """The gym_oat task id a run trained for: its recipe's `task` (runs from this version on),
+    else the task slug that `benchmarks.il.run` puts first in its dataset's folder name."""
+    from benchmarks.il.run import TASK_IDS
+
+    slug = recipe.get("task")
+    if slug is None:
+        data = json.loads((ckpt / "train_config.json").read_text())["dataset"]
+        name = Path(data["root"]).name
+        slug = next((t for t in TASK_IDS if name.startswith(t + "_")), None)
+        if slug is None:
+            raise SystemExit(f"failures: cannot tell the task of dataset {name}: give --task")
+    return TASK_IDS[slug]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,7 +151,12 @@ def main(argv: list[str] | None = None) -> int:
         help="roll out on the seeds of the policy's own demos instead (the first --episodes of "
         "them, in dataset order): a fit check, not a result",
     )
-    p.add_argument("--task", default="Stack-v0", help="gym_oat task id (stack stages only)")
+    p.add_argument(
+        "--task",
+        choices=sorted(TASK_STAGES),
+        default=None,
+        help="gym_oat task id (default: the run's own task, from its recipe or its dataset)",
+    )
     a = p.parse_args(argv)
     recipe_path = a.run / "recipe.json"
     if not recipe_path.is_file():
@@ -125,20 +180,23 @@ def main(argv: list[str] | None = None) -> int:
         data = json.loads((ckpt / "train_config.json").read_text())["dataset"]
         kept = kept_seeds(Path(data["root"]))
         seeds = [kept[i] for i in (data.get("episodes") or range(len(kept)))][: a.episodes]
+    task_id = a.task or run_task(recipe, ckpt)
     config = json.loads((ckpt / "config.json").read_text())
     policy = get_policy_class(config["type"]).from_pretrained(ckpt)
     policy.eval()
     pre, post = make_pre_post_processors(policy.config, pretrained_path=str(ckpt))
     env = gym.make(
-        f"gym_oat/{a.task}",
+        f"gym_oat/{task_id}",
         obs_type="state",
         action_mode=recipe["actions"],
         state_velocity=recipe["state_velocity"],
         hand_state=recipe["hand_state"],
     )
     actor = policy_actor(policy, pre, post)
-    counts = dict.fromkeys((*STAGES, "done"), 0)
-    print("| seed | failed at | closest tcp to A [mm] | highest lift of A [mm] |")
+    names = stages(task_id)
+    counts = dict.fromkeys((*names, "done"), 0)
+    print(f"{task_id}, checkpoint {ckpt.parent.name}, seeds {seeds[0]}..{seeds[-1]}")
+    print("| seed | failed at | closest tcp to the object [mm] | highest lift of it [mm] |")
     print("| ---: | --- | ---: | ---: |")
     for seed in seeds:
         missed, fig = rollout(actor, env, seed)
@@ -152,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print("| failed at | episodes |")
     print("| --- | ---: |")
-    for s in STAGES:
+    for s in names:
         print(f"| {s} | {counts[s]} |")
     print(f"| (success) | {counts['done']} |")
     return 0

@@ -538,6 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
     layout = {
+        "task": a.task,
         "actions": a.actions,
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,

@@ -1,7 +1,7 @@
 """`benchmarks.il.failures` classifies a rollout by the last stage it reached. Checked with
 actors whose outcome is known from the task itself: the scripted expert (solves the seed, the
-env says so), the same expert with its hand never closing (reaches cube A, cannot lift it),
-and an actor that holds the arm at its start (never reaches)."""
+env says so, on every task), the same expert with its hand never closing (reaches cube A,
+cannot lift it), and an actor that holds the arm at its start (never reaches)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import pytest  # noqa: E402
 
 import gym_oat  # noqa: E402, F401  (registers gym_oat/<Task>-v0)
 import oat_envs  # noqa: E402
-from benchmarks.il.failures import rollout  # noqa: E402
+from benchmarks.il.failures import TASK_STAGES, rollout, stages  # noqa: E402
 
 SEED = 3
 
@@ -54,9 +54,15 @@ def env():
     e.close()
 
 
-def test_the_expert_reaches_every_stage(env):
-    missed, fig = rollout(Expert(env), env, SEED)
-    assert missed == "done" and fig["max_lift_mm"] > 50
+@pytest.mark.parametrize("task", sorted(TASK_STAGES))
+def test_the_expert_reaches_every_stage(task):
+    e = gym.make(f"gym_oat/{task}", obs_type="state")
+    try:
+        missed, fig = rollout(Expert(e), e, SEED)
+    finally:
+        e.close()
+    assert missed == "done" and fig["max_lift_mm"] > 50 and fig["min_reach_mm"] < 30
+    assert stages(task)[-1] == "success" and len(stages(task)) >= 4
 
 
 def test_a_hand_that_never_closes_fails_at_the_grasp(env):

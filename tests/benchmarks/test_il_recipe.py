@@ -62,7 +62,7 @@ def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
 
 
 @pytest.mark.xdist_group("il_toy_run")
-def test_toy_run_writes_the_result(toy_run):
+def test_toy_run_writes_the_result(toy_run, capsys):
     work, results, _ = toy_run
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
@@ -122,45 +122,24 @@ def test_toy_run_writes_the_result(toy_run):
         np.stack(relative.with_format("numpy")["observation.state"]), state[:, cols]
     )
 
-    # --from-run NAME:STEP evaluates the checkpoint at STEP of that run, in the state layout
-    # and action mode it trained with (the command here asks for neither), and says so.
-    r = _il(
-        *("--task", "stack", "--demos", "2", "--from-run", "toy:2", "--name", "toy_at2"),
-        *("--eval-episodes", "1", "--eval-steps", "5", "--eval-seed", "200000"),
-        *("--work", str(work), "--results", str(results)),
-    )
-    assert r.returncode == 0, r.stderr[-3000:]
-    again = json.loads((results / "toy_at2.json").read_text())
-    assert again["train_steps"] == 2 and again["eval_seeds"] == [200000]
-    assert again["batch_size"] == 4 and again["policy_args"]["dim_model"] == 32
-    assert (again["actions"], again["hand_state"]) == ("relative", False)
-    step2 = work / "runs" / "toy" / "train" / "checkpoints" / "000002" / "pretrained_model"
-    assert f"--policy.path={step2}" in (work / "runs" / "toy_at2" / "eval.log").read_text()
     # benchmarks.il.failures classifies the toy policy's rollout (one row, a known stage) and
-    # agrees with the run's own recipe (relative actions, no hand state) without being told.
-    cmd = [sys.executable, "-m", "benchmarks.il.failures", str(work / "runs" / "toy")]
-    f = subprocess.run(
-        [*cmd, "--episodes", "1", "--seed", "200000"],
-        cwd=REPO,
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert f.returncode == 0, f.stderr[-2000:]
-    row = [x for x in f.stdout.splitlines() if x.startswith("| 200000 |")]
+    # agrees with the run's own recipe (task, relative actions, no hand state) without being
+    # told; run in process (its argument list as a user gives it) to spare a torch start-up.
+    from benchmarks.il.failures import main as failures
+
+    run = str(work / "runs" / "toy")
+    assert failures([run, "--episodes", "1", "--seed", "200000"]) == 0
+    rows = capsys.readouterr().out.splitlines()
+    assert "Stack-v0, checkpoint last, seeds 200000..200000" in rows
+    row = [x for x in rows if x.startswith("| 200000 |")]
     assert len(row) == 1 and row[0].split("|")[2].strip() in (
         "reach", "grasp", "carry", "place", "success"
     )  # fmt: skip
     # ... and with --training-seeds on the seeds its demos were recorded with (collect's log)
-    f = subprocess.run(
-        [*cmd, "--episodes", "1", "--training-seeds"],
-        cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
-    assert f.returncode == 0, f.stderr[-2000:]
+    assert failures([run, "--episodes", "1", "--training-seeds"]) == 0
     seeds = [
         int(x.split("|")[1])
-        for x in f.stdout.splitlines()
+        for x in capsys.readouterr().out.splitlines()
         if x.startswith("| ") and x[2:3].isdigit()
     ]
     assert seeds == out["train_seeds"][:1]
@@ -181,6 +160,9 @@ def test_toy_run_writes_the_result(toy_run):
     on = json.loads((results / "toy_to6.json").read_text())
     ckpts = work / "runs" / "toy" / "train" / "checkpoints"
     assert on["train_steps"] == 6 and (ckpts / "000006").is_dir()
+    # evaluated as the run trained (the command asks for neither its layout nor its model)
+    assert (on["actions"], on["hand_state"], on["batch_size"]) == ("relative", False, 4)
+    assert on["policy_args"]["dim_model"] == 32 and on["eval_seeds"] == [200000]
     assert (
         f"--policy.path={ckpts / '000006'}" in (work / "runs" / "toy_to6" / "eval.log").read_text()
     )

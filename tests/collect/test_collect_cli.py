@@ -137,10 +137,15 @@ def _interrupt_after(proc: subprocess.Popen, root: Path, n_kept: int, sig: int) 
     return err
 
 
+# Short kept episodes (8 s of simulated time, ~3 s here) with one small camera: the signal lands
+# in episode 3 (1 s after episode 2 is logged) of a dataset that still writes video.
+SHORT = ["--cameras", "front", "--camera-size", "48x64", "--max-steps", "240", "--keep-failed"]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_during_episode_3_keeps_the_first_2_and_resume_appends(tmp_path: Path, sig):
     root = tmp_path / "ds"
-    err = _interrupt_after(_start(root, "--episodes", "5"), root, 2, sig)
+    err = _interrupt_after(_start(root, "--episodes", "5", *SHORT), root, 2, sig)
     assert "interrupted" in err
     ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=root, video_backend="pyav")
     assert ds.num_episodes == 2
@@ -148,7 +153,7 @@ def test_signal_during_episode_3_keeps_the_first_2_and_resume_appends(tmp_path: 
         return
     seeds_before = [e["seed"] for e in _episodes_log(root)]
     r = _collect("--task", "stack", "--source", "synthetic", "--root", str(root), "--episodes", "1",
-                 "--resume")  # fmt: skip
+                 "--resume", *SHORT)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     ds = LeRobotDataset("local/oat_stack_ur5e_2f85", root=root, video_backend="pyav")
     assert ds.num_episodes == 3
@@ -187,10 +192,11 @@ def test_recorded_hand_stream_replays_to_identical_actions(tmp_path: Path):
     the pipeline: the same seed gives the same actions, and the stream's end stops cleanly."""
     stream = tmp_path / "hand.jsonl"
     live, again = tmp_path / "live", tmp_path / "replayed"
-    r = _collect("--task", "stack", "--source", "synthetic", "--episodes", "1",
+    small = ("--cameras", "front", "--camera-size", "48x64")  # the cameras do not steer
+    r = _collect("--task", "stack", "--source", "synthetic", "--episodes", "1", *small,
                  "--root", str(live), "--record-stream", str(stream))  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
-    r = _collect("--task", "stack", "--source", f"replay:{stream}", "--episodes", "2",
+    r = _collect("--task", "stack", "--source", f"replay:{stream}", "--episodes", "2", *small,
                  "--root", str(again))  # fmt: skip
     # Episode 2 runs out of frames: 1 of the 2 asked for is kept, so the exit status is 1
     # (README: 0 only when all --episodes were kept).

@@ -76,25 +76,13 @@ def reference(tmp_path_factory) -> Path:
 
 
 @pytest.mark.xdist_group("distributed_reference")
-def test_two_workers_give_the_episodes_of_one_process(reference: Path, tmp_path: Path):
-    root = tmp_path / "two_workers"
-    r = _collect(*TINY, "--root", str(root), "--workers", "2")
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert "with 2 workers" in r.stderr
-    _assert_same_tabular_data(reference, root)
-    assert [e["seed"] for e in _log(root)] == list(range(6))
-    assert not root.with_name(root.name + ".shards").exists()  # merged, then removed
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    ds = LeRobotDataset("local/two_workers", root=root, video_backend="pyav")
-    assert ds.meta.total_episodes == 6 and ds.num_frames == len(_table(reference))
-    assert ds[len(ds) - 1]["observation.images.front"].shape == (3, 32, 32)
-
-
-@pytest.mark.xdist_group("distributed_reference")
-def test_a_killed_worker_keeps_its_finished_episodes_and_its_seeds_are_redone(
+def test_two_workers_give_the_episodes_of_one_process_even_when_one_is_killed(
     reference: Path, tmp_path: Path
 ):
+    """`--workers 2` on a local Ray instance, one worker SIGKILLed mid-chunk: its finished
+    episode is kept, its unfinished seeds are redone, and the merged dataset equals the one
+    process's. (The same run without a kill is `test_ray_address_runs_on_a_running_cluster`'s,
+    on a cluster.)"""
     root = tmp_path / "killed"
     shards = root.with_name(root.name + ".shards")
     cmd = _cmd(*TINY, "--root", str(root), "--workers", "2")
@@ -116,8 +104,15 @@ def test_a_killed_worker_keeps_its_finished_episodes_and_its_seeds_are_redone(
     assert proc.returncode == 0, err[-3000:]
     m = re.search(r"a worker died in chunk (\S+); its (\d+) finished episode", err)
     assert m and int(m.group(2)) == 1, err[-3000:]
+    assert "with 2 workers" in err
     _assert_same_tabular_data(reference, root)
     assert [e["seed"] for e in _log(root)] == list(range(6))
+    assert not shards.exists()  # merged, then removed
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/two_workers", root=root, video_backend="pyav")
+    assert ds.meta.total_episodes == 6 and ds.num_frames == len(_table(reference))
+    assert ds[len(ds) - 1]["observation.images.front"].shape == (3, 32, 32)
 
 
 @pytest.mark.xdist_group("distributed_reference")
