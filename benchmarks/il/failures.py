@@ -99,16 +99,20 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
     reached = dict.fromkeys(names, False)
     min_reach = np.inf
     max_lift = 0.0
+    steps = 0
     while True:
-        obs, _, term, trunc, info = env.step(act(obs))
+        steps += 1
+        action = act(obs)
+        obs, _, term, trunc, info = env.step(action)
         pa = u.object_pose(obj)[0]
         d = float(np.linalg.norm(u.tcp_position() - pa))
         min_reach = min(min_reach, d)
-        reached["reach"] |= d < REACH_M
         lift = float(pa[2]) - z_rest
         max_lift = max(max_lift, lift)
         held = u.hand_touches(obj)
-        reached["grasp"] |= reached["reach"] and held and lift > LIFT_M
+        lifted = held and lift > LIFT_M
+        reached["reach"] |= d < REACH_M or lifted  # an off-centre grasp reached it too
+        reached["grasp"] |= lifted
         before = "grasp"
         for name, test in middle:
             ok = test(u, pa) and held if test is not None else getattr(u.task, placed_test)(u)
@@ -118,7 +122,18 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
         if term or trunc or reached["success"]:
             break
     first_missed = next((s for s in names if not reached[s]), "done")
-    return first_missed, {"min_reach_mm": 1e3 * min_reach, "max_lift_mm": 1e3 * max_lift}
+    # How the episode ended for the hand: its last command as a fraction of the way from open
+    # to closed (2F-85: ctrl / 255), and whether it still touched the object.
+    lo, hi = np.asarray(u.robot.grasp.open_ctrl, float), np.asarray(u.robot.grasp.close_ctrl, float)
+    span = np.where(np.abs(hi - lo) > 1e-9, hi - lo, 1.0)
+    closed = float(np.mean((action[u.robot.action_layout.hand] - lo) / span))
+    return first_missed, {
+        "min_reach_mm": 1e3 * min_reach,
+        "max_lift_mm": 1e3 * max_lift,
+        "hand_closed_at_end": closed,
+        "touching_at_end": bool(u.hand_touches(obj)),
+        "steps": steps,
+    }
 
 
 def run_task(recipe: dict, ckpt: Path) -> str:
@@ -196,14 +211,18 @@ def main(argv: list[str] | None = None) -> int:
     names = stages(task_id)
     counts = dict.fromkeys((*names, "done"), 0)
     print(f"{task_id}, checkpoint {ckpt.parent.name}, seeds {seeds[0]}..{seeds[-1]}")
-    print("| seed | failed at | closest tcp to the object [mm] | highest lift of it [mm] |")
-    print("| ---: | --- | ---: | ---: |")
+    print(
+        "| seed | failed at | closest tcp to the object [mm] | highest lift of it [mm] "
+        "| hand at the end (0 open, 1 closed) | touching the object at the end |"
+    )
+    print("| ---: | --- | ---: | ---: | ---: | --- |")
     for seed in seeds:
         missed, fig = rollout(actor, env, seed)
         counts[missed] += 1
         print(
-            f"| {seed} | {missed if missed != 'done' else 'success'} | "
-            f"{fig['min_reach_mm']:.0f} | {fig['max_lift_mm']:.0f} |",
+            f"| {seed} | {missed if missed != 'done' else '(success)'} | "
+            f"{fig['min_reach_mm']:.0f} | {fig['max_lift_mm']:.0f} | "
+            f"{fig['hand_closed_at_end']:.2f} | {'yes' if fig['touching_at_end'] else 'no'} |",
             flush=True,
         )
     env.close()

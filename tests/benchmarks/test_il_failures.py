@@ -63,11 +63,15 @@ def test_the_expert_reaches_every_stage(task):
         e.close()
     assert missed == "done" and fig["max_lift_mm"] > 50 and fig["min_reach_mm"] < 30
     assert stages(task)[-1] == "success" and len(stages(task)) >= 4
+    # the expert lets go of a placed object; the knife is taken, i.e. still held
+    held = task == "TakeKnife-v0"
+    assert fig["touching_at_end"] is held and (fig["hand_closed_at_end"] > 0.5) is held
 
 
 def test_a_hand_that_never_closes_fails_at_the_grasp(env):
     missed, fig = rollout(Expert(env, open_hand=True), env, SEED)
     assert missed == "grasp" and fig["min_reach_mm"] < 30 and fig["max_lift_mm"] < 20
+    assert fig["hand_closed_at_end"] == 0.0  # it sent open_ctrl throughout
 
 
 def test_an_arm_that_stays_put_fails_at_the_reach(env):
