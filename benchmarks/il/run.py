@@ -147,10 +147,12 @@ class Recording:
     env: dict
     pixels: str | None = None
     workers: int = 1  # collect --workers (Ray); the same seeds give the same episodes
+    success_hold: float | None = None  # collect --success-hold [s]; None: collect's default
 
     @property
     def _stem(self) -> str:
-        return f"{self.task}_{self.source}" + (f"_pix{self.pixels}" if self.pixels else "")
+        stem = f"{self.task}_{self.source}" + (f"_pix{self.pixels}" if self.pixels else "")
+        return stem + (f"_hold{self.success_hold:g}" if self.success_hold is not None else "")
 
     @property
     def raw(self) -> Path:
@@ -164,6 +166,8 @@ class Recording:
         """`n` more episodes into `raw` with `collect` (appended with --resume: the seeds go on)."""
         cmd = [str(BIN / "collect"), "--task", self.task, *SOURCES[self.source]]
         cmd += ["--episodes", str(n)]
+        if self.success_hold is not None:
+            cmd += ["--success-hold", str(self.success_hold)]
         if self.workers > 1:
             cmd += ["--workers", str(self.workers)]
         cmd += (
@@ -397,6 +401,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
     p.add_argument(
+        "--success-hold",
+        type=float,
+        default=None,
+        metavar="S",
+        help="record with `collect --success-hold S`: each demo ends S seconds into its success "
+        "(default: collect's 1/3 s); longer keeps more of the release and what follows it",
+    )
+    p.add_argument(
         "--collect-workers",
         type=int,
         default=1,
@@ -513,6 +525,7 @@ def main(argv: list[str] | None = None) -> int:
         a.hand_state = trained_with["hand_state"]
         a.hand_noise = trained_with.get("hand_noise", 0.0)
         a.smooth_actions = trained_with.get("smooth_actions", 0)
+        a.success_hold = trained_with.get("success_hold", None)
         a.obs = trained_with.get("obs", "state")
         a.camera_size = trained_with.get("camera_size", a.camera_size)
         pixels = a.obs == "pixels"
@@ -544,13 +557,20 @@ def main(argv: list[str] | None = None) -> int:
         "hand_state": a.hand_state,
         "hand_noise": a.hand_noise,
         "smooth_actions": a.smooth_actions,
+        "success_hold": a.success_hold,
         "obs": a.obs,
         **({"camera_size": a.camera_size} if pixels else {}),
     }
     (run_dir / "recipe.json").write_text(json.dumps(layout) + "\n")
 
     recording = Recording(
-        a.task, a.source, a.work, env, a.camera_size if pixels else None, a.collect_workers
+        a.task,
+        a.source,
+        a.work,
+        env,
+        a.camera_size if pixels else None,
+        a.collect_workers,
+        a.success_hold,
     )
     dataset = record(recording, a.demos)
     relative = a.actions == "relative"
@@ -684,6 +704,7 @@ def main(argv: list[str] | None = None) -> int:
         "hand_noise": a.hand_noise,
         "smooth_actions": a.smooth_actions,
         "source": a.source,
+        "success_hold_s": a.success_hold,
         "demos": a.demos,
         "train_seeds": train_seeds,
         "eval_seeds": eval_seeds,

@@ -30,6 +30,11 @@ KEYS = {
 }
 
 
+# The toy demos end half a second into their success (`--success-hold 0.5`, collect's default
+# 1/3 s), which names their folders.
+STEM = "stack_synthetic_hold0.5"
+
+
 def _il(*args: str) -> subprocess.CompletedProcess:
     cmd = [sys.executable, "-m", "benchmarks.il.run", *args]
     return subprocess.run(cmd, cwd=REPO, env=ENV, capture_output=True, text=True, timeout=900)
@@ -42,6 +47,7 @@ def toy_run(tmp_path_factory) -> tuple[Path, Path, dict]:
     r = _il(
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
         *("--eval-episodes", "2", "--eval-seed", "1"),  # 1 is a training seed: refused
+        *("--success-hold", "0.5"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -57,7 +63,7 @@ def test_overlapping_eval_seeds_are_refused_after_recording(toy_run):
     assert "overlap the training seeds" in r["stderr"].splitlines()[-1]
     assert not results.exists() or not list(results.glob("*.json"))
     # The demos survive the refused run: they are reused by the next one.
-    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    info = json.loads((work / f"{STEM}_state" / "meta" / "info.json").read_text())
     assert info["total_episodes"] >= 2
 
 
@@ -68,6 +74,7 @@ def test_toy_run_writes_the_result(toy_run, capsys):
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
         *("--eval-episodes", "2", "--eval-steps", "30", "--save-freq", "2"),
         *("--actions", "relative", "--num-workers", "0"),  # no data-loader processes to start
+        *("--success-hold", "0.5"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
@@ -79,14 +86,24 @@ def test_toy_run_writes_the_result(toy_run, capsys):
     # the settings as values (`--policy-arg dim_model=32` is the number), the recipe's beside
     assert (out["policy_args"]["dim_model"], out["policy_args"]["use_vae"]) == (32, False)
     # The training seeds are the ones collect logged for the kept episodes.
-    log = work / "stack_synthetic_raw" / "oat_episodes.jsonl"
+    log = work / f"{STEM}_raw" / "oat_episodes.jsonl"
     kept = [json.loads(x)["seed"] for x in log.read_text().splitlines() if json.loads(x)["kept"]]
     assert out["train_seeds"] == kept[:2]
+    # ... each of them recorded to half a second (15 frames at 30 fps) into its success
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    raw = LeRobotDataset("local/raw", root=work / f"{STEM}_raw").hf_dataset.with_format("numpy")
+    ep, ok = np.asarray(raw["episode_index"]), np.asarray(raw["next.success"]).reshape(-1)
+    for e in np.unique(ep):
+        tail = ok[ep == e][::-1]  # the episode backwards: its success frames come first
+        n_tail = len(tail) if tail.all() else int(np.argmin(tail))
+        assert 15 <= n_tail <= 20, f"episode {e}: {n_tail} success frames at its end"
+    assert out["success_hold_s"] == 0.5
     assert len(out["eval_seeds"]) == 2 and not set(out["eval_seeds"]) & set(out["train_seeds"])
     assert 0.0 <= out["pc_success"] <= 100.0 and len(out["successes"]) == 2
     assert out["pc_success"] == 100.0 * sum(out["successes"]) / 2
     # The policy trained on a state-only copy: no camera features left.
-    info = json.loads((work / "stack_synthetic_state" / "meta" / "info.json").read_text())
+    info = json.loads((work / f"{STEM}_state" / "meta" / "info.json").read_text())
     assert not any(k.startswith("observation.images") for k in info["features"])
     assert {"observation.state", "observation.environment_state"} <= set(info["features"])
     # lerobot-eval wrote its own record of the same episodes.
@@ -95,10 +112,9 @@ def test_toy_run_writes_the_result(toy_run, capsys):
     assert ev["overall"]["pc_success"] == out["pc_success"]
     # It trained on the relative copy (asked for): same frames, the wrist position minus the
     # ee position of the frame's own state; and the std floor reached its stats.
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    rel_root = work / "stack_synthetic_state_rel_nohand"
-    absolute = LeRobotDataset("local/a", root=work / "stack_synthetic_state").hf_dataset
+    rel_root = work / f"{STEM}_state_rel_nohand"
+    absolute = LeRobotDataset("local/a", root=work / f"{STEM}_state").hf_dataset
     relative = LeRobotDataset("local/r", root=rel_root).hf_dataset
     assert len(relative) == len(absolute)
     state = np.stack(absolute.with_format("numpy")["observation.state"])
