@@ -100,9 +100,20 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
     min_reach = np.inf
     max_lift = 0.0
     steps = 0
+    lo, hi = np.asarray(u.robot.grasp.open_ctrl, float), np.asarray(u.robot.grasp.close_ctrl, float)
+    span = np.where(np.abs(hi - lo) > 1e-9, hi - lo, 1.0)
+    hand = u.robot.action_layout.hand
+    was_closed, close_offset = False, None
     while True:
         steps += 1
         action = act(obs)
+        closed = float(np.mean((action[hand] - lo) / span))  # 0 open .. 1 closed, as commanded
+        if closed > 0.5 and not was_closed and close_offset is None:
+            # the first close: where the grasp centre was against the object, the moment the
+            # hand was told to close (lateral, then height above the object's centre)
+            off = u.tcp_position() - u.object_pose(obj)[0]
+            close_offset = (float(np.hypot(off[0], off[1])), float(off[2]))
+        was_closed = closed > 0.5
         obs, _, term, trunc, info = env.step(action)
         pa = u.object_pose(obj)[0]
         d = float(np.linalg.norm(u.tcp_position() - pa))
@@ -122,17 +133,15 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
         if term or trunc or reached["success"]:
             break
     first_missed = next((s for s in names if not reached[s]), "done")
-    # How the episode ended for the hand: its last command as a fraction of the way from open
-    # to closed (2F-85: ctrl / 255), and whether it still touched the object.
-    lo, hi = np.asarray(u.robot.grasp.open_ctrl, float), np.asarray(u.robot.grasp.close_ctrl, float)
-    span = np.where(np.abs(hi - lo) > 1e-9, hi - lo, 1.0)
-    closed = float(np.mean((action[u.robot.action_layout.hand] - lo) / span))
+    # How the episode ended for the hand: its last command (`closed`: 2F-85 ctrl / 255), and
+    # whether it still touched the object.
     return first_missed, {
         "min_reach_mm": 1e3 * min_reach,
         "max_lift_mm": 1e3 * max_lift,
         "hand_closed_at_end": closed,
         "touching_at_end": bool(u.hand_touches(obj)),
         "steps": steps,
+        "close_offset_mm": None if close_offset is None else tuple(1e3 * x for x in close_offset),
     }
 
 
@@ -213,15 +222,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{task_id}, checkpoint {ckpt.parent.name}, seeds {seeds[0]}..{seeds[-1]}")
     print(
         "| seed | failed at | closest tcp to the object [mm] | highest lift of it [mm] "
+        "| tcp at the first close: lateral / height [mm] "
         "| hand at the end (0 open, 1 closed) | touching the object at the end |"
     )
-    print("| ---: | --- | ---: | ---: | ---: | --- |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | --- |")
     for seed in seeds:
         missed, fig = rollout(actor, env, seed)
         counts[missed] += 1
+        off = fig["close_offset_mm"]
         print(
             f"| {seed} | {missed if missed != 'done' else '(success)'} | "
             f"{fig['min_reach_mm']:.0f} | {fig['max_lift_mm']:.0f} | "
+            f"{'never closed' if off is None else f'{off[0]:.0f} / {off[1]:+.0f}'} | "
             f"{fig['hand_closed_at_end']:.2f} | {'yes' if fig['touching_at_end'] else 'no'} |",
             flush=True,
         )

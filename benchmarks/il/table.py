@@ -17,6 +17,42 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 9 (2026-12-24, 06:52-08:20 UTC): Stack to 18 epochs: 38 %; where both tasks fail
+
+Machine: the same 2-core VM (no GPU lent), one training at a time (`OMP_NUM_THREADS=1`, 2 data
+workers, batch 64); a niced test run shared the first 22 min of the Stack resume.
+
+- **Stack, the chunk-80 run trained on to 12000 steps (18 epochs of the synthetic demos):
+  38 % (19 of 50)**, loss 0.175 (`uv run python -m benchmarks.il.run --work /work/il-syn --task
+  stack --source synthetic --demos 100 --resume syn100_c80 --steps 12000 --name
+  syn100_c80_s12000 --eval-episodes 50 --eval-batch 10`: LeRobot's resume from the stopped
+  run's 9000-step checkpoint, 3000 steps in 1336 s; 94 min of training in all). Its checkpoints
+  on the same held-out seeds: 3000 steps 12 %, 6000 22 %, 9000 30 %, 12000 38 %: still rising
+  by ~8 points per 3000 steps at 18 epochs, where the expert's 100 demos gave 84 %. The Stack
+  target (>= 80 % within 60 min) is not met; at this rate it would take ~4x the budget.
+- **Where it fails** (`uv run python -m benchmarks.il.failures /work/il-syn/runs/syn100_c80
+  --step 12000 --episodes 20`; `failures` now also prints the hand's last command, 0 open to
+  1 closed, and whether it still touches the object): never reached 0, **not lifted 6** (the
+  hand closed 21-29 mm from cube A's centre, beside it: a missed grasp, not a missing close),
+  not over B 2, not on B 2, on B but no success 4 (three of them released, A not left resting
+  still on B), success 6.
+- **PickPlace's failures** (`failures` now knows PickPlace's and TakeKnife's stages: carry =
+  over the bin's inner square, place = the task's `in_bin`; it reads the run's task from its
+  recipe or dataset), the 6000-step policy (42 % held-out), `uv run python -m
+  benchmarks.il.failures /work/il-syn/runs/pp100_c80 --step 6000 --episodes 20`: not reached 3,
+  not lifted 3, not over the bin 1, **in the bin but never let go 5** (its hand at 0.62-1.00
+  at the time limit, still touching the cube; the 8 successes released at 0.38-0.44), success
+  8. A quarter of the episodes carry the cube into the bin and keep holding it.
+- **The success-hold tail, tried for that release** (the issue's "success-hold tails"): the
+  demos end 1/3 s into their success (10 frames), i.e. just after the operator's hand opens;
+  recorded again with the new `--success-hold 1` (30 frames: the rest of the release dwell and
+  the retreat; `uv run python -m benchmarks.il.run --work /work/il-syn --name pp100_hold1
+  --task pick-place --source synthetic --demos 100 --success-hold 1 --collect-workers 2
+  --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 4000 --save-freq 2000
+  --eval-episodes 50 --eval-batch 10`; kept 100 of 120 in 382 s with 2 Ray workers). The
+  operator's hand at the demos' last frame is the same either way (median 0.12 vs 0.14 of
+  closed; 70 % of demos end below 0.2): the tail adds the retreat, not a wider opening.
+  HOLDRESULT
 #### Round 8 (2026-12-24, 03:29-05:50 UTC): the VAE's latent collapses; PickPlace
 
 Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
@@ -552,6 +588,8 @@ def _settings(r: dict) -> str:
         out += f", hand noise {r['hand_noise']:g} rad"
     if r.get("smooth_actions"):
         out += f", wrist target smoothed over {r['smooth_actions']} frames"
+    if r.get("success_hold_s") is not None:
+        out += f", demos end {r['success_hold_s']:g} s into success"
     if r.get("obs") == "pixels":
         out += f", cameras {r.get('cameras', '?')} {r.get('camera_size', '?')}"
     ev = r.get("eval_policy_args", {})

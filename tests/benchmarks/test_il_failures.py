@@ -66,12 +66,14 @@ def test_the_expert_reaches_every_stage(task):
     # the expert lets go of a placed object; the knife is taken, i.e. still held
     held = task == "TakeKnife-v0"
     assert fig["touching_at_end"] is held and (fig["hand_closed_at_end"] > 0.5) is held
+    lateral, height = fig["close_offset_mm"]  # it closes on its grasp point
+    assert lateral < 2 and abs(height) < 10  # measured: 0.1 mm and +3 to +5 mm
 
 
 def test_a_hand_that_never_closes_fails_at_the_grasp(env):
     missed, fig = rollout(Expert(env, open_hand=True), env, SEED)
     assert missed == "grasp" and fig["min_reach_mm"] < 30 and fig["max_lift_mm"] < 20
-    assert fig["hand_closed_at_end"] == 0.0  # it sent open_ctrl throughout
+    assert fig["hand_closed_at_end"] == 0.0 and fig["close_offset_mm"] is None  # never closed
 
 
 def test_an_arm_that_stays_put_fails_at_the_reach(env):
