@@ -52,7 +52,20 @@ workers, batch 64); a niced test run shared the first 22 min of the Stack resume
   --eval-episodes 50 --eval-batch 10`; kept 100 of 120 in 382 s with 2 Ray workers). The
   operator's hand at the demos' last frame is the same either way (median 0.12 vs 0.14 of
   closed; 70 % of demos end below 0.2): the tail adds the retreat, not a wider opening.
-  HOLDRESULT
+  **4000 steps (28 min of training): 72 % (36 of 50)** held-out, loss 0.222, against 38 % (19
+  of 50) for the same recipe and steps on the 1/3 s demos (`pp100_c80_s4000`), the same seeds
+  100000-100049: 19 seeds succeed only with the longer tail, 2 only without (exact McNemar p
+  0.0002). **The PickPlace target (>= 80 %) is not met, but this is the largest gain of any
+  change so far, and within 30 of the 60 minutes.** Its failures (`uv run python -m
+  benchmarks.il.failures /work/il-syn/runs/pp100_hold1 --episodes 20`): not lifted 4 (the
+  hand closed 10-31 mm beside the cube and 11-16 mm high), in the bin but still touching 1,
+  success 15; **in the bin and never let go: 0, against 5 of 20.** Why the tail matters this
+  much, as we read it: ACT's chunk of 80 actions starting in the last 80 frames of a demo runs
+  past the demo's end, and LeRobot pads it and masks the padded targets out of the loss
+  (`action_is_pad`), so with a 10-frame tail the release and what follows it are supervised by
+  a handful of frames per demo; with 30 frames of release dwell and retreat, "in the bin ->
+  open and go up" is in every chunk that ends a demo. The recording default (collect's 1/3 s)
+  is unchanged; the IL recipe's runs use `--success-hold 1` from here.
 #### Round 8 (2026-12-24, 03:29-05:50 UTC): the VAE's latent collapses; PickPlace
 
 Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
