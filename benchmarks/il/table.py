@@ -17,7 +17,7 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 9 (2026-12-24, 06:52-08:20 UTC): Stack to 18 epochs: 38 %; where both tasks fail
+#### Round 9 (2026-12-24, 06:52-08:58 UTC): PickPlace 72 % from demos 1 s past success
 
 Machine: the same 2-core VM (no GPU lent), one training at a time (`OMP_NUM_THREADS=1`, 2 data
 workers, batch 64); a niced test run shared the first 22 min of the Stack resume.
@@ -64,8 +64,18 @@ workers, batch 64); a niced test run shared the first 22 min of the Stack resume
   past the demo's end, and LeRobot pads it and masks the padded targets out of the loss
   (`action_is_pad`), so with a 10-frame tail the release and what follows it are supervised by
   a handful of frames per demo; with 30 frames of release dwell and retreat, "in the bin ->
-  open and go up" is in every chunk that ends a demo. The recording default (collect's 1/3 s)
-  is unchanged; the IL recipe's runs use `--success-hold 1` from here.
+  open and go up" is in every chunk that ends a demo. (99 of the 100 demo seeds are the same in
+  both recordings: one episode did not hold its success for the full second.)
+- **The same on Stack does not show it (yet)**: 100 synthetic Stack demos recorded with
+  `--success-hold 1` (kept 100 of 142 in 346 s, the same 100 seeds as the 1/3 s demos), the
+  same recipe, **3000 steps (22 min): 2 % (1 of 50)** against 12 % (6 of 50) for
+  `syn100_c80_s3000` on the same seeds (6 seeds lost, 1 won: exact McNemar p 0.13, i.e. no
+  measured difference either way at this length; loss 0.239 vs 0.237). Its failures (`uv run
+  python -m benchmarks.il.failures /work/il-syn/runs/syn100_hold1 --episodes 20`): not
+  reached 2, not lifted 3, **lifted but never over B 12**, not on B 2, no success 1: at 3000
+  steps Stack's policies fail before the release matters; whether the tail helps there at
+  12000 steps was not run. So `--success-hold` stays an option of the recipe, not its
+  default, and collect's own default (1/3 s) is unchanged.
 #### Round 8 (2026-12-24, 03:29-05:50 UTC): the VAE's latent collapses; PickPlace
 
 Machine: the same 2-core VM, quiet at the start (load 1-2 before; ~2-3 with one training:
