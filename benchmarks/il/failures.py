@@ -53,17 +53,25 @@ def _knife_up(u, pa) -> bool:
     return u.task.lift(u) >= LIFT_HEIGHT and u.task.held_by_handle(u)
 
 
-# Per task: the object, the stages after "grasp" before "success" with their tests (the
-# object held, its position) and the task's own "placed" test, in order.
+def _a_on_b(u, pa) -> bool:
+    return u.task.a_on_b(u)
+
+
+def _in_bin(u, pa) -> bool:
+    return u.task.in_bin(u)
+
+
+# Per task: the object, then the stages after "grasp" before "success", in order, each with its
+# test (the scene, the object's position) and whether the hand must hold the object for it.
 TASK_STAGES = {
-    "Stack-v0": ("cube_a", (("carry", _stack_carried), ("place", None)), "a_on_b"),
-    "PickPlace-v0": ("object", (("carry", _over_bin), ("place", None)), "in_bin"),
-    "TakeKnife-v0": ("knife", (("lift", _knife_up),), None),
+    "Stack-v0": ("cube_a", (("carry", _stack_carried, True), ("place", _a_on_b, False))),
+    "PickPlace-v0": ("object", (("carry", _over_bin, True), ("place", _in_bin, False))),
+    "TakeKnife-v0": ("knife", (("lift", _knife_up, True),)),
 }
 
 
 def stages(task_id: str) -> tuple[str, ...]:
-    return ("reach", "grasp", *(n for n, _ in TASK_STAGES[task_id][1]), "success")
+    return ("reach", "grasp", *(n for n, _, _ in TASK_STAGES[task_id][1]), "success")
 
 
 def policy_actor(policy, pre, post):
@@ -91,7 +99,7 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
     task); returns (the first stage NOT reached, or "done", per-episode figures)."""
     u = env.unwrapped
     task_id = env.spec.id.split("/")[-1]
-    obj, middle, placed_test = TASK_STAGES[task_id]
+    obj, middle = TASK_STAGES[task_id]
     names = stages(task_id)
     obs, _ = env.reset(seed=seed)
     act.reset()
@@ -103,17 +111,16 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
     lo, hi = np.asarray(u.robot.grasp.open_ctrl, float), np.asarray(u.robot.grasp.close_ctrl, float)
     span = np.where(np.abs(hi - lo) > 1e-9, hi - lo, 1.0)
     hand = u.robot.action_layout.hand
-    was_closed, close_offset = False, None
+    close_offset = None
     while True:
         steps += 1
         action = act(obs)
         closed = float(np.mean((action[hand] - lo) / span))  # 0 open .. 1 closed, as commanded
-        if closed > 0.5 and not was_closed and close_offset is None:
+        if closed > 0.5 and close_offset is None:
             # the first close: where the grasp centre was against the object, the moment the
             # hand was told to close (lateral, then height above the object's centre)
             off = u.tcp_position() - u.object_pose(obj)[0]
             close_offset = (float(np.hypot(off[0], off[1])), float(off[2]))
-        was_closed = closed > 0.5
         obs, _, term, trunc, info = env.step(action)
         pa = u.object_pose(obj)[0]
         d = float(np.linalg.norm(u.tcp_position() - pa))
@@ -125,9 +132,8 @@ def rollout(act, env, seed: int) -> tuple[str, dict]:
         reached["reach"] |= d < REACH_M or lifted  # an off-centre grasp reached it too
         reached["grasp"] |= lifted
         before = "grasp"
-        for name, test in middle:
-            ok = test(u, pa) and held if test is not None else getattr(u.task, placed_test)(u)
-            reached[name] |= reached[before] and bool(ok)
+        for name, test, needs_hold in middle:
+            reached[name] |= reached[before] and (held or not needs_hold) and bool(test(u, pa))
             before = name
         reached["success"] |= bool(info.get("is_success"))
         if term or trunc or reached["success"]:
