@@ -3,11 +3,12 @@ line per demo source, from the run JSONs under benchmarks/results/il/:
 
     uv run python -m benchmarks.il.plot [--task stack] [--out PNG]
 
-Only held-out evaluations of the same recipe enter (ACT, the given action mode and hand-state
-setting, no velocities), one line per source and per chunk size / VAE setting other than the
-recipe's; where several runs share (line, demos), the one trained longest counts. Error bars:
-Wilson 95 % intervals over the evaluated episodes. Prints the table it plots (markdown) so that
-the page and the figure agree.
+Only held-out evaluations of the same recipe on the same seeds enter (ACT, the given action
+mode and hand-state setting, no velocities, evaluation from `--eval-seed`), one line per source
+and per chunk size / VAE setting other than the recipe's and per actions run of each chunk;
+where several runs share (line, demos), the one trained longest counts. Error bars: Wilson
+95 % intervals over the evaluated episodes. Prints the table it plots (markdown) so that the
+page and the figure agree.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from benchmarks.il.run import POLICY_ARGS
+from benchmarks.il.run import EVAL_SEED, POLICY_ARGS
 from benchmarks.il.table import RESULTS, load, uses_vae
 
 RECIPE_CHUNK = POLICY_ARGS["act"]["chunk_size"]
@@ -25,29 +26,38 @@ RECIPE_VAE = POLICY_ARGS["act"]["use_vae"]
 
 def line_label(run: dict) -> str:
     """One line per demo source, and per action chunk and VAE setting where a run's differ from
-    the recipe's (another setting is another recipe, not a longer training of the same one)."""
+    the recipe's (another setting is another recipe, not a longer training of the same one),
+    and per number of a chunk's actions run before re-planning where that is not the whole
+    chunk (the recipe's since round 10; the earlier runs ran half of it)."""
     args = run.get("policy_args", {})
     chunk = int(args.get("chunk_size", RECIPE_CHUNK))  # "80" as `--policy-arg` records it
+    ran = run.get("eval_policy_args", {}).get("n_action_steps", args.get("n_action_steps"))
+    run_steps = chunk if ran is None else int(ran)  # what the evaluation ran
     vae = uses_vae(run)
     parts = [run["source"]]
     parts += [f"chunk {chunk}"] if chunk != RECIPE_CHUNK else []
+    parts += [f"{run_steps} of {chunk} run"] if run_steps != chunk else []
     parts += ["VAE" if vae else "no VAE"] if vae != RECIPE_VAE else []
     return ", ".join(parts)
 
 
-def points(runs: list[dict], task: str, actions: str, hand_state: bool) -> dict:
-    """{line: {demos: run}} of the held-out runs of this recipe (the longest-trained one)."""
+def points(
+    runs: list[dict], task: str, actions: str, hand_state: bool, eval_seed: int = EVAL_SEED
+) -> dict:
+    """{line: {demos: run}} of the held-out runs of this recipe (the longest-trained one) whose
+    evaluation started at `eval_seed` (one set of seeds for every point)."""
     out: dict[str, dict[int, dict]] = {}
     for r in runs:
         if (
             r["task"] != task
+            or r["eval_seeds"][0] != eval_seed
             or r["policy"] != "act"
             or r.get("obs", "state") != "state"
             or r.get("actions") != actions
             or bool(r.get("hand_state", True)) != hand_state
             or r.get("state_velocity")
             or r.get("eval_on", "").startswith("training")
-            or r.get("eval_policy_args")
+            or set(r.get("eval_policy_args", {})) - {"n_action_steps"}  # a label, not a recipe
         ):
             continue
         by_demos = out.setdefault(line_label(r), {})
@@ -63,11 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--actions", default="absolute", choices=("absolute", "relative"))
     p.add_argument("--hand-state", action="store_true", help="runs whose policy saw the hand")
     p.add_argument("--results", type=Path, default=RESULTS)
+    p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed of the runs")
     p.add_argument("--out", type=Path, default=None, help="PNG (default beside the JSONs)")
     a = p.parse_args(argv)
     from collect.bench import wilson_ci
 
-    pts = points(load(a.results), a.task, a.actions, a.hand_state)
+    pts = points(load(a.results), a.task, a.actions, a.hand_state, a.eval_seed)
     if not pts:
         raise SystemExit(f"plot: no held-out {a.task} runs with {a.actions} actions in {a.results}")
     print("| demos from | demos | train steps | eval episodes | success | 95 % CI |")

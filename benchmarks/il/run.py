@@ -77,7 +77,11 @@ POLICY_ARGS = {
         # round 4 (benchmarks/README.md): without the hand's joints the chunk must span the
         # grasp's close -> lift (27 frames in the expert demos), or the policy never lifts
         "chunk_size": 40,
-        "n_action_steps": 20,
+        # n_action_steps: the whole chunk by default (set from chunk_size below). It is an
+        # inference setting only (ACT's loss does not read it); round 10 (benchmarks/README.md)
+        # evaluated the same checkpoints with 20 / 40 / 60 / 80 of chunk 80 run: 38 / 74 / 84 /
+        # 88 % PickPlace, 38 / 50 / 58 % Stack (40 / 60 / 80): every re-plan from a state that
+        # does not show the grasp dwell costs.
         "use_vae": False,  # 3/4 of a state-only update (step_cost); the demos are unimodal
         "optimizer_lr": 3e-4,
         "pretrained_backbone_weights": None,
@@ -496,6 +500,8 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"il: --policy-arg wants KEY=VALUE, got {kv!r}")
         k, v = kv.split("=", 1)
         overrides[k] = _value(v)
+    if "chunk_size" in overrides and "n_action_steps" not in overrides:
+        overrides["n_action_steps"] = overrides["chunk_size"]  # run the whole chunk
     eval_overrides = {}
     for kv in a.eval_arg:
         if "=" not in kv:
@@ -597,7 +603,10 @@ def main(argv: list[str] | None = None) -> int:
             shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
         dataset = copy
     floored = floor_std(dataset)  # idempotent
-    print(f"il: {dataset.name}: std floored at {STD_FLOOR} for {floored}", file=sys.stderr)
+    print(
+        f"il: {dataset.name}: std floored (and [min, max] widened) at {STD_FLOOR} for {floored}",
+        file=sys.stderr,
+    )
     train_seeds = kept_seeds(dataset)[: a.demos]
     episodes = list(range(a.demos))
 

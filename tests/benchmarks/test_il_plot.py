@@ -27,6 +27,7 @@ def _run_json(path: Path, demos: int, steps: int, successes: list[bool], **extra
         "eval_policy_args": {},
         "policy_args": {"chunk_size": 40, "use_vae": False},  # the recipe's, as run.py records
         "successes": successes,
+        "eval_seeds": list(range(100_000, 100_000 + len(successes))),
         "pc_success": 100.0 * sum(successes) / len(successes),
     }
     path.write_text(json.dumps(r | extra))
@@ -45,6 +46,8 @@ def test_plot_prints_the_longest_trained_held_out_run_per_demo_count(tmp_path):
     _run_json(tmp_path / "c.json", 100, 4000, [True] * 14 + [False] * 6)  # the longest: counts
     _run_json(tmp_path / "d.json", 100, 9000, [True] * 20, eval_on="training seeds (fit check)")
     _run_json(tmp_path / "e.json", 100, 9000, [True] * 20, actions="relative")
+    # evaluated on other seeds: not a point of the same table
+    _run_json(tmp_path / "f.json", 100, 9000, [True] * 20, eval_seeds=list(range(200_000, 200_020)))
     png = tmp_path / "out.png"
     cmd = [
         sys.executable,
@@ -72,7 +75,7 @@ def test_plot_without_matching_runs_is_one_line(tmp_path):
 
 
 def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(tmp_path):
-    recipe = {"chunk_size": "40", "n_action_steps": "20", "use_vae": False}  # as run.py records
+    recipe = {"chunk_size": "40", "n_action_steps": "40", "use_vae": False}  # as run.py records
     _run_json(tmp_path / "a.json", 100, 12000, [True] * 3 + [False] * 17, policy_args=recipe)
     _run_json(tmp_path / "b.json", 100, 9000, [True] * 6 + [False] * 14,
               policy_args={"chunk_size": 80, "n_action_steps": 40, "use_vae": False})  # fmt: skip
@@ -81,6 +84,13 @@ def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(t
     # an early run that left use_vae unset trained with LeRobot's default: the VAE on
     _run_json(tmp_path / "d.json", 50, 1200, [True] * 2 + [False] * 18,
               policy_args={"chunk_size": 40})  # fmt: skip
+    # b's policy evaluated running its whole chunk: labelled by what the evaluation ran
+    _run_json(tmp_path / "g.json", 100, 9000, [True] * 9 + [False] * 11,
+              policy_args={"chunk_size": 80, "n_action_steps": 40, "use_vae": False},
+              eval_policy_args={"n_action_steps": 80})  # fmt: skip
+    # the earlier recipe re-planned after half of each chunk: not the same policy at eval
+    _run_json(tmp_path / "e.json", 100, 6000, [True] * 8 + [False] * 12,
+              policy_args={"chunk_size": 40, "n_action_steps": 20, "use_vae": False})  # fmt: skip
     cmd = [sys.executable, "-m", "benchmarks.il.plot", "--results", str(tmp_path)]
     cmd += ["--out", str(tmp_path / "out.png")]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
@@ -89,7 +99,9 @@ def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(t
     rows = [c for c in rows if c and c[0].startswith("expert")]
     assert [c[:5] for c in rows] == [
         ["expert", "100", "12000", "20", "15 %"],  # lines in the order of their labels
+        ["expert, 20 of 40 run", "100", "6000", "20", "40 %"],
         ["expert, VAE", "50", "1200", "20", "10 %"],
-        ["expert, chunk 80", "100", "9000", "20", "30 %"],
+        ["expert, chunk 80", "100", "9000", "20", "45 %"],
+        ["expert, chunk 80, 40 of 80 run", "100", "9000", "20", "30 %"],
         ["expert, chunk 80, VAE", "100", "3000", "20", "25 %"],
     ]
