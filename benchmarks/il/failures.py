@@ -6,7 +6,8 @@ it reached, from the simulator's own object poses (not the policy's view):
 
 RUN_DIR is a `benchmarks.il.run` run folder (`<work>/runs/<name>`; its `recipe.json` gives the
 task, the state layout and action mode it trained with). The rollouts are the ones
-`lerobot-eval` makes (the same env, seeds `--seed`.., the policy's own `n_action_steps`),
+`lerobot-eval` makes (the same env, seeds `--seed`.., the policy's own `n_action_steps` or
+`--n-action-steps`),
 stepped here so that every step's poses can be read. Stages, in order, per task ("the object"
 is cube A on Stack, the cube on PickPlace, the knife on TakeKnife):
 
@@ -187,6 +188,13 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="gym_oat task id (default: the run's own task, from its recipe or its dataset)",
     )
+    p.add_argument(
+        "--n-action-steps",
+        type=int,
+        default=None,
+        help="actions of each chunk run before re-planning (default: the checkpoint's own; "
+        "what `benchmarks.il.run --eval-arg n_action_steps=N` gives lerobot-eval)",
+    )
     a = p.parse_args(argv)
     recipe_path = a.run / "recipe.json"
     if not recipe_path.is_file():
@@ -213,6 +221,11 @@ def main(argv: list[str] | None = None) -> int:
     task_id = a.task or run_task(recipe, ckpt)
     config = json.loads((ckpt / "config.json").read_text())
     policy = get_policy_class(config["type"]).from_pretrained(ckpt)
+    if a.n_action_steps is not None:
+        chunk = getattr(policy.config, "chunk_size", None)
+        if a.n_action_steps < 1 or (chunk is not None and a.n_action_steps > chunk):
+            raise SystemExit(f"failures: --n-action-steps must be 1..{chunk} (the chunk size)")
+        policy.config.n_action_steps = a.n_action_steps
     policy.eval()
     pre, post = make_pre_post_processors(policy.config, pretrained_path=str(ckpt))
     env = gym.make(
@@ -225,7 +238,10 @@ def main(argv: list[str] | None = None) -> int:
     actor = policy_actor(policy, pre, post)
     names = stages(task_id)
     counts = dict.fromkeys((*names, "done"), 0)
-    print(f"{task_id}, checkpoint {ckpt.parent.name}, seeds {seeds[0]}..{seeds[-1]}")
+    print(
+        f"{task_id}, checkpoint {ckpt.parent.name}, seeds {seeds[0]}..{seeds[-1]}, "
+        f"{policy.config.n_action_steps} actions run per chunk"
+    )
     print(
         "| seed | failed at | closest tcp to the object [mm] | highest lift of it [mm] "
         "| tcp at the first close: lateral / height [mm] "

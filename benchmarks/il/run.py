@@ -79,8 +79,8 @@ POLICY_ARGS = {
         "chunk_size": 40,
         # n_action_steps: the whole chunk by default (set from chunk_size below). It is an
         # inference setting only (ACT's loss does not read it); round 10 (benchmarks/README.md)
-        # evaluated the same checkpoints with 20 / 40 / 60 / 80 of chunk 80 run: 38 / 74 / 84 /
-        # 88 % PickPlace, 38 / 50 / 58 % Stack (40 / 60 / 80): every re-plan from a state that
+        # evaluated the same checkpoints with 20 / 40 / 60 / 80 of chunk 80 run: PickPlace 38 /
+        # 74 / 84 / 86 %, Stack 38 / 50 / 58 % (40 / 60 / 80): every re-plan from a state that
         # does not show the grasp dwell costs.
         "use_vae": False,  # 3/4 of a state-only update (step_cost); the demos are unimodal
         "optimizer_lr": 3e-4,
