@@ -17,6 +17,58 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 10 (2026-12-24, 09:42-11:50 UTC): run the whole chunk: PickPlace 86 %, TakeKnife 86 %
+
+Machine: the same 2-core VM (no GPU lent), nothing but this round's jobs; from 10:08 to 10:43
+the evaluations below shared the CPU with the TakeKnife training (success rates do not depend
+on the load; that training's 50 min are inflated by it: the same 4000 steps took 28 min alone
+for PickPlace).
+
+- **PickPlace trained on to 6000 steps (the 1 s-tail demos): 74 % (37 of 50)**, loss 0.205,
+  44 min of training in all (`uv run python -m benchmarks.il.run --work /work/il-syn --task
+  pick-place --source synthetic --demos 100 --success-hold 1 --resume pp100_hold1 --steps 6000
+  --save-freq 2000 --name pp100_hold1_s6000 --eval-episodes 50 --eval-batch 10`, 09:42-10:01);
+  72 % at 4000 steps: a plateau.
+- **How many of a chunk's actions run before the policy re-plans** (`n_action_steps`, an
+  inference setting only: ACT's loss does not read it). The recipe ran half of each chunk (20
+  of 40, 40 of 80); LeRobot's own default runs all of it (100 of 100). The same checkpoints
+  evaluated again, `uv run python -m benchmarks.il.run --work /work/il-syn --task T --source
+  synthetic --demos 100 [--success-hold 1] --from-run RUN:STEP --eval-arg n_action_steps=N
+  --name NAME --eval-episodes 50 --eval-batch 10 [--eval-seed 200000]`:
+
+  | checkpoint | eval seeds | 20 of 80 run | 40 of 80 (as trained) | 60 of 80 | 80 of 80 |
+  | --- | --- | ---: | ---: | ---: | ---: |
+  | PickPlace `pp100_hold1`, 6000 steps (44 min) | 100000-100049 | 38 % | 74 % | 84 % | **86 %** |
+  | the same | 200000-200049 (drawn after the row above) | | 80 % | 86 % | **94 %** |
+  | TakeKnife `tk100`, 4000 steps | 100000-100049 | | 64 % | | **86 %** |
+  | Stack `syn100_c80`, 6000 steps (45 min) | 100000-100049 | | 22 % | | 34 % |
+  | Stack `syn100_c80`, 12000 steps (94 min) | 100000-100049 | | 38 % | 50 % | 58 % |
+
+  Whole chunk vs half, paired on the same seeds (exact McNemar): PickPlace 90 vs 77 of 100
+  (15 won, 2 lost, p 0.002), TakeKnife 43 vs 32 of 50 (13 won, 2 lost, p 0.007), Stack 46 vs
+  30 of 100 over its two checkpoints (23 won, 7 lost, p 0.005); monotone in every row. The
+  60 / 80 settings were tried after PickPlace's first row; the 200000 seeds, TakeKnife and
+  Stack checked that choice on episodes it had not seen. **PickPlace >= 80 % and TakeKnife
+  >= 70 % are met** (86 % each; PickPlace 94 % on the second seed set) with 44 and <= 50 min of
+  training; **Stack is not** (34 % within the 60 min, 58 % at 94 min). Why, as we read it: a
+  re-plan starts a new chunk from a state that does not show where in the grasp dwell the hand
+  is (the fingers' joints are out of the policy's state by design, round 3) nor the
+  per-episode offset of the demo's operator; inside one chunk the plan is one demo's.
+  Shortening the executed part to 20 (more re-plans) halves PickPlace (38 %).
+- **TakeKnife, first run**: 100 synthetic-operator demos (`collect` kept 100 of 104 in 175 s
+  with 2 Ray workers), the PickPlace recipe without the tail (TakeKnife's success is the hold
+  itself), `uv run python -m benchmarks.il.run --work /work/il-syn --name tk100 --task
+  take-knife --source synthetic --demos 100 --collect-workers 2 --policy-arg chunk_size=80
+  --policy-arg n_action_steps=40 --steps 4000 --save-freq 2000 --eval-episodes 50 --eval-batch
+  10` (10:02-10:59), loss 0.207: 64 %, 86 % running the whole chunk (above).
+- The recipe now runs the whole chunk: `n_action_steps` follows `chunk_size` unless given
+  (`benchmarks/il/run.py`); `benchmarks.il.failures --n-action-steps N` rolls out as
+  `--eval-arg n_action_steps=N` does; `benchmarks.il.plot` labels runs that ran part of each
+  chunk ("40 of 80 run"), counts an evaluation that only changed `n_action_steps` under what
+  it ran, and plots one set of eval seeds (`--eval-seed`, default 100000).
+- `benchmarks/il/prepare.py`'s std floor now also widens a near-constant feature's [min, max]
+  to 2 cm / 0.02 (Diffusion Policy normalises states and actions by min-max, where cube B's
+  height would have had a 0.4-0.8 mm range): ACT's runs are unaffected (mean / std).
 #### Round 9 (2026-12-24, 06:52-08:58 UTC): PickPlace 72 % from demos 1 s past success
 
 Machine: the same 2-core VM (no GPU lent), one training at a time (`OMP_NUM_THREADS=1`, 2 data
