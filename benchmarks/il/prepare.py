@@ -1,11 +1,13 @@
 """Data preparation for training: a std floor for normalisation, and relative-action copies.
 
-LeRobot normalises every state and action feature by (x - mean) / (std + 1e-8). A feature
+LeRobot normalises every state and action feature by (x - mean) / (std + 1e-8) (ACT) or maps
+[min, max] to [-1, 1] (Diffusion Policy's default for states and actions). A feature
 that barely moves in the demos gets a tiny std: in stack, `cube_b.z` (the bottom cube rests on
 the table) has a std of 0.4-0.8 mm, yet a policy pressing on it moves it by up to 14 mm, an
 18-sigma input at the moment it has to let go. Flooring the std at `STD_FLOOR` (1 cm, 0.01
 in quaternion units, both far below what matters to a grasp) keeps such inputs bounded;
-features that vary keep their stats.
+features that vary keep their stats. The same floor widens a feature's [min, max] to at least
+2 x `STD_FLOOR` about its centre, for the min-max normalisation.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ FEATURES = ("observation.state", "observation.environment_state")
 
 
 def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
-    """Floor the std of the state features in `root`/meta/stats.json; returns the names changed."""
+    """Floor the std of the state features in `root`/meta/stats.json at `floor` and widen their
+    [min, max] to at least 2 `floor` about its centre; returns the names changed (either)."""
     path = Path(root) / "meta" / "stats.json"
     stats = json.loads(path.read_text())
     info = json.loads((Path(root) / "meta" / "info.json").read_text())
@@ -27,10 +30,15 @@ def floor_std(root: Path, floor: float = STD_FLOOR) -> list[str]:
         if key not in stats:
             continue
         names = info["features"][key]["names"]
-        std = stats[key]["std"]
+        std, lo, hi = stats[key]["std"], stats[key]["min"], stats[key]["max"]
         for i, s in enumerate(std):
+            narrow = hi[i] - lo[i] < 2 * floor * (1 - 1e-9)  # idempotent despite rounding
+            if narrow:
+                centre = 0.5 * (hi[i] + lo[i])
+                lo[i], hi[i] = centre - floor, centre + floor
             if s < floor:
                 std[i] = floor
+            if narrow or s < floor:
                 changed.append(names[i] if names else f"{key}[{i}]")
     path.write_text(json.dumps(stats, indent=4))
     return changed

@@ -87,13 +87,14 @@ POLICY_ARGS = {
         "pretrained_backbone_weights": None,
     },
     "diffusion": {
-        # a horizon that spans the grasp dwell and most of it run before re-planning (round 10:
-        # re-plans cost ACT 13-16 points); 56 + n_obs_steps 2 + LeRobot's drop_n_last_frames 7
-        # = horizon + 1
-        "horizon": 64,
-        "n_action_steps": 56,
+        # sized for the CPU (round 10): horizon 64 with down_dims 128/256/512 cost 2.55 s per
+        # step at batch 64 here, this 0.7 s; most of the horizon run before re-planning (round
+        # 10: re-plans cost ACT 11-16 points); 24 + n_obs_steps 2 + LeRobot's
+        # drop_n_last_frames 7 = horizon + 1
+        "horizon": 32,
+        "n_action_steps": 24,
         "n_obs_steps": 2,
-        "down_dims": [128, 256, 512],
+        "down_dims": [64, 128, 256],
         "noise_scheduler_type": "DDIM",  # few denoising steps at inference: DDIM, not DDPM
         "num_inference_steps": 10,
         "optimizer_lr": 1e-4,

@@ -125,7 +125,15 @@ def test_toy_run_writes_the_result(toy_run, capsys):
     np.testing.assert_allclose(a_rel[:, :3], a_abs[:, :3] - ee, atol=1e-6)
     np.testing.assert_array_equal(a_rel[:, 3:], a_abs[:, 3:])
     stats = json.loads((rel_root / "meta" / "stats.json").read_text())
-    assert min(stats["observation.environment_state"]["std"]) >= 1e-2
+    env_stats = stats["observation.environment_state"]
+    assert min(env_stats["std"]) >= 1e-2
+    # ... and widened every [min, max] to 2 cm / 0.02 at least (Diffusion's min-max inputs);
+    # cube B rests on the table, so its height's range in the recorded data was narrower.
+    span = np.subtract(env_stats["max"], env_stats["min"])
+    assert span.min() >= 2e-2 * (1 - 1e-6)
+    env_names = info["features"]["observation.environment_state"]["names"]
+    b_z = np.stack(raw["observation.environment_state"])[:, env_names.index("cube_b.z")]
+    assert np.ptp(b_z) < 2e-2
     assert out["actions"] == "relative"
     # ... without the gripper's joints in its state (the default): the same columns less those.
     assert out["hand_state"] is False
