@@ -55,6 +55,13 @@ for PickPlace).
   is (the fingers' joints are out of the policy's state by design, round 3) nor the
   per-episode offset of the demo's operator; inside one chunk the plan is one demo's.
   Shortening the executed part to 20 (more re-plans) halves PickPlace (38 %).
+- **What still fails, running the whole chunk** (`uv run python -m benchmarks.il.failures RUN
+  --step STEP --episodes 20 --n-action-steps 80`, new option): PickPlace (6000) 18 of 20
+  succeed, 1 not lifted (closed 27 mm beside the cube, 13 mm high), 1 held but never over the
+  bin; TakeKnife (4000) 19 of 20, 1 not lifted (closed 50 mm off the handle); Stack (12000)
+  8 of 20: **not lifted 5** (closed 22-37 mm from cube A's centre), not over B 4, not on B 2,
+  on B but no success 1. The grasp's precision is now the first failure on every task; on
+  Stack it is a quarter of the rollouts.
 - **TakeKnife, first run**: 100 synthetic-operator demos (`collect` kept 100 of 104 in 175 s
   with 2 Ray workers), the PickPlace recipe without the tail (TakeKnife's success is the hold
   itself), `uv run python -m benchmarks.il.run --work /work/il-syn --name tk100 --task

@@ -154,7 +154,8 @@ def test_toy_run_writes_the_result(toy_run, capsys):
     run = str(work / "runs" / "toy")
     assert failures([run, "--episodes", "1", "--seed", "200000"]) == 0
     rows = capsys.readouterr().out.splitlines()
-    assert "Stack-v0, checkpoint last, seeds 200000..200000" in rows
+    # the recipe's chunk (40) is run whole: n_action_steps follows chunk_size
+    assert "Stack-v0, checkpoint last, seeds 200000..200000, 40 actions run per chunk" in rows
     row = [x for x in rows if x.startswith("| 200000 |")]
     assert len(row) == 1 and row[0].split("|")[2].strip() in (
         "reach", "grasp", "carry", "place", "success"
