@@ -54,7 +54,12 @@ for PickPlace).
   re-plan starts a new chunk from a state that does not show where in the grasp dwell the hand
   is (the fingers' joints are out of the policy's state by design, round 3) nor the
   per-episode offset of the demo's operator; inside one chunk the plan is one demo's.
-  Shortening the executed part to 20 (more re-plans) halves PickPlace (38 %).
+  Shortening the executed part to 20 (more re-plans) halves PickPlace (38 %). **ACT's temporal
+  ensembling** (a prediction every step, the overlapping chunks averaged: `--eval-arg
+  temporal_ensemble_coeff=0.01 --eval-arg n_action_steps=1`, `syn100_c80_s12000_te`) gives
+  Stack 56 %, the same as the whole chunk's 58 % (5 seeds won, 6 lost, p 1.0) and above the
+  half chunk's 38 % (9 won, 0 lost, p 0.004): what costs is switching from one chunk's plan to
+  the next, not predicting often; an average of overlapping plans switches smoothly.
 - **What still fails, running the whole chunk** (`uv run python -m benchmarks.il.failures RUN
   --step STEP --episodes 20 --n-action-steps 80`, new option): PickPlace (6000) 18 of 20
   succeed, 1 not lifted (closed 27 mm beside the cube, 13 mm high), 1 held but never over the
