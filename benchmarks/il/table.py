@@ -73,6 +73,21 @@ for PickPlace).
   take-knife --source synthetic --demos 100 --collect-workers 2 --policy-arg chunk_size=80
   --policy-arg n_action_steps=40 --steps 4000 --save-freq 2000 --eval-episodes 50 --eval-batch
   10` (10:02-10:59), loss 0.207: 64 %, 86 % running the whole chunk (above).
+- **Diffusion Policy, first run (issue item 4): 0 % at 4000 steps.** `lerobot[diffusion]`
+  (diffusers) is now a dependency. LeRobot's Diffusion with a horizon that spans the grasp
+  dwell (64, down_dims 128/256/512) cost 2.55 s per step at batch 64 here (8000 steps = 5.7 h;
+  stopped at step 45); sized for the CPU (horizon 32, down_dims 64/128/256, 24 actions run,
+  DDIM with 10 denoising steps; now the recipe's `--policy diffusion`), 0.5-0.7 s per step:
+  `uv run python -m benchmarks.il.run --work /work/il-syn --name dp32_pp100_hold1 --task
+  pick-place --source synthetic --demos 100 --success-hold 1 --policy diffusion --policy-arg
+  horizon=32 --policy-arg n_action_steps=24 --policy-arg "down_dims=[64,128,256]" --steps 6000
+  --save-freq 1000` (11:04-11:45 UTC, stopped after its 4000-step checkpoint, 40 min, loss
+  0.030; 20 min of it beside ACT evaluations), then `--from-run dp32_pp100_hold1:4000 --name
+  dp32_pp100_hold1_s4000`: **0 of 50** on the seeds where ACT gets 86 % with the same demos.
+  `benchmarks.il.failures` (6 seeds): it never comes within 3 cm of the cube (closest 32-76
+  mm; it closes 5-22 cm above it). Diffusion policies are trained far longer than this
+  (`lerobot-train`'s default is 100k steps: ~17 h at this CPU's 0.6 s per step, a GPU job);
+  4000 steps says nothing about the data, which ACT learns.
 - The recipe now runs the whole chunk: `n_action_steps` follows `chunk_size` unless given
   (`benchmarks/il/run.py`); `benchmarks.il.failures --n-action-steps N` rolls out as
   `--eval-arg n_action_steps=N` does; `benchmarks.il.plot` labels runs that ran part of each
