@@ -58,8 +58,11 @@ for PickPlace).
   ensembling** (a prediction every step, the overlapping chunks averaged: `--eval-arg
   temporal_ensemble_coeff=0.01 --eval-arg n_action_steps=1`, `syn100_c80_s12000_te`) gives
   Stack 56 %, the same as the whole chunk's 58 % (5 seeds won, 6 lost, p 1.0) and above the
-  half chunk's 38 % (9 won, 0 lost, p 0.004): what costs is switching from one chunk's plan to
-  the next, not predicting often; an average of overlapping plans switches smoothly.
+  half chunk's 38 % (9 won, 0 lost, p 0.004); PickPlace (`pp100_hold1_s6000_te`, 12:05 UTC)
+  78 %, between the half chunk's 74 % (p 0.73) and the whole chunk's 86 % (1 won, 5 lost, p
+  0.22). What costs is switching abruptly from one chunk's plan to the next, not predicting
+  often; ensembling is not better than the whole chunk on either task, so the recipe runs the
+  whole chunk.
 - **What still fails, running the whole chunk** (`uv run python -m benchmarks.il.failures RUN
   --step STEP --episodes 20 --n-action-steps 80`, new option): PickPlace (6000) 18 of 20
   succeed, 1 not lifted (closed 27 mm beside the cube, 13 mm high), 1 held but never over the
