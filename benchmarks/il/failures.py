@@ -222,10 +222,11 @@ def main(argv: list[str] | None = None) -> int:
     config = json.loads((ckpt / "config.json").read_text())
     policy = get_policy_class(config["type"]).from_pretrained(ckpt)
     if a.n_action_steps is not None:
-        chunk = getattr(policy.config, "chunk_size", None)
-        if a.n_action_steps < 1 or (chunk is not None and a.n_action_steps > chunk):
-            raise SystemExit(f"failures: --n-action-steps must be 1..{chunk} (the chunk size)")
-        policy.config.n_action_steps = a.n_action_steps
+        c = policy.config  # ACT predicts chunk_size actions, Diffusion horizon - n_obs_steps + 1
+        most = c.chunk_size if hasattr(c, "chunk_size") else c.horizon - c.n_obs_steps + 1
+        if not 1 <= a.n_action_steps <= most:
+            raise SystemExit(f"failures: --n-action-steps must be 1..{most} for this policy")
+        c.n_action_steps = a.n_action_steps
     policy.eval()
     pre, post = make_pre_post_processors(policy.config, pretrained_path=str(ckpt))
     env = gym.make(

@@ -88,9 +88,9 @@ POLICY_ARGS = {
     },
     "diffusion": {
         # sized for the CPU (round 10): horizon 64 with down_dims 128/256/512 cost 2.55 s per
-        # step at batch 64 here, this 0.7 s; most of the horizon run before re-planning (round
-        # 10: re-plans cost ACT 11-16 points); 24 + n_obs_steps 2 + LeRobot's
-        # drop_n_last_frames 7 = horizon + 1
+        # step at batch 64 here, this 0.5-0.7 s; most of the horizon run before re-planning
+        # (round 10: re-planning after half of each chunk cost ACT 12-22 points);
+        # 24 + n_obs_steps 2 + LeRobot's drop_n_last_frames 7 = horizon + 1
         "horizon": 32,
         "n_action_steps": 24,
         "n_obs_steps": 2,
