@@ -93,6 +93,14 @@ class SyntheticTwoHands:
         errors: the detector error model; default `ErrorModel.mild()`, the one `collect`'s
             demonstrating operator uses.
         operator_model: the simulated person (default `OperatorModel()`).
+        rest_out_of_view: the person lowers a hand out of the camera's view while its arm is
+            to hold still (the plan gives it no goal: arm1 while arm0 picks, arm0 while arm1
+            takes the bar from it, the waiting hand during a LiftBox hop). The arm then holds
+            its last command exactly (the OAT clutch opens when the hand leaves the view;
+            the hand's last grasp is kept) instead of following that hand's detector noise
+            (+-1-2 cm at rest, the handed-over bar +-3-4 cm in height); the hand comes back
+            into view when its arm moves again and the clutch re-anchors without a jump.
+            False: both hands stay in view all episode.
     """
 
     def __init__(
@@ -105,6 +113,7 @@ class SyntheticTwoHands:
         intrinsics: CameraIntrinsics | None = None,
         errors: Any = None,
         operator_model: Any = None,
+        rest_out_of_view: bool = True,
     ) -> None:
         from collect.operators import OperatorModel, Planner
         from collect.session import make_synthetic_operator, robot_pipeline
@@ -118,6 +127,7 @@ class SyntheticTwoHands:
         self.errors = errors or ErrorModel.mild()
         self.model = operator_model or OperatorModel()
         self.plan = Planner(self.model)
+        self.rest_out_of_view = bool(rest_out_of_view)
         self.operators = []
         pipelines = []
         camera_r_base = base_R_camera_for(placement).T
@@ -175,6 +185,7 @@ class SyntheticTwoHands:
         del obs  # the person looks at the scene (`plan.perception`), not at the env's state
         u = self.env.unwrapped
         intents = self.plan.step_arms(self.env)
+        resting = self.plan.expert.holding()
         then = self.plan.intents_seen()
         seen = self.plan.perception
         detections = []
@@ -182,7 +193,7 @@ class SyntheticTwoHands:
             robot_pos, robot_rot = self._believed(i, pos, rot, then[i])
             op.command(pos, rot, closure, robot_pos=robot_pos, robot_rot=robot_rot)
             frame = next(op)
-            if frame is not None:
+            if frame is not None and not (self.rest_out_of_view and resting[i]):
                 detections.append(frame)
         self.rng.shuffle(detections)  # a detector reports the hands in no fixed order
         ee = [u.ee_pose(i) for i in range(len(self.operators))]  # the robot's own state

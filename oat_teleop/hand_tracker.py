@@ -11,12 +11,15 @@ cost of a hand in a slot being
     label cost  (w_label * score when the label names the other hand, else 0)
   + motion cost (distance of its wrist from the slot's predicted wrist position, in units of
                  `motion_scale` x the hand's size in the image, capped at `max_motion_cost`;
-                 0 for a slot with no live track)
+                 the cap for a slot with no live track)
 
 with a constant-velocity prediction per slot, so that hands moving through each other keep
 their slots. Motion outweighs the label wherever the prediction tells the hands apart (a
 wrist a tenth of a hand from its prediction costs as much as a wrong label); the label
-decides where motion cannot (no track, or both predictions far off).
+decides where motion cannot (no track, or both predictions far off). A free slot costs the
+cap: with one hand in view (the other lowered out of it) the hand's own track can only keep
+it in its slot, never push it into the free one when it speeds up or turns, and a wrong label
+does not move it there either unless its prediction is off by the cap.
 
 A slot that sees no hand for a frame keeps its track (and prediction) for
 `max_missed` frames; after that it is free again and the label alone decides. Detections
@@ -102,10 +105,10 @@ class HandTracker:
         c = self.config
         cost = c.w_label * frame.score if frame.handedness != slot else 0.0
         track = self._tracks[slot]
-        if track is not None:
-            d = np.linalg.norm(frame.landmarks_2d[WRIST] - track.predicted())
-            cost += min(float(d) / (c.motion_scale * max(track.size, 1.0)), c.max_motion_cost)
-        return cost
+        if track is None:  # nothing says the hand belongs to a free slot: the most motion costs
+            return cost + c.max_motion_cost
+        d = np.linalg.norm(frame.landmarks_2d[WRIST] - track.predicted())
+        return cost + min(float(d) / (c.motion_scale * max(track.size, 1.0)), c.max_motion_cost)
 
     def _dedupe(self, frames: list[HandFrame]) -> list[HandFrame]:
         out: list[HandFrame] = []

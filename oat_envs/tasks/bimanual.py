@@ -196,6 +196,12 @@ class BimanualExpert(PhasedExpert):
             arrived = arrived and at_goal and bool(near)
         self.tick(arrived, ph.dwell, ph.timeout)
 
+    def holding(self) -> list[bool]:
+        """Per arm, whether the current phase leaves it holding its command (no goal)."""
+        if self.cmd is None or self.index >= len(self.phases):
+            return [False] * self.n_arms
+        return [g is None for g in self.phases[self.index].goals]
+
     def offset_in_hand(self, obj: str, arm: int) -> NDArray:
         """Where object `obj`'s centre sits relative to arm `arm`'s tcp now (3,) [m]."""
         p, _ = self.env.object_pose(obj)

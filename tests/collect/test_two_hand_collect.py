@@ -17,7 +17,9 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1"}
 REPO_ID = "local/oat_handover_bimanual_ur5e_2f85"
-STEPS = 90  # per episode: 3 s, both hands move (arm0 reaches for the bar, arm1 to the middle)
+#: per episode: 14 s. arm0 picks and carries the bar; arm1's hand rests out of view while it
+#: does (`SyntheticTwoHands.rest_out_of_view`) and comes in at ~8-10 s to reach for the bar
+STEPS = 420
 SCALE = 2.5  # collect's default --scale (robot metres per hand metre)
 
 
@@ -28,7 +30,7 @@ def _collect(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def handover_dataset(tmp_path_factory) -> Path:
-    """Two episodes of 90 steps, kept whatever their outcome (a handover takes ~15 s)."""
+    """Two episodes of STEPS steps, kept whatever their outcome (a handover takes ~25 s)."""
     root = tmp_path_factory.mktemp("two_hands") / "handover"
     r = _collect(
         "--task", "handover", "--source", "synthetic", "--episodes", "2", "--max-attempts", "2",
@@ -126,7 +128,8 @@ def test_each_arms_recorded_target_follows_its_own_hand(handover_dataset: Path):
 def test_each_arms_landmarks_and_wrist_are_of_one_hand(handover_dataset: Path):
     """Per arm, the recorded wrist position projects (through the recorded camera intrinsics)
     onto that arm's own recorded wrist landmark, not the other hand's; frames without a hand
-    are zeros with valid=False."""
+    are zeros with valid=False. arm1's hand is out of view for the first 4 s (it rests while
+    arm0 picks the bar), arm0's is seen from the start."""
     c = _columns(handover_dataset)
     settings = json.loads((handover_dataset / "oat_settings.json").read_text())["sessions"][-1]
     k = settings["intrinsics"]
@@ -134,7 +137,12 @@ def test_each_arms_landmarks_and_wrist_are_of_one_hand(handover_dataset: Path):
     dist = {}
     for arm in ("arm0", "arm1"):
         valid = c[f"human.{arm}.valid"].ravel()
-        assert valid.mean() > 0.8, arm
+        assert valid.sum() > 150, arm
+        start = c["frame_index"].ravel() < 4 * 30
+        if arm == "arm1":
+            assert not valid[start].any()
+        else:  # seen but for the detector model's own dropouts
+            assert valid[start].mean() > 0.9, valid[start].mean()
         p = c[f"human.{arm}.wrist_pose"][valid, :3]
         uv = np.stack(
             [k["fx"] * p[:, 0] / p[:, 2] + k["cx"], k["fy"] * p[:, 1] / p[:, 2] + k["cy"]], 1

@@ -17,7 +17,7 @@ from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
 @pytest.fixture(scope="module")
 def operator():
     env = oat_envs.make("Handover")
-    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, rest_out_of_view=False)  # hands always in view
     yield op
     env.close()
 
@@ -131,3 +131,44 @@ def test_open_hands_open_the_grippers_fully() -> None:
     span = [float(a.robot.grasp.close_ctrl[0]) - o for a, o in zip(u.arms, open_ctrl, strict=True)]
     assert np.allclose(hand["wide"], open_ctrl, atol=0.01 * span[0]), hand
     assert min(h - o for h, o in zip(hand["power"], open_ctrl, strict=True)) > 0.05 * span[0], hand
+
+
+def test_a_resting_arm_holds_exactly_while_its_hand_is_out_of_view() -> None:
+    """The person lowers the hand whose arm is to hold still out of the camera's view (arm1's
+    while arm0 picks the bar, arm0's while arm1 reaches for the bar it holds up): that arm's
+    command does not move at all (no detector noise reaches it) and arm0 keeps the bar in its
+    fingers; the hand comes back when its arm has to move, and its clutch re-anchors with
+    no jump of the command."""
+    env = oat_envs.make("Handover")
+    u = env.unwrapped
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    obs, _ = env.reset(seed=0)
+    op.reset(0)
+    a0, a1 = (u.layout.arm_slices()[f"arm{i}"] for i in range(2))
+    rows = []
+    for _ in range(20 * 30):
+        a = op.act(obs)
+        name = op.plan.expert.phase_name
+        engaged = [p.engaged for p in op.oat.pipelines]
+        rows.append((name, a.copy(), engaged, u.hand_touches("bar", 0)))
+        obs, *_ = env.step(a)
+        if name == "arm1_close":
+            break
+    names = [r[0] for r in rows]
+    assert "arm1_close" in names, names[-1]
+    first = names.index("arm1_above")
+    # arm0 holds the bar up while arm1 comes for it: its clutch opens, its command is frozen
+    held = [r for r in rows[first + 30 :] if r[0] in ("arm1_above", "arm1_align", "arm1_descend")]
+    assert len(held) > 30
+    cmd0 = np.array([r[1][a0] for r in held])
+    assert np.array_equal(cmd0, np.broadcast_to(cmd0[0], cmd0.shape))
+    assert not any(r[2][0] for r in held) and all(r[3] for r in held)
+    # arm1 rested out of view while arm0 picked (first 2 s), then engaged for its moves
+    early = np.array([r[1][a1] for r in rows[30:60]])
+    assert np.array_equal(early, np.broadcast_to(early[0], early.shape))
+    assert not any(r[2][1] for r in rows[30:60]) and all(r[2][1] for r in held)
+    # the re-anchor: arm1's command moves on smoothly from where it was held
+    back = next(t for t in range(60, len(rows)) if rows[t][2][1])
+    steps = np.diff(np.array([r[1][a1][:3] for r in rows[back - 2 : back + 10]]), axis=0)
+    assert np.linalg.norm(steps, axis=1).max() < 0.02
+    env.close()

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from oat_teleop.hand_tracker import HandTracker, TrackerConfig
+from oat_teleop.hand_tracker import HandTracker, TrackerConfig, hand_size
 from oat_teleop.sources.detector import HandDetector
 from oat_teleop.types import WRIST, HandFrame
 
@@ -142,3 +142,30 @@ def test_one_hand_reported_twice_counts_once(real_hands) -> None:
     )
     out = HandTracker().update([twin, right])
     assert out["right"] is right and out["left"] is None
+
+
+def test_the_hand_left_in_view_keeps_its_slot_when_it_speeds_up(real_hands) -> None:
+    """The right hand is lowered out of view (its track expires); the left hand, alone, rests
+    and then starts a fast reach (its wrist leaves the constant-velocity prediction by
+    several tenths of a hand per frame), its label flipping for 3 frames on the way: every
+    frame goes to the left slot. (A free slot that cost nothing pulled the accelerating hand
+    into the right arm's slot, which then followed the wrong hand.)"""
+    by_label = {f.handedness: f for f in real_hands}
+    left = by_label["left"]
+    tracker = HandTracker()
+    size = hand_size(left)
+    start = np.array([900.0, 380.0])
+    wrong = 0
+    for k in range(40):
+        dets = []
+        if k < 5:  # both hands in view at first
+            dets.append(_moved(by_label["right"], np.array([300.0, 360.0]), k / 30, "right", 0.9))
+        s = max(0, k - 20)  # at rest, then accelerating: 0.12 hand sizes per frame^2
+        wrist = start - np.array([0.06 * size * s * s, 0.0])
+        label = "right" if k in (30, 31, 32) else "left"
+        dets.append(_moved(left, wrist, k / 30, label, 0.95))
+        out = tracker.update(dets)
+        got = out["left"]
+        wrong += got is None or np.linalg.norm(got.landmarks_2d[WRIST] - wrist) > 1e-6
+        wrong += k >= 5 and out["right"] is not None
+    assert wrong == 0
