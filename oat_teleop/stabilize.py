@@ -21,8 +21,9 @@ hold ends or starts:
   once (the command jumps back to the pre-change pose) and absorbed until psi stops.
 
 Free wrist motion (psi quiet) passes unchanged, with the bias accumulated so far as an offset. A
-wrist moving faster than `max_hold_speed` is never held: grasp-induced drift is slow, and a false
-psi during a reach (or lifting right after closing) must not swallow the reach.
+wrist moving faster than `max_hold_speed` (0.25 m/s) is never held: grasp-induced drift is slower
+(up to ~0.2 m/s measured, see `StabilizerConfig`), and a false psi during a reach (or lifting
+right after closing) must not swallow the reach.
 """
 
 from __future__ import annotations
@@ -48,14 +49,17 @@ class StabilizerConfig:
     """threshold: psi speed [m/s for landmarks, rad/s for q]; debounce_frames: Eq. 4's count;
     window_frames: frames over which the speed is measured (noise vs. reaction);
     anchor_frames: outputs averaged into the held pose when a hold starts;
-    max_hold_speed: [m/s] wrist speed above which a hold ends (grasp-induced drift is slow; a
-    faster wrist motion is intended and must not be absorbed)."""
+    max_hold_speed: [m/s] wrist speed above which a hold ends (grasp-induced drift is slower; a
+    faster wrist motion is intended and must not be absorbed). Measured through the pipeline
+    (One Euro filtered, 5-frame window) for the synthetic hand closing at rest with the mild
+    detector errors, 40 closures: drift peaks p90 0.10 / 0.14 m/s, max 0.12 / 0.19 m/s (focal
+    guess / exact); 0.1 m/s, the earlier value, ended 12 / 38 % of those holds mid-drift."""
 
     threshold: float = 0.08
     debounce_frames: int = 10
     window_frames: int = 5
     anchor_frames: int = 3
-    max_hold_speed: float = 0.1
+    max_hold_speed: float = 0.25
     signal: HandSignal = "landmarks"
     mode: StabilizerMode = "hold_on_change"
     rotation: bool = True

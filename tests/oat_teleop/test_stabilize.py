@@ -17,11 +17,18 @@ DRIFT_P = np.array([0.0, -0.03, 0.0])
 DRIFT_R = np.array([0.14, 0.0, 0.0])
 
 
-def grasp_then_reach(rng: np.random.Generator, noise: bool = True):
-    """Frames of: rest 15, close 20, hold 15, open 20, rest 15, free reach (20 cm in 1 s)
-    with the hand still, rest 20. Returns (frames, true arm wrist positions, phase labels)."""
+def grasp_then_reach(rng: np.random.Generator, noise: bool = True, close_frames: int = 20):
+    """Frames of: rest 15, close `close_frames`, hold 15, open 20, rest 15, free reach (20 cm
+    in 1 s) with the hand still, rest 20. Returns (frames, true arm wrist positions, phase
+    labels)."""
     closure = np.concatenate(
-        [np.zeros(15), np.linspace(0, 1, 20), np.ones(15), np.linspace(1, 0, 20), np.zeros(15)]
+        [
+            np.zeros(15),
+            np.linspace(0, 1, close_frames),
+            np.ones(15),
+            np.linspace(1, 0, 20),
+            np.zeros(15),
+        ]
     )
     n_grasp = len(closure)
     s = np.linspace(0, 1, 30)
@@ -83,9 +90,20 @@ def grasp_drift(out_p, out_r, phase):
     return dp, dr
 
 
-@pytest.mark.parametrize("mode", ["hold_on_change", "paper"])
-def test_grasp_drift_is_removed_and_a_free_reach_is_followed(mode):
-    frames, arm, phase = grasp_then_reach(np.random.default_rng(0))
+@pytest.mark.parametrize(
+    ("mode", "close_frames"),
+    [
+        ("hold_on_change", 20),
+        ("paper", 20),
+        # a quick close: the 3 cm drift at up to ~0.2 m/s, the fastest grasp-induced drift the
+        # pipeline's filtered estimate showed for the synthetic hand with the mild detector
+        # errors (40 closures, exact focal: p90 0.14, max 0.19 m/s); a hold that ended above
+        # 0.1 m/s let it through (the robot rose 6 cm as the two-handed operator closed)
+        ("hold_on_change", 8),
+    ],
+)
+def test_grasp_drift_is_removed_and_a_free_reach_is_followed(mode, close_frames):
+    frames, arm, phase = grasp_then_reach(np.random.default_rng(0), close_frames=close_frames)
     raw_p, raw_r = run(frames, None, None)
     raw_dp, raw_dr = grasp_drift(raw_p, raw_r, phase)
     assert raw_dp > 0.025 and raw_dr > 0.11  # the drift is really there
