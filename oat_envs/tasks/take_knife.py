@@ -20,6 +20,8 @@ HANDLE_HALF = (0.055, 0.0125, 0.02)  # m; along the knife (x), across (y), up (z
 BLADE_HALF = (0.075, 0.016, 0.002)  # m; a flat blade, bottom flush with the handle's
 LIFT_HEIGHT = 0.10  # m above the resting height
 HOLD_STEPS = 10  # control steps (1/3 s at 30 Hz)
+STUCK_ABOVE = 0.03  # m: a tcp this far above the grasp height when the close begins did not
+# get down to the handle
 
 
 class TakeKnifeTask(Task):
@@ -112,6 +114,7 @@ class TakeKnifeExpert(ScriptedExpert):
         flip = (costs[1] < costs[0]) != bool(self.retries % 2)
         chosen = base + (np.pi if flip else 0.0)
         offset = chosen - quat_yaw(quat)
+        self._grasp_z = float(at[2])
         pick, yaw = self.pick_phases(
             "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.24, yaw_offset=offset
         )
@@ -124,5 +127,10 @@ class TakeKnifeExpert(ScriptedExpert):
         # again with the other grasp yaw, as a person would.
         missed = self.phase_name == "lift" and self.timer > 0.3 and self.retries < MAX_RETRIES
         if missed and self.env.task.lift(self.env) < 0.03:
+            self.retry()
+        # The hand never got down to the handle (the arm held up short of it, e.g. its wrist
+        # on the table at this grasp yaw): try the other yaw rather than close in the air.
+        blocked = self.phase_name == "close" and self.timer == 0.0 and self.retries < MAX_RETRIES
+        if blocked and self.env.tcp_position()[2] > self._grasp_z + STUCK_ABOVE:
             self.retry()
         return action

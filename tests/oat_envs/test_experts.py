@@ -123,3 +123,23 @@ def test_expert_tries_again_after_the_object_is_lost(env_cache) -> None:
     assert dropped and expert.retries == 1
     assert info["is_success"]
     assert u.task.in_bin(u)
+
+
+def test_knife_expert_turns_the_other_way_when_its_descent_is_held_up(env_cache) -> None:
+    """Allegro, TakeKnife seed 18: at the first grasp yaw the arm's wrist comes down onto the
+    table plane and the IK holds the hand ~6 cm above the handle. The expert sees the hand
+    still high when the close would begin and tries the other yaw (it closed in the air
+    before, for the rest of the episode); the knife then comes up by its handle."""
+    env = env_cache("TakeKnife", "ur5e_allegro")
+    obs, _ = env.reset(seed=18)
+    u = env.unwrapped
+    expert = oat_envs.make_expert(env)
+    z_at_retry = None
+    for _ in range(env.spec.max_episode_steps):
+        obs, _, _, _, info = env.step(expert(obs))
+        if z_at_retry is None and expert.retries == 1:
+            z_at_retry = float(u.tcp_position()[2])
+        if info["is_success"]:
+            break
+    assert z_at_retry is not None and z_at_retry > 0.05  # held up far above the handle
+    assert info["is_success"] and u.task.held_by_handle(u)
