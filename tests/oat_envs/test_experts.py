@@ -35,12 +35,7 @@ DEFAULT_CHECK = (3, 2 / 3)
 
 #: (robot, task) pairs whose expert is known to fall short, and why (strict: the mark fails once
 #: the expert succeeds, so it cannot go stale)
-EXPERT_KNOWN = {
-    (
-        "ur5e_allegro",
-        "TakeKnife",
-    ): "the Allegro pinch misses the handle on seeds 100-101 (17/20 on 0-19, grasp home)",
-}
+EXPERT_KNOWN: dict[tuple[str, str], str] = {}  # none since the knife expert's other-yaw retry
 
 
 def _cases() -> list:
