@@ -39,6 +39,7 @@ log = logging.getLogger("collect")
 
 INTERFACES = ("oat", "keyboard", "spacemouse", "expert")
 OAT_KEYS = "space clutch  enter save  backspace discard  n reset  q quit"
+ARM_CLUTCH_KEYS = ("1", "2")  # two arms: each arm's own clutch (arm0: right hand, arm1: left)
 EPISODE_KEYS = "enter save  backspace discard  n reset  q quit"
 # Keys the loop itself reads from the live view; the others (motion, the keyboard interface's
 # gripper `space`) stay queued for the interface.
@@ -463,6 +464,8 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
             events: set[str] = set()
             if view is not None:
                 clutch = ("space",) if hasattr(interface, "toggle_clutch") else ()
+                if hasattr(interface, "toggle_arm_clutch"):
+                    clutch += ARM_CLUTCH_KEYS
                 keys = view.take_key_presses(LOOP_KEYS + clutch)
                 _update_view(
                     view, interface, v.step, v.obs, args, kept, v.steps, v.success, loop_dt
@@ -473,6 +476,9 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
                     raise KeyboardInterrupt("quit from the live view")
                 if "space" in keys and hasattr(interface, "toggle_clutch"):
                     interface.toggle_clutch()
+                for arm, key in enumerate(ARM_CLUTCH_KEYS):
+                    if key in keys and hasattr(interface, "toggle_arm_clutch"):
+                        interface.toggle_arm_clutch(arm)
                 if "return" in keys:
                     events.add(SAVE)
                 if "backspace" in keys or "n" in keys:
@@ -621,6 +627,11 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
     status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
     if hasattr(interface, "toggle_clutch"):  # OAT: the clutch state and its key
         status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
+        if hasattr(interface, "toggle_arm_clutch"):  # two arms: per arm, and its keys
+            arms = " ".join(
+                f"arm{i} {'on' if h.engaged else 'off'}" for i, h in enumerate(step.hands)
+            )
+            status += f" | {arms} | 1/2 arm clutch"
     else:  # a delta device: its own keys, then the episode keys
         device_keys = getattr(getattr(interface, "device", None), "key_help", "")
         status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()

@@ -126,6 +126,7 @@ class TwoHandCameraInterface:
         arms = env.unwrapped.arms
         self.oat = TwoHandOAT([robot_pipeline(a.robot, intrinsics, placement, scale) for a in arms])
         self.want_engaged = not self.operated_by_person
+        self.arm_engaged = [True] * len(arms)  # per arm, under the master clutch
 
     @property
     def pipelines(self) -> list[Any]:
@@ -135,9 +136,19 @@ class TwoHandCameraInterface:
         self.env = env
         self.oat.reset()
         self.want_engaged = not self.operated_by_person
+        self.arm_engaged = [True] * len(self.pipelines)
 
     def toggle_clutch(self) -> None:
         self.want_engaged = not self.want_engaged
+
+    def toggle_arm_clutch(self, arm: int) -> None:
+        """One arm's clutch (keys `1` / `2`): open, that arm holds its last command and grasp
+        while the other hand drives on (a person freezes the arm holding an object still for
+        a handover without moving that hand out of the camera's view); closed again, it
+        re-anchors on the hand where it is now (no jump)."""
+        if not 0 <= arm < len(self.arm_engaged):
+            raise ValueError(f"arm {arm} out of range: this task has {len(self.arm_engaged)}")
+        self.arm_engaged[arm] = not self.arm_engaged[arm]
 
     def act(self, obs: dict) -> Step:
         from collect.interfaces import StreamEnded
@@ -149,10 +160,7 @@ class TwoHandCameraInterface:
             raise StreamEnded("the hand source ended (camera lost, or end of file)") from e
         detections = item if isinstance(item, list) else ([] if item is None else [item])
         self.oat.engage_on_sight = self.want_engaged
-        if not self.want_engaged:
-            for p in self.pipelines:
-                if p.engaged:
-                    p.disengage()
+        self.oat.want_engaged = [self.want_engaged and a for a in self.arm_engaged]
         ee = [u.ee_pose(i) for i in range(len(self.pipelines))]
         action, frames = self.oat.step(detections, ee, u.layout)
         step = two_hand_step(action, frames, self.pipelines)

@@ -52,6 +52,9 @@ class TwoHandOAT:
         self.pipelines = pipelines
         self.tracker = tracker or HandTracker()
         self.engage_on_sight = True
+        #: per arm, whether its clutch may engage (a person's arm clutch key; False opens it
+        #: now: that arm holds its last command while the other follows its hand)
+        self.want_engaged: list[bool] = [True] * len(pipelines)
         self.last_frames: list[HandFrame | None] = [None] * len(pipelines)  # per arm, last step
 
     def reset(self) -> None:
@@ -65,10 +68,15 @@ class TwoHandOAT:
         """(the env action, the frame each arm got) for this camera frame's detections."""
         slots = self.tracker.update(detections)
         commands, frames = [], []
-        for hand, pipeline, ee in zip(HAND_OF_ARM, self.pipelines, ee_poses, strict=True):
+        for i, (hand, pipeline, ee) in enumerate(
+            zip(HAND_OF_ARM, self.pipelines, ee_poses, strict=True)
+        ):
             frame = slots[hand]
-            if self.engage_on_sight and frame is not None and not pipeline.engaged:
+            want = self.engage_on_sight and self.want_engaged[i]
+            if want and frame is not None and not pipeline.engaged:
                 pipeline.engage()
+            elif not self.want_engaged[i] and pipeline.engaged:
+                pipeline.disengage()
             cmd = pipeline.step(frame, ee)
             commands.append((cmd.wrist_position, cmd.wrist_rotation, cmd.hand))
             frames.append(frame)

@@ -114,3 +114,12 @@ def test_the_live_view_status_names_the_keys_of_the_interface_in_use():
     cli._update_view(view, oat, step, {}, args, 0, 30, False, [1 / 30])
     assert "ENGAGED" in shown[-1] and "space clutch" in shown[-1]
     assert np.isfinite(float(shown[-1].split(" Hz")[0].split()[-1]))
+    assert "arm clutch" not in shown[-1]  # one arm: no per-arm keys
+    from collect.interfaces import HandSignal
+
+    two = SimpleNamespace(toggle_clutch=lambda: None, toggle_arm_clutch=lambda arm: None)
+    hands = (HandSignal(None, None, False), HandSignal(None, None, True))
+    cli._update_view(
+        view, two, Step(np.zeros(20), False, hands=hands), {}, args, 0, 30, False, [1 / 30]
+    )
+    assert "arm0 off arm1 on" in shown[-1] and "1/2 arm clutch" in shown[-1]

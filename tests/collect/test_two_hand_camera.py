@@ -18,7 +18,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1"}
-FRAMES = 45  # 1.5 s of the real video, from frame 200 (the hand moves across and closer)
+FRAMES = 75  # 2.5 s of the real video, from frame 200 (the hand moves across and closer)
 W, H = 1280, 360  # two 640x360 halves
 
 
@@ -131,6 +131,28 @@ def test_a_person_starts_with_the_clutch_open_and_space_engages_both_hands(two_h
             obs, *_ = env.step(step.action)
         for arm in range(2):
             assert np.ptp(np.array(moved[arm]), axis=0).max() > 0.03  # both arms follow
+        # The person opens arm0's own clutch (key 1): arm0 holds exactly, arm1 goes on.
+        iface.toggle_arm_clutch(0)
+        held0, moving1 = [], []
+        for _ in range(20):
+            step = iface.act(obs)
+            assert not step.hands[0].engaged and step.hands[1].engaged
+            cmds = u.layout.unpack_arms(step.action)
+            held0.append(cmds[0][0])
+            moving1.append(cmds[1][0])
+            obs, *_ = env.step(step.action)
+        assert np.ptp(np.array(held0), axis=0).max() == 0.0
+        assert np.ptp(np.array(moving1), axis=0).max() > 0.01
+        iface.toggle_arm_clutch(0)  # closed again: arm0 re-anchors where its hand is
+        back = []
+        for _ in range(10):
+            step = iface.act(obs)
+            back.append(u.layout.unpack_arms(step.action)[0][0])
+            obs, *_ = env.step(step.action)
+        assert step.hands[0].engaged
+        assert np.linalg.norm(back[0] - held0[-1]) < 0.01  # no jump on re-engaging
+        with pytest.raises(ValueError, match="out of range"):
+            iface.toggle_arm_clutch(2)
     finally:
         iface.close()
         env.close()
