@@ -53,3 +53,22 @@ def test_space_and_motion_taps_pressed_during_env_step_are_not_lost(display, xdo
     finally:
         env.close()
         view.close()
+
+
+def test_the_arm_clutch_keys_are_the_names_real_key_presses_get(display, xdo, monkeypatch):
+    """`1` and `2` (each arm's clutch in a two-arm `collect`) typed into the live view come
+    back under the names the collect loop asks for, and only to that reader."""
+    from collect.cli import ARM_CLUTCH_KEYS
+    from collect.live_view import LiveView
+
+    monkeypatch.setenv("DISPLAY", display)
+    view = LiveView(title="arm clutch keys")
+    try:
+        xdo("windowfocus", "--sync", first_window(xdo))
+        view.take_key_presses()
+        xdo("key", "--delay", "20", "1", "w", "2")
+        time.sleep(0.3)
+        assert view.take_key_presses(LOOP_KEYS + ARM_CLUTCH_KEYS) == ["1", "2"]
+        assert view.take_key_presses() == ["w"]  # left queued for its own reader
+    finally:
+        view.close()
