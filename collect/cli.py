@@ -631,7 +631,7 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
             arms = " ".join(
                 f"arm{i} {'on' if h.engaged else 'off'}" for i, h in enumerate(step.hands)
             )
-            status += f" | {arms} | 1/2 arm clutch"
+            status += f" | {arms} | {'/'.join(ARM_CLUTCH_KEYS)} arm clutch"
     else:  # a delta device: its own keys, then the episode keys
         device_keys = getattr(getattr(interface, "device", None), "key_help", "")
         status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()

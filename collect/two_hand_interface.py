@@ -159,7 +159,6 @@ class TwoHandCameraInterface:
         except StopIteration as e:
             raise StreamEnded("the hand source ended (camera lost, or end of file)") from e
         detections = item if isinstance(item, list) else ([] if item is None else [item])
-        self.oat.engage_on_sight = self.want_engaged
         self.oat.want_engaged = [self.want_engaged and a for a in self.arm_engaged]
         ee = [u.ee_pose(i) for i in range(len(self.pipelines))]
         action, frames = self.oat.step(detections, ee, u.layout)

@@ -51,9 +51,9 @@ class TwoHandOAT:
     def __init__(self, pipelines: list[Any], tracker: HandTracker | None = None) -> None:
         self.pipelines = pipelines
         self.tracker = tracker or HandTracker()
-        self.engage_on_sight = True
-        #: per arm, whether its clutch may engage (a person's arm clutch key; False opens it
-        #: now: that arm holds its last command while the other follows its hand)
+        #: per arm, whether its clutch may engage when its hand is seen (a person's master and
+        #: arm clutch keys; False opens it now: that arm holds its last command while the other
+        #: follows its hand)
         self.want_engaged: list[bool] = [True] * len(pipelines)
         self.last_frames: list[HandFrame | None] = [None] * len(pipelines)  # per arm, last step
 
@@ -72,10 +72,10 @@ class TwoHandOAT:
             zip(HAND_OF_ARM, self.pipelines, ee_poses, strict=True)
         ):
             frame = slots[hand]
-            want = self.engage_on_sight and self.want_engaged[i]
+            want = self.want_engaged[i]
             if want and frame is not None and not pipeline.engaged:
                 pipeline.engage()
-            elif not self.want_engaged[i] and pipeline.engaged:
+            elif not want and pipeline.engaged:
                 pipeline.disengage()
             cmd = pipeline.step(frame, ee)
             commands.append((cmd.wrist_position, cmd.wrist_rotation, cmd.hand))

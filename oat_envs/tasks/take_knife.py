@@ -114,7 +114,6 @@ class TakeKnifeExpert(ScriptedExpert):
         flip = (costs[1] < costs[0]) != bool(self.retries % 2)
         chosen = base + (np.pi if flip else 0.0)
         offset = chosen - quat_yaw(quat)
-        self._grasp_z = float(at[2])
         pick, yaw = self.pick_phases(
             "knife", grasp_z=HANDLE_HALF[2], yaw_period=2 * np.pi, lift=0.24, yaw_offset=offset
         )
@@ -131,6 +130,6 @@ class TakeKnifeExpert(ScriptedExpert):
         # The hand never got down to the handle (the arm held up short of it, e.g. its wrist
         # on the table at this grasp yaw): try the other yaw rather than close in the air.
         blocked = self.phase_name == "close" and self.timer == 0.0 and self.retries < MAX_RETRIES
-        if blocked and self.env.tcp_position()[2] > self._grasp_z + STUCK_ABOVE:
+        if blocked and self.env.tcp_position()[2] > self.phases[self.index].tcp[2] + STUCK_ABOVE:
             self.retry()
         return action
