@@ -64,14 +64,15 @@ def offsets(u, plan, task: str, arms=(0, 1)) -> dict[int, np.ndarray]:
     return out
 
 
-def episode(task: str, seed: int, log_every: int = 0) -> dict:
+def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict:
     import oat_envs
+    from collect.operators import OperatorModel
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands
 
     env = oat_envs.make(task)
     u = env.unwrapped
-    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5)
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5, operator_model=OperatorModel(**dict(model)))
     env.reset(seed=seed)
     op.reset(seed)
     plan = op.plan
@@ -87,7 +88,7 @@ def episode(task: str, seed: int, log_every: int = 0) -> dict:
             last_retries = r
         if name != last:
             phases.append((name, round(t / 30, 1)))
-            if name.endswith("close") and name not in closes:
+            if name.endswith("close"):  # each close phase's last start (after any hop)
                 arm = 1 if name == "arm1_close" else 0
                 arms = [0, 1] if name == "close" else [arm]
                 d = {
@@ -122,8 +123,11 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-19")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--log-every", type=int, default=0, help="per-step lines every N steps")
+    ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="OperatorModel settings, e.g. stall_window_s=0.6")  # fmt: skip
     a = ap.parse_args()
-    jobs = [(t, s, a.log_every) for s in seed_range(a.seeds) for t in a.task]
+    model = tuple((k, float(v)) for k, v in (kv.split("=", 1) for kv in a.model))
+    jobs = [(t, s, a.log_every, model) for s in seed_range(a.seeds) for t in a.task]
     with ProcessPoolExecutor(max(1, a.workers)) as pool:
         results = []
         for r in pool.map(episode, *zip(*jobs, strict=True)):
