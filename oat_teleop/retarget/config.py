@@ -104,7 +104,11 @@ class RetargetConfig:
     the human palm frame (of a right hand; left hands are mirrored to right ones first). The
     solve stops when no joint moves more than `tolerance` or the cost falls by less than
     `cost_tolerance` (relative) in an iteration. `grasp` says in words which grasp the config
-    retargets (documentation, shown in the robots README).
+    retargets (documentation, shown in the robots README). `restarts`: extra starts of each
+    solve on the first frame after a reset and then every `restart_every` frames, each a
+    mapping joint name -> value [rad or m] applied to the warm start (for joints whose cost has
+    a second minimum the warm start can sink into, e.g. a thumb with a wide range; the solver
+    says when a restart's solution replaces the warm start's).
     """
 
     name: str
@@ -118,6 +122,8 @@ class RetargetConfig:
     damping: float = 1e-6
     description: str = ""
     grasp: str = ""
+    restarts: tuple[tuple[tuple[str, float], ...], ...] = ()
+    restart_every: int = 10
 
     def __post_init__(self) -> None:
         if not self.vectors:
@@ -127,6 +133,8 @@ class RetargetConfig:
                 f"need alpha > 0, beta >= 0, max_iterations >= 1; got {self.alpha}, {self.beta}, "
                 f"{self.max_iterations}"
             )
+        if self.restart_every < 1:
+            raise ValueError(f"restart_every must be >= 1 frame, got {self.restart_every}")
         if not (self.tolerance > 0 and self.cost_tolerance >= 0 and self.damping > 0):
             raise ValueError(
                 f"need tolerance > 0, cost_tolerance >= 0, damping > 0; got {self.tolerance}, "
@@ -139,6 +147,7 @@ class RetargetConfig:
             raise ValueError("robot_R_human must have det +1 (a rotation, not a reflection)")
         object.__setattr__(self, "robot_R_human", tuple(tuple(row) for row in r.tolist()))
         object.__setattr__(self, "vectors", tuple(self.vectors))
+        object.__setattr__(self, "restarts", _parse_restarts(self.restarts))
 
     @classmethod
     def from_dict(cls, d: dict) -> RetargetConfig:
@@ -161,8 +170,9 @@ class RetargetConfig:
             for key in ("alpha", "beta", "tolerance", "cost_tolerance", "damping"):
                 if key in d:
                     d[key] = float(d[key])
-            if "max_iterations" in d:
-                d["max_iterations"] = int(d["max_iterations"])
+            for key in ("max_iterations", "restart_every"):
+                if key in d:
+                    d[key] = int(d[key])
         except (TypeError, ValueError) as e:
             raise ValueError(f"retarget config: a numeric key has a non-number value ({e})") from e
         return cls(vectors=vectors, **d)
@@ -200,6 +210,8 @@ class RetargetConfig:
             "cost_tolerance": self.cost_tolerance,
             "damping": self.damping,
             "vectors": [v.to_dict() for v in self.vectors],
+            "restarts": [dict(r) for r in self.restarts],
+            "restart_every": self.restart_every,
         }
 
     def build(
@@ -212,6 +224,23 @@ class RetargetConfig:
         from oat_teleop.retarget.solver import HandRetargeter
 
         return HandRetargeter(hand_model, self, ctrl_from_q)
+
+
+def _parse_restarts(restarts) -> tuple[tuple[tuple[str, float], ...], ...]:
+    """`restarts` as a tuple of ((joint, value), ...) from a list of mappings (or that tuple)."""
+    if isinstance(restarts, dict) or not isinstance(restarts, list | tuple):
+        raise ValueError("'restarts' must be a list of {joint_name: value} mappings")
+    out = []
+    for r in restarts:
+        items = r.items() if isinstance(r, dict) else r
+        try:
+            pairs = tuple(sorted((str(k), float(v)) for k, v in items))
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"a restart must map joint names to numbers, got {r!r}") from e
+        if not pairs or not all(np.isfinite(v) for _, v in pairs):
+            raise ValueError(f"a restart must set at least one joint to a finite value: {r!r}")
+        out.append(pairs)
+    return tuple(out)
 
 
 def shipped_configs() -> tuple[str, ...]:

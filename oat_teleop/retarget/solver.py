@@ -33,6 +33,8 @@ from oat_teleop.retarget.kinematics import HandKinematics
 from oat_teleop.types import Handedness, all_finite
 
 _MIRROR_Y = np.array([1.0, -1.0, 1.0])
+#: a restart's fit must be below this fraction of the warm start's to replace it (hysteresis)
+RESTART_GAIN = 0.5
 
 
 def _dposv(a: NDArray, b: NDArray, overwrite: bool = True) -> tuple[NDArray, int]:
@@ -60,6 +62,7 @@ class RetargetStats:
     last_converged: bool = True
     last_reason: str = ""
     history: list[str] = field(default_factory=list)  # reasons of the last few failures
+    restarts_won: int = 0  # solves whose result came from a config restart, not the warm start
 
 
 class HandRetargeter:
@@ -177,7 +180,33 @@ class HandRetargeter:
         self._clipped = False  # the last step left a joint on a limit
         q0 = np.clip(model.qpos0.copy(), self.lower, self.upper)
         self._q_init = q0
+        self._restarts = self._restart_indices(model, config)
         self.reset()
+
+    def _restart_indices(
+        self, model: mujoco.MjModel, config: RetargetConfig
+    ) -> tuple[tuple[NDArray, NDArray], ...]:
+        """The config's restarts as (q indices, values), checked against the model's joints."""
+        joints = [model.joint(j).name for j in range(model.njnt)]
+        out = []
+        for r in config.restarts:
+            idx, val = [], []
+            for name, value in r:
+                if name not in joints:
+                    raise ValueError(
+                        f"config {config.name!r}: restart joint {name!r} is not in the hand "
+                        f"model; its joints: {joints}"
+                    )
+                j = int(model.jnt_qposadr[joints.index(name)])
+                if not self.lower[j] <= value <= self.upper[j]:
+                    raise ValueError(
+                        f"config {config.name!r}: restart {name}={value} is outside the joint's "
+                        f"range [{self.lower[j]:.3f}, {self.upper[j]:.3f}]"
+                    )
+                idx.append(j)
+                val.append(value)
+            out.append((np.array(idx, dtype=np.intp), np.array(val)))
+        return tuple(out)
 
     def _slot(self, site: str) -> int:
         return -1 if site == BASE else self._site_index[site]
@@ -191,6 +220,7 @@ class HandRetargeter:
         )
         self.q.flags.writeable = False  # read-only: the cached kinematics are keyed by it
         self.stats = RetargetStats()
+        self._since_restart = self.config.restart_every  # restart on the first frame
 
     def targets(self, landmarks_hand: NDArray) -> tuple[NDArray, NDArray]:
         """Robot-frame targets: (V, 3) alpha * vectors and (D,) target lengths [m] from (21, 3)
@@ -248,34 +278,71 @@ class HandRetargeter:
     ) -> tuple[NDArray, bool, int, float]:
         """Minimise Eq. 1 for (21, 3) landmarks [m] in the human palm frame, warm-started and
         regularised at q_prev (default: the last solution). Returns (q, converged, iterations,
-        cost). Does not update the warm start."""
+        cost). Tries the config's restarts too. Does not update the warm start."""
         lh = np.asarray(landmarks_hand, dtype=np.float64)
         if lh.shape != (21, 3):
             raise ValueError(f"landmarks must have shape (21, 3), got {lh.shape}")
         if not all_finite(lh):
             raise ValueError("landmarks contain NaN or inf; drop the frame")
         qp = self.q if q_prev is None else np.array(q_prev, dtype=np.float64)
-        return self._solve(lh @ self._rrh.T, qp)
+        return self._solve(lh @ self._rrh.T, qp, restart=True)
 
-    def _solve(self, lv: NDArray, qp: NDArray) -> tuple[NDArray, bool, int, float]:
-        """`solve` for validated (21, 3) landmarks in robot axes.
+    def _solve(
+        self, lv: NDArray, qp: NDArray, restart: bool = False
+    ) -> tuple[NDArray, bool, int, float]:
+        """`solve` for validated (21, 3) landmarks in robot axes: from the warm start qp, and,
+        with `restart`, also from each of the config's restarts (qp with some joints set).
+
+        A restart replaces the warm start's solution when its fit (Eq. 1 without the
+        smoothness term) is below RESTART_GAIN times the warm start's: the smoothness term
+        would keep a wrong basin for ever (leaving it costs beta |jump|^2 in every frame's
+        comparison), and the factor is the hysteresis that stops two similar basins from
+        alternating. The iterations reported are those of all starts together."""
+        tv_w, td = self._targets_w(lv)
+        best = self._descend(tv_w, td, qp, qp)
+        if not (restart and self._restarts):
+            return best
+        beta = self.config.beta
+        q, _, iterations, cost = best
+        dq = q - qp
+        fit = cost - beta * float(dq @ dq)
+        for idx, val in self._restarts:
+            q0 = qp.copy()
+            q0[idx] = val
+            q0.flags.writeable = False
+            trial = self._descend(tv_w, td, qp, q0)
+            iterations += trial[2]
+            dq = trial[0] - qp
+            trial_fit = trial[3] - beta * float(dq @ dq)
+            if trial_fit < RESTART_GAIN * fit:
+                best, fit = trial, trial_fit
+                self.stats.restarts_won += 1
+        return best[0], best[1], iterations, best[3]
+
+    def _descend(
+        self, tv_w: NDArray, td: NDArray, qp: NDArray, q0: NDArray
+    ) -> tuple[NDArray, bool, int, float]:
+        """One bounded Levenberg-Marquardt descent of Eq. 1 from q0, regularised at qp, for
+        the targets of `_targets_w`.
 
         Written for small problems (2-20 joints), where each numpy call's overhead (~1 us)
         costs more than its arithmetic: the kinematics at the warm start come from the last
         solve, a rejected trial step costs forward kinematics only (no Jacobian), and the
         active-set bookkeeping runs only while a joint sits on a limit."""
-        tv_w, td = self._targets_w(lv)
         cfg = self.config
         beta, tol, ctol = cfg.beta, cfg.tolerance, cfg.cost_tolerance
         lo, hi = self.lower, self.upper
         diag = slice(None, None, self.nq + 1)
-        q = qp
+        q = q0
         pos, jt = self._kinematics(q)
         e, dvec = self._errors(pos, tv_w, td)
         jac = self._jacobian(jt, dvec)
-        cost = float(e @ e)  # + beta * |q - qp|^2, zero at the start
-        on_limit = _any((q <= lo) | (q >= hi))
+        cost = float(e @ e)
         d = None  # q - qp, None while zero
+        if q0 is not qp:
+            d = q0 - qp
+            cost += beta * float(d @ d)
+        on_limit = _any((q <= lo) | (q >= hi))
         lam = cfg.damping
         converged = False
         it = 0
@@ -403,7 +470,9 @@ class HandRetargeter:
             to_robot = (r * _MIRROR_Y) @ self._rrh.T
         else:
             raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
-        q, converged, it, cost = self._solve(lm @ to_robot, self.q)
+        restart = self._since_restart >= self.config.restart_every
+        self._since_restart = 1 if restart else self._since_restart + 1
+        q, converged, it, cost = self._solve(lm @ to_robot, self.q, restart)
         st = self.stats
         st.calls += 1
         st.iterations += it

@@ -97,9 +97,28 @@ def test_round_trip_on_toy_hands(kind):
 
 #: robots whose round trip is known to miss 1.5 mm, and why (strict: the mark fails once fixed)
 ROUND_TRIP_KNOWN = {
-    "ur5e_leap": "the LEAP thumb (cmc/axl ranges of 140 deg) ends in a second local minimum "
-    "from the neutral start for 3 of 24 random poses (thumb_mid 10-17 mm off)",
+    "ur5e_leap": "1 of these 24 poses ends 9.5 mm off (the LEAP thumb: with its restart, 22 of "
+    "192 poses miss 1.5 mm, most by 2-9 mm, where beta slows the descent in a flat valley)",
 }
+
+
+def test_leap_thumb_restart_keeps_every_pose_on_the_right_side_of_the_palm():
+    """The LEAP thumb (cmc and axl ranges of 140 deg) has a second minimum that the warm start
+    from a neutral hand sinks into: without the config's restart 41 of these 192 random poses
+    miss 1.5 mm and some end 98 mm off (the thumb across the palm). With it (shipped config),
+    measured 2026-12-24: 170 within 1.5 mm, the worst 30.5 mm. Ground truth: the robot's own
+    FK at the sampled q."""
+    spec = ROBOTS["ur5e_leap"]
+    cfg = load_config("ur5e_leap")
+    assert cfg.restarts, "the shipped LEAP config restarts the thumb"
+    errs = np.concatenate(
+        [
+            round_trip_errors(spec.hand_model(), cfg, seed=s, robot=spec, frames=10, trials=24)
+            for s in range(2, 10)
+        ]
+    )
+    assert np.mean(errs <= 0.0015) >= 0.85, np.sort(errs)[-30:]
+    assert errs.max() <= 0.035, np.sort(errs)[-5:]
 
 
 @pytest.mark.parametrize(
@@ -281,6 +300,12 @@ def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
             "det",
         ),
         ("name: x\nvectors: {human: [0, 4]}\n", "list"),
+        ("name: x\nrestarts: {j: 1}\nvectors: [{human: [0, 4], robot: [base, a]}]\n", "restarts"),
+        (
+            "name: x\nrestarts: [{j: high}]\nvectors: [{human: [0, 4], robot: [base, a]}]\n",
+            "numbers",
+        ),
+        ("name: x\nrestart_every: 0\nvectors: [{human: [0, 4], robot: [base, a]}]\n", ">= 1"),
         ("name: [unclosed\n", "not valid YAML"),
         ("- just\n- a list\n", "mapping"),
     ],
@@ -305,6 +330,18 @@ def test_config_round_trips_through_its_dict_and_builds_the_retargeter(tmp_path)
     assert isinstance(rt, HandRetargeter) and rt.nq == 1
     with pytest.raises(ValueError, match="does not exist"):
         load_config(tmp_path / "missing.yaml")
+
+
+def test_a_restart_naming_a_missing_joint_or_a_value_out_of_range_is_refused():
+    spec = ROBOTS["ur5e_leap"]
+    cfg = load_config("ur5e_leap")
+    for restarts, message in (
+        ([{"thumb": 0.0}], "not in the hand model"),
+        ([{"th_axl": 3.0}], "outside"),
+    ):
+        with pytest.raises(ValueError, match=message) as err:
+            dataclasses.replace(cfg, restarts=restarts).build(spec.hand_model())
+        assert "\n" not in str(err.value)
 
 
 #: The thumb-index scaling each robot's YAML documents (its header comment), as (scale,

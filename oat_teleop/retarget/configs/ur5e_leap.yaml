@@ -23,3 +23,10 @@ vectors:
   - {human: [0, 15], robot: [base, ring_mid], weight: 0.5}
   - {human: [4, 8], robot: [thumb_tip, index_tip], weight: 2.0}
   - {human: [4, 12], robot: [thumb_tip, middle_tip], weight: 1.0}
+# The thumb (cmc and axl range 140 deg each) has a second minimum that the warm start sinks into
+# (from a neutral hand, 19 of 96 random poses end 2-98 mm off): the first frame after a reset and
+# every 10th also start from a straight, open thumb, and keep that solution when it fits at
+# least twice as well (`RetargetConfig.restarts`; tests/oat_teleop/test_retarget.py measures the
+# round trip).
+restarts:
+  - {th_cmc: 0.0, th_axl: 0.0, th_mcp: 0.0, th_ipl: -0.85}
