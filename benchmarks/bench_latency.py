@@ -211,6 +211,11 @@ def retarget_rows(frames: Sequence[HandFrame]) -> list[str]:
     return rows
 
 
+def _tolerances(robot: str) -> str:
+    cfg = load_config(robot)
+    return f"{robot}: {cfg.tolerance:g} rad and {cfg.cost_tolerance:g}"
+
+
 def markdown_section(frames: int = 300) -> str:
     """Run the benchmark and return its markdown section (a heading, the table, notes)."""
     seq = sequence(frames)
@@ -243,9 +248,11 @@ def markdown_section(frames: int = 300) -> str:
         "warm-started, the kinematics at the warm start reused from the previous frame, site "
         "Jacobians from the joint axes and anchors after `mj_kinematics` (equal to "
         "`mj_jacSite`, tested), stopping when the next Gauss-Newton step is below the "
-        "tolerance; scipy = `least_squares(method='trf', bounds)` from the same warm start with "
-        "the same residuals, FK and Jacobians, at our tolerances (xtol = step tolerance 1e-4, "
-        "ftol = relative cost decrease 1e-4; wrist: xtol = 1e-6 m / |p|) and with one FK + "
+        "tolerance (the Levenberg-Marquardt damping carried over from the last frame); scipy = "
+        "`least_squares(method='trf', bounds)` from the same warm start with the same "
+        "residuals, FK and Jacobians, at each robot config's tolerances (xtol = its step "
+        "tolerance, ftol = its relative cost decrease, e.g. "
+        f"{_tolerances('ur5e_shadow')}; wrist: xtol = 1e-6 m / |p|) and with one FK + "
         "Jacobian evaluation per distinct point (cached between scipy's fun and jac calls, as "
         "ours reuses its kinematics), so both do the same work per iteration. "
         "Our retargeting time includes the robot's own "

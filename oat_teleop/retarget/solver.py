@@ -11,10 +11,11 @@ analytic Jacobians (`kinematics.HandKinematics`); the terms come from the robot'
 (`alpha * |v_i| + offset` against `|f_i(q)|`), e.g. the thumb-index distance for a gripper.
 
 The solver is a bounded Levenberg-Marquardt (Gauss-Newton with damping on the free set of an
-active-set projection), warm-started from the previous solution (whose kinematics it reuses).
-Non-convergence is counted in `stats` and flagged in `last_converged`; the best iterate found is
-returned, never a stale one. Per frame it costs ~0.3 ms (2F-85) to ~0.85 ms (Shadow, 18 joints)
-on a 2-core CPU (benchmarks/README.md): at these sizes the count of numpy calls, ~1-2 us each,
+active-set projection), warm-started from the previous solution (whose kinematics it reuses)
+and from the previous frame's final damping. A config's `restarts` also start it, now and then,
+from given joint values (a second basin). Non-convergence is counted in `stats` and flagged in
+`last_converged`; the best iterate found is returned, never a stale one. Per frame it costs
+~0.1-0.3 ms on the hand video (Shadow to Allegro, 2-core CPU; benchmarks/README.md): at these sizes the count of numpy calls, ~1-2 us each,
 sets the time, which is why the hot path avoids small reductions and gathers.
 """
 
@@ -35,6 +36,9 @@ from oat_teleop.types import Handedness, all_finite
 _MIRROR_Y = np.array([1.0, -1.0, 1.0])
 #: a restart's fit must be below this fraction of the warm start's to replace it (hysteresis)
 RESTART_GAIN = 0.5
+#: the largest LM damping a frame's solve starts from (the last frame's final damping, carried
+#: over: starting each frame from `config.damping` cost ~4 rejected trial steps per frame)
+LAM_WARM_MAX = 1e-2
 
 
 def _dposv(a: NDArray, b: NDArray, overwrite: bool = True) -> tuple[NDArray, int]:
@@ -221,6 +225,7 @@ class HandRetargeter:
         self.q.flags.writeable = False  # read-only: the cached kinematics are keyed by it
         self.stats = RetargetStats()
         self._since_restart = self.config.restart_every  # restart on the first frame
+        self._lam = self.config.damping  # the LM damping to start from, carried over frames
 
     def targets(self, landmarks_hand: NDArray) -> tuple[NDArray, NDArray]:
         """Robot-frame targets: (V, 3) alpha * vectors and (D,) target lengths [m] from (21, 3)
@@ -288,7 +293,7 @@ class HandRetargeter:
         return self._solve(lh @ self._rrh.T, qp, restart=True)
 
     def _solve(
-        self, lv: NDArray, qp: NDArray, restart: bool = False
+        self, lv: NDArray, qp: NDArray, restart: bool = False, lam0: float | None = None
     ) -> tuple[NDArray, bool, int, float]:
         """`solve` for validated (21, 3) landmarks in robot axes: from the warm start qp, and,
         with `restart`, also from each of the config's restarts (qp with some joints set).
@@ -299,7 +304,8 @@ class HandRetargeter:
         comparison), and the factor is the hysteresis that stops two similar basins from
         alternating. The iterations reported are those of all starts together."""
         tv_w, td = self._targets_w(lv)
-        best = self._descend(tv_w, td, qp, qp)
+        best = self._descend(tv_w, td, qp, qp, lam0)
+        self._lam_primary = self._lam_end
         if not (restart and self._restarts):
             return best
         beta = self.config.beta
@@ -320,7 +326,7 @@ class HandRetargeter:
         return best[0], best[1], iterations, best[3]
 
     def _descend(
-        self, tv_w: NDArray, td: NDArray, qp: NDArray, q0: NDArray
+        self, tv_w: NDArray, td: NDArray, qp: NDArray, q0: NDArray, lam0: float | None = None
     ) -> tuple[NDArray, bool, int, float]:
         """One bounded Levenberg-Marquardt descent of Eq. 1 from q0, regularised at qp, for
         the targets of `_targets_w`.
@@ -343,7 +349,7 @@ class HandRetargeter:
             d = q0 - qp
             cost += beta * float(d @ d)
         on_limit = _any((q <= lo) | (q >= hi))
-        lam = cfg.damping
+        lam = cfg.damping if lam0 is None else lam0
         converged = False
         it = 0
         for it in range(1, cfg.max_iterations + 1):  # noqa: B007 - reported below
@@ -396,6 +402,7 @@ class HandRetargeter:
             if moved < tol or decrease <= ctol * cost + 1e-16:
                 converged = True
                 break
+        self._lam_end = lam
         return q, converged, it, cost
 
     def _bounded_step(
@@ -472,7 +479,8 @@ class HandRetargeter:
             raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
         restart = self._since_restart >= self.config.restart_every
         self._since_restart = 1 if restart else self._since_restart + 1
-        q, converged, it, cost = self._solve(lm @ to_robot, self.q, restart)
+        q, converged, it, cost = self._solve(lm @ to_robot, self.q, restart, self._lam)
+        self._lam = min(max(self._lam_primary, self.config.damping), LAM_WARM_MAX)
         st = self.stats
         st.calls += 1
         st.iterations += it

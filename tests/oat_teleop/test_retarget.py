@@ -266,7 +266,8 @@ def test_ctrl_map_and_bad_input():
 def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
     """The kinematics kept from the previous frame (keyed by the read-only q) must not change
     the answer: a retargeter fed a sequence equals one that recomputes everything each frame
-    (reset to a copy of the same q, so its cache misses)."""
+    (reset to a copy of the same q, so its cache misses, and given the same carried-over LM
+    damping)."""
     model = TOY_HANDS["five_finger"]()
     warm = HandRetargeter(model, load_config("ur5e_shadow"))
     cold = HandRetargeter(model, load_config("ur5e_shadow"))
@@ -274,6 +275,7 @@ def test_warm_start_cache_gives_the_same_solution_as_a_cold_solve():
     for k, closure in enumerate(np.linspace(0.0, 1.0, 12)):
         lm = hand.local_keypoints(grasp_pose(float(closure)))
         cold.reset(warm.q.copy())  # same warm start, fresh array: no cached kinematics
+        cold._lam = warm._lam  # ... and the same damping to start from
         a = warm.retarget(lm, np.eye(3))
         b = cold.retarget(lm, np.eye(3))
         np.testing.assert_allclose(a, b, atol=1e-12, err_msg=f"frame {k}")

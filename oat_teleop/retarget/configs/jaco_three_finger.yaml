@@ -12,7 +12,7 @@ beta: 1.0e-4            # [m^2 / rad^2] smoothness weight on |q - q_prev|^2
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 30
 tolerance: 1.0e-4       # [rad] stop when no joint moves more
-cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
+cost_tolerance: 1.0e-3  # ... or the cost falls by less than this fraction (1e-4: 40 % more iterations, the same error on the hand video)
 vectors:
   - {human: [4, 8], robot: [thumb_tip, index_tip], kind: distance, alpha: 2.0, weight: 2.0}
   - {human: [4, 12], robot: [thumb_tip, pinky_tip], kind: distance, alpha: 2.0, weight: 2.0}

@@ -10,6 +10,6 @@ beta: 1.0e-4            # [m^2 / unit(q)^2] smoothness weight on |q - q_prev|^2
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 20
 tolerance: 1.0e-4       # [rad or m] stop when no joint moves more
-cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
+cost_tolerance: 1.0e-3  # ... or the cost falls by less than this fraction (1e-4: 40 % more iterations, the same error on the hand video)
 vectors:
   - {human: [4, 8], robot: [right_pad, left_pad], kind: distance, offset: -0.02}

@@ -11,7 +11,7 @@ beta: 1.0e-4
 robot_R_human: [[0, 0, 1], [0, -1, 0], [1, 0, 0]]
 max_iterations: 30
 tolerance: 1.0e-4       # [rad] stop when no joint moves more
-cost_tolerance: 1.0e-4  # ... or the cost falls by less than this fraction
+cost_tolerance: 1.0e-3  # ... or the cost falls by less than this fraction (1e-4: 40 % more iterations, the same error on the hand video)
 vectors:
   - {human: [0, 4], robot: [base, thumb_tip]}
   - {human: [0, 8], robot: [base, index_tip]}
