@@ -8,7 +8,7 @@ horizon), the phases where a retry started, and per arm the true grasp centre's 
 its grasp point when the hand began to close (lateral across the closing line and vertical).
 Prints a markdown table and the phase counts; with `--log-every N`, also every N steps and at
 each phase change (to stderr, as the episode runs): time, phase, retries, the object's height
-and per arm its true grasp centre − grasp point in the gripper frame (along, across the closing
+its tilt [deg], and per arm its true grasp centre − grasp point in the gripper frame (along, across the closing
 line, down) [cm], whether its hand touches the object and its commanded hand ctrl.
 """
 
@@ -98,13 +98,18 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
                 closes[name] = d
         if log_every and (name != last or t % log_every == 0):
             obj = "box" if task == "LiftBox" else "bar"
-            z = 100 * u.object_pose(obj)[0][2]
-            line = f"{task} {seed} {t / 30:5.1f} {name:13s} r{r} z {z:4.1f}"
+            from oat_envs.tasks.lift_box import tilt
+
+            p_obj, q_obj = u.object_pose(obj)
+            z, tl = 100 * p_obj[2], np.rad2deg(tilt(q_obj))
+            line = f"{task} {seed} {t / 30:5.1f} {name:13s} r{r} z {z:4.1f} tilt {tl:4.1f}"
             hands = u.layout.unpack_arms(action)
+            seen = offsets(plan.world, plan, task)
             for a, e in offsets(u, plan, task).items():
                 h = float(np.ravel(hands[a][2])[0])
                 line += (
                     f" | arm{a} ({100 * e[0]:+5.1f},{100 * e[1]:+5.1f},{100 * e[2]:+5.1f})"
+                    f" seen across {100 * seen[a][1]:+5.1f}"
                     f" touch {int(u.hand_touches(obj, a))} ctrl {h:3.0f}"
                 )
             print(line, file=sys.stderr, flush=True)

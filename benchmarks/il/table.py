@@ -704,6 +704,73 @@ def _settings(r: dict) -> str:
     return out + (f", eval: {n_eval} action steps" if n_eval and not te else "")
 
 
+#: issue 10 deliverable 3's comparison: who made the demos, everything else equal (the recipe of
+#: `pp100_hold1`: PickPlace, 100 demos ending 1 s into success, ACT chunk 80 / 40 action steps,
+#: 4000 steps, the same 50 held-out eval seeds)
+SOURCE_RECIPE = {"task": "pick-place", "policy": "act", "obs": "state", "demos": 100,
+                 "success_hold_s": 1.0, "train_steps": 4000}  # fmt: skip
+SOURCE_WHO = {
+    "expert": "the scripted expert driving the env directly",
+    "synthetic": "the OAT synthetic operator (hand landmarks through the OAT pipeline)",
+    "keyboard": "the simulated person on the keyboard (`collect bench`'s operator model)",
+    "spacemouse": "the simulated person on the SpaceMouse (the same model)",
+}
+
+
+def _mcnemar_p(b: int, c: int) -> float:
+    """Exact two-sided McNemar p for b vs c discordant pairs."""
+    from math import comb
+
+    n, k = b + c, min(b, c)
+    if n == 0:
+        return 1.0
+    return min(1.0, 2 * sum(comb(n, i) for i in range(k + 1)) / 2**n)
+
+
+def source_table(runs: list[dict]) -> str:
+    """One row per demo source at SOURCE_RECIPE (deliverable 3); '' until two sources ran."""
+    rows = {}
+    for r in runs:
+        pa = r.get("policy_args", {})
+        if (
+            all(r.get(k) == v for k, v in SOURCE_RECIPE.items())
+            and pa.get("chunk_size") == 80
+            and pa.get("n_action_steps") == 40
+            and not r.get("eval_policy_args")
+            and r["eval_seeds"][:1] == [100000]
+            and len(r["eval_seeds"]) == 50
+        ):
+            rows.setdefault(r["source"], r)
+    if len(rows) < 2:
+        return ""
+    ref = rows.get("synthetic")
+    lines = [
+        "### Who made the demos: the same recipe on four sources (issue 10, deliverable 3)\n",
+        "PickPlace, 100 demos each (each ending 1 s into its success), state-only ACT (no VAE, "
+        "chunk 80, 40 action steps, batch 64, lr 3e-4), 4000 steps, evaluated on the same 50 "
+        "held-out seeds 100000..100049. p: exact McNemar test against the synthetic operator's "
+        "policy on the same seeds (only-this / only-synthetic successes).\n",
+        "| source | who demonstrates | train [min] | loss | success | vs synthetic | p |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for src in ("expert", "synthetic", "keyboard", "spacemouse"):
+        r = rows.get(src)
+        if r is None:
+            lines.append(f"| {src} | {SOURCE_WHO[src]} | - | - | not run | - | - |")
+            continue
+        vs, p = "-", "-"
+        if ref is not None and src != "synthetic":
+            a, b = r["successes"], ref["successes"]
+            only_a = sum(x and not y for x, y in zip(a, b, strict=True))
+            only_b = sum(y and not x for x, y in zip(a, b, strict=True))
+            vs, p = f"{only_a} / {only_b}", f"{_mcnemar_p(only_a, only_b):.2g}"
+        lines.append(
+            f"| {src} | {SOURCE_WHO[src]} | {r['train_wall_s'] / 60:.0f} | "
+            f"{r.get('final_loss') or 'n/a'} | **{r['pc_success']:.0f} %** | {vs} | {p} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def load(results: Path = RESULTS) -> list[dict]:
     return [json.loads(p.read_text()) for p in sorted(results.glob("*.json"))]
 
@@ -739,7 +806,8 @@ def markdown(results: Path = RESULTS) -> str:
             f"**{r['pc_success']:.0f} %** of {len(r['eval_seeds'])} | "
             f"{'-' if fit or target is None else f'>= {target} %'} |"
         )
-    return head + "\n" + "\n".join(lines) + "\n" + NOTES
+    sources = source_table(runs)
+    return head + "\n" + "\n".join(lines) + "\n" + (f"\n{sources}" if sources else "") + NOTES
 
 
 if __name__ == "__main__":
