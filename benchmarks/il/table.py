@@ -740,7 +740,7 @@ def source_table(runs: list[dict]) -> str:
             and r["eval_seeds"][:1] == [100000]
             and len(r["eval_seeds"]) == 50
         ):
-            rows.setdefault(r["source"], r)
+            rows[r["source"]] = r  # the last by file name: a re-run replaces its source's row
     if len(rows) < 2:
         return ""
     ref = rows.get("synthetic")
