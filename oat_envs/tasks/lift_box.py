@@ -27,6 +27,8 @@ ALIGN_HEIGHT = 0.05  # m: the tcp this far above its grasp point puts the finger
 LANDED_HIGH = 0.012  # m: a tcp seen this far above its grasp point after the descent has a
 # finger on the box's top edge (the fingers straddle the box only below it)
 MAX_HOPS = 2  # per attempt: the hand lifted off the edge, lined up again and lowered
+LANDING_TILT = np.deg2rad(4.0)  # rad: the box seen tipping this much while the open hands come
+# down: a finger is pushing one of its top edges (it lies flat otherwise: < 0.5 deg)
 
 
 def tilt(quat: NDArray) -> float:
@@ -123,7 +125,21 @@ class LiftBoxExpert(BimanualExpert):
     def _advance(self, ph: DualPhase) -> None:
         """Before closing: a hand still high after the descent has a finger on the box's top
         edge (closing there grips the edge and slips when lifted). As a person does, that hand
-        lifts off, lines up again and lowers (at most MAX_HOPS times), the other one waits."""
+        lifts off, lines up again and lowers (at most MAX_HOPS times), the other one waits.
+        While coming down, the box seen tipping (a finger pushing a top edge; closing on the
+        tipped box grips it askew and the lift fails) sends both hands up and down again (the
+        same hops)."""
+        if ph.name == "descend" and tilt(self.env.object_pose("box")[1]) > LANDING_TILT:
+            hops = self.memo.get("hops", 0)
+            if hops < MAX_HOPS:
+                self.memo["hops"] = hops + 1
+                align, descend = self._landing
+                self.phases[self.index : self.index + 1] = [
+                    DualPhase("hop", align.goals, timeout=align.timeout),
+                    DualPhase("descend", descend.goals, timeout=descend.timeout),
+                ]
+                self.timer = self.elapsed = 0.0
+                ph = self.phases[self.index]
         if ph.name == "close" and self.timer == 0.0 and self.elapsed == 0.0:
             high = [
                 self.env.tcp_position(arm)[2] - at[2] > LANDED_HIGH

@@ -205,3 +205,39 @@ def test_handover_giver_lets_go_only_once_the_receiver_holds(envs) -> None:
     assert ok and worst == 0, (ok, worst)
     assert closings >= 2, closings  # it closed beside the bar, then around it
     assert len(releasing_at) >= 1 and max(releasing_at) < 0.012, releasing_at
+
+
+@pytest.mark.xdist_group("bimanual_envs")
+def test_liftbox_box_tipping_while_the_hands_come_down_sends_both_hands_back_up(envs) -> None:
+    """The box tipped 10 deg about its long axis when the open hands are 2 cm above their
+    grasp height (as a finger pushing its top edge does): both hands go back up to the align
+    height (the true tcp heights) before coming down again, and the episode still succeeds."""
+    from oat_envs.tasks.lift_box import ALIGN_HEIGHT, BOX_HALF, tilt
+
+    env = envs["LiftBox"]
+    u = env.unwrapped
+    obs, _ = env.reset(seed=100)
+    expert = oat_envs.make_expert(env)
+    roll = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(roll, np.array([0.0, 1.0, 0.0]), np.deg2rad(10.0))
+    tipped, after, ok = None, [], False
+    for _ in range(env.spec.max_episode_steps):
+        action = expert(obs)
+        obs, _, _, _, info = env.step(action)
+        if info["is_success"]:
+            ok = True
+            break
+        heights = [u.tcp_position(a)[2] - BOX_HALF[2] for a in (0, 1)]
+        if tipped is not None:
+            after.append(heights)
+        elif expert.phase_name == "descend" and max(heights) < 0.02:
+            p, q = u.object_pose("box")  # tipped where the expert looks next
+            mujoco.mju_mulQuat(q, q.copy(), roll)
+            u.set_object_pose("box", p + np.array([0.0, 0.0, 0.004]), q)
+            mujoco.mj_forward(u.model, u.data)
+            tipped = tilt(u.object_pose("box")[1])
+    assert tipped is not None and tipped > np.deg2rad(9.0), tipped
+    assert "hop" in [ph.name for ph in expert.phases]
+    highest = np.max(after, axis=0)
+    assert np.all(highest > ALIGN_HEIGHT - 0.01), highest  # both hands went back up
+    assert ok
