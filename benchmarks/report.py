@@ -107,6 +107,7 @@ SECTIONS = (
     "accuracy",
     "operator",
     "completion",
+    "il",
 )
 # results kept as files written by their own commands (they need more than this machine's
 # default set-up or time): dex-retargeting side by side (its own venv), the new hands' expert
@@ -196,12 +197,12 @@ def main(argv: list[str] | None = None) -> int:
         ("operator", lambda: bench_operator.section(seeds=seeds)),
         ("completion", lambda: _completion_time(1 if a.quick else 10)),
     ]
+    from benchmarks.il import table
+
+    sections.append(("il", table.markdown))  # the runs' JSONs: nothing is rerun
     stamp = time.strftime("%Y-%m-%d")
     if a.only:
         return _replace_sections(a.out, [(n, fn) for n, fn in sections if n in only], stamp)
-    from benchmarks.il import table
-
-    sections.append(("il", table.markdown))
     for name in RESULT_FILES:
         f = HERE / "results" / name
         if f.is_file():
