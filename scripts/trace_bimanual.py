@@ -8,8 +8,9 @@ horizon), the phases where a retry started, and per arm the true grasp centre's 
 its grasp point when the hand began to close (lateral across the closing line and vertical).
 Prints a markdown table and the phase counts; with `--log-every N`, also every N steps and at
 each phase change (to stderr, as the episode runs): time, phase, retries, the object's height
-its tilt [deg], and per arm its true grasp centre − grasp point in the gripper frame (along, across the closing
-line, down) [cm], whether its hand touches the object and its commanded hand ctrl.
+and tilt [deg], and per arm its true grasp centre − grasp point in the gripper frame (along,
+across the closing line, down) [cm], that across offset as the operator sees it (late,
+biased), whether its hand touches the object and its commanded hand ctrl.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
 
     env = oat_envs.make(task)
     u = env.unwrapped
-    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5, operator_model=OperatorModel(**dict(model)))
+    model = OperatorModel(**dict(model))
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5, operator_model=model)
     env.reset(seed=seed)
     op.reset(seed)
     plan = op.plan

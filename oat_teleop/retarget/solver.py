@@ -15,8 +15,9 @@ active-set projection), warm-started from the previous solution (whose kinematic
 and from the previous frame's final damping. A config's `restarts` also start it, now and then,
 from given joint values (a second basin). Non-convergence is counted in `stats` and flagged in
 `last_converged`; the best iterate found is returned, never a stale one. Per frame it costs
-~0.1-0.3 ms on the hand video (Shadow to Allegro, 2-core CPU; benchmarks/README.md): at these sizes the count of numpy calls, ~1-2 us each,
-sets the time, which is why the hot path avoids small reductions and gathers.
+~0.1-0.3 ms on the hand video (Shadow to Allegro, 2-core CPU; benchmarks/README.md): at these
+sizes the count of numpy calls, ~1-2 us each, sets the time, which is why the hot path avoids
+small reductions and gathers.
 """
 
 from __future__ import annotations
