@@ -97,8 +97,9 @@ def test_round_trip_on_toy_hands(kind):
 
 #: robots whose round trip is known to miss 1.5 mm, and why (strict: the mark fails once fixed)
 ROUND_TRIP_KNOWN = {
-    "ur5e_leap": "1 of these 24 poses ends 9.5 mm off (the LEAP thumb: with its restart, 22 of "
-    "192 poses miss 1.5 mm, most by 2-9 mm, where beta slows the descent in a flat valley)",
+    "ur5e_leap": "1 of these 24 poses ends 9.5 mm off (the LEAP thumb: with its restart, 21 of "
+    "192 poses miss 1.5 mm in 10 frames and 10 in 30 or more: minima the one restart does not "
+    "reach; the rest converge slowly where beta meets a flat pip/dip valley)",
 }
 
 
@@ -106,7 +107,7 @@ def test_leap_thumb_restart_keeps_every_pose_on_the_right_side_of_the_palm():
     """The LEAP thumb (cmc and axl ranges of 140 deg) has a second minimum that the warm start
     from a neutral hand sinks into: without the config's restart 41 of these 192 random poses
     miss 1.5 mm and some end 98 mm off (the thumb across the palm). With it (shipped config),
-    measured 2026-12-24: 170 within 1.5 mm, the worst 30.5 mm. Ground truth: the robot's own
+    measured 2026-12-24: 171 within 1.5 mm, the worst 30.5 mm. Ground truth: the robot's own
     FK at the sampled q."""
     spec = ROBOTS["ur5e_leap"]
     cfg = load_config("ur5e_leap")
