@@ -28,17 +28,22 @@ pp100_hold1_<source> --task pick-place --source <source> --demos 100 --success-h
 command on the previous VM and code; its re-run did not fit in this session). The table is
 above ("Who made the demos").
 
-- **The scripted expert's demos teach best (98 %), then the keyboard's (88 %), then the OAT
-  synthetic operator's (72 %)**; both differences to the synthetic row are significant on the
-  paired seeds (p 0.001 and 0.04).
+- **The scripted expert's demos teach best (98 %), then the keyboard's (88 %); the SpaceMouse's
+  (74 %) and the OAT synthetic operator's (72 %) are level**; the expert's and the keyboard's
+  differences to the synthetic row are significant on the paired seeds (p 0.001 and 0.04), the
+  SpaceMouse's is not (10 / 9 discordant).
 - What differs in the data (`uv run python -m benchmarks.il.inspect_demos
   /work/il/pick-place_<source>_hold1_raw`): expert 24,037 frames (240 per demo, 46 % idle,
-  close -> lift 27 frames); keyboard 44,986 (450 per demo, 13 % idle, close -> lift 41). At
+  close -> lift 27 frames); keyboard 44,986 (450 per demo, 13 % idle, close -> lift 41);
+  SpaceMouse 48,373 (484 per demo, 0.8 % idle: the analog device is never quite still,
+  close -> lift 41). At
   4000 x 64 samples the keyboard policy saw half the expert's epochs (5.7 vs 10.7) and still
-  reached 88 %: demo length is not what costs the OAT data. Its training loss is: 0.22 against
-  0.07-0.08, i.e. the OAT wrist targets carry frame-to-frame noise (detector jitter and the
-  wrist estimate's depth error, which the operator's closed loop corrects only on average)
-  that the keyboard's integrated key steps and the expert's planned moves do not. Round 7's
+  reached 88 %: demo length is not what costs the OAT data. The training loss orders the
+  sources as their success does: expert 0.069, keyboard 0.081, SpaceMouse 0.127, OAT 0.222: the
+  OAT wrist targets carry frame-to-frame noise (detector jitter and the wrist estimate's depth
+  error, which the operator's closed loop corrects only on average), the SpaceMouse's a
+  person's continuous small corrections, which the keyboard's discrete key steps and the
+  expert's planned moves do not. Round 7's
   9-frame smoothing of the wrist target did not help on Stack; a filter in the recorder that
   keeps the operator's intent but not the detector's jitter is the next lever for OAT data.
 
