@@ -2,6 +2,7 @@
 line per demo source, from the run JSONs under benchmarks/results/il/:
 
     uv run python -m benchmarks.il.plot [--task stack] [--out PNG]
+    uv run python -m benchmarks.il.plot --sources [--out PNG]   (deliverable 3: who made the demos)
 
 Only held-out evaluations of the same recipe on the same seeds enter (ACT, the given action
 mode and hand-state setting, no velocities, evaluation from `--eval-seed`), one line per source
@@ -75,8 +76,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--results", type=Path, default=RESULTS)
     p.add_argument("--eval-seed", type=int, default=EVAL_SEED, help="first eval seed of the runs")
     p.add_argument("--out", type=Path, default=None, help="PNG (default beside the JSONs)")
+    p.add_argument(
+        "--sources", action="store_true", help="instead: success per demo source (one recipe)"
+    )
     a = p.parse_args(argv)
     from collect.bench import wilson_ci
+
+    if a.sources:
+        return plot_sources(load(a.results), a.out or a.results / "pick-place_sources.png")
 
     pts = points(load(a.results), a.task, a.actions, a.hand_state, a.eval_seed)
     if not pts:
@@ -120,6 +127,44 @@ def main(argv: list[str] | None = None) -> int:
     ax.grid(alpha=0.3)
     ax.legend(title="demos from")
     out = a.out or a.results / f"{a.task}_success_vs_demos.png"
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    print(f"\nplot: {out}", file=sys.stderr)
+    return 0
+
+
+def plot_sources(runs: list[dict], out: Path) -> int:
+    """Bars of held-out success per demo source (`table.source_runs`), Wilson 95 % intervals."""
+    from benchmarks.il.table import SOURCE_RECIPE, source_runs
+    from collect.bench import wilson_ci
+
+    rows = source_runs(runs)
+    order = [s for s in ("expert", "synthetic", "keyboard", "spacemouse") if s in rows]
+    if not order:
+        raise SystemExit(f"plot: no run of the source recipe {SOURCE_RECIPE} in the results")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    print("| demos from | eval episodes | success | 95 % CI |")
+    print("| --- | ---: | ---: | --- |")
+    for i, src in enumerate(order):
+        ok = rows[src]["successes"]
+        k, n = sum(ok), len(ok)
+        low, high = wilson_ci(k, n)
+        y = 100.0 * k / n
+        ax.bar(i, y, color="tab:orange" if src == "synthetic" else "tab:blue", alpha=0.8)
+        ax.errorbar(i, y, yerr=[[y - 100 * low], [100 * high - y]], color="k", capsize=4)
+        ax.annotate(f"{y:.0f} %", (i, 4), ha="center", fontsize=10, color="white")
+        print(f"| {src} | {n} | {y:.0f} % | {100 * low:.0f}-{100 * high:.0f} % |")
+    ax.set_xticks(range(len(order)), order)
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("held-out success [%]")
+    ax.set_title(f"pick-place, {SOURCE_RECIPE['demos']} demos each, ACT, "
+                 f"{SOURCE_RECIPE['train_steps']} steps", fontsize=10)  # fmt: skip
+    ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     print(f"\nplot: {out}", file=sys.stderr)

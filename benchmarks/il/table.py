@@ -757,20 +757,26 @@ def _mcnemar_p(b: int, c: int) -> float:
     return min(1.0, 2 * sum(comb(n, i) for i in range(k + 1)) / 2**n)
 
 
-def source_table(runs: list[dict]) -> str:
-    """One row per demo source at SOURCE_RECIPE (deliverable 3); '' until two sources ran."""
+def source_runs(runs: list[dict]) -> dict[str, dict]:
+    """{source: its run at SOURCE_RECIPE} (the last by file name per source)."""
     rows = {}
     for r in runs:
         pa = r.get("policy_args", {})
         if (
             all(r.get(k) == v for k, v in SOURCE_RECIPE.items())
-            and pa.get("chunk_size") == 80
-            and pa.get("n_action_steps") == 40
+            and int(pa.get("chunk_size", 0)) == 80  # "80" where `--policy-arg` recorded it
+            and int(pa.get("n_action_steps", 0)) == 40
             and not r.get("eval_policy_args")
             and r["eval_seeds"][:1] == [100000]
             and len(r["eval_seeds"]) == 50
         ):
             rows[r["source"]] = r  # the last by file name: a re-run replaces its source's row
+    return rows
+
+
+def source_table(runs: list[dict]) -> str:
+    """One row per demo source at SOURCE_RECIPE (deliverable 3); '' until two sources ran."""
+    rows = source_runs(runs)
     if len(rows) < 2:
         return ""
     ref = rows.get("synthetic")
@@ -779,7 +785,9 @@ def source_table(runs: list[dict]) -> str:
         "PickPlace, 100 demos each (each ending 1 s into its success), state-only ACT (no VAE, "
         "chunk 80, 40 action steps, batch 64, lr 3e-4), 4000 steps, evaluated on the same 50 "
         "held-out seeds 100000..100049. p: exact McNemar test against the synthetic operator's "
-        "policy on the same seeds (only-this / only-synthetic successes).\n",
+        "policy on the same seeds (only-this / only-synthetic successes). Figure: "
+        "`uv run python -m benchmarks.il.plot --sources` -> `results/il/pick-place_sources.png`."
+        "\n",
         "| source | who demonstrates | train [min] | loss | success | vs synthetic | p |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]

@@ -105,3 +105,32 @@ def test_a_run_with_another_chunk_or_vae_is_its_own_line_not_a_longer_training(t
         ["expert, chunk 80, 40 of 80 run", "100", "9000", "20", "30 %"],
         ["expert, chunk 80, VAE", "100", "3000", "20", "25 %"],
     ]
+
+
+def test_sources_plot_prints_each_source_at_the_recipe_with_its_interval(tmp_path):
+    from benchmarks.il.table import SOURCE_RECIPE
+
+    def write(name, source, successes, **over):
+        r = dict(SOURCE_RECIPE, source=source, successes=successes, eval_on="held-out seeds")
+        r.update(eval_seeds=list(range(100_000, 100_000 + len(successes))), train_wall_s=60.0)
+        r.update(pc_success=100.0 * sum(successes) / len(successes), final_loss=0.1)
+        r["policy_args"] = {"chunk_size": "80", "n_action_steps": "40"}  # as recorded
+        r.update(over)
+        (tmp_path / name).write_text(json.dumps(r))
+
+    n = 50
+    write("a.json", "expert", [True] * 49 + [False])
+    write("b.json", "keyboard", [True] * 44 + [False] * 6)
+    write("c.json", "synthetic", [True] * 50, train_steps=9000)  # another recipe: not a bar
+    png = tmp_path / "src.png"
+    cmd = [sys.executable, "-m", "benchmarks.il.plot", "--sources", "--results", str(tmp_path),
+           "--out", str(png)]  # fmt: skip
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rows = {
+        line.split("|")[1].strip(): line for line in r.stdout.splitlines() if line.startswith("| ")
+    }
+    assert set(rows) == {"demos from", "---", "expert", "keyboard"}
+    lo, hi = _wilson(44, n)
+    assert f"88 % | {100 * lo:.0f}-{100 * hi:.0f} %" in rows["keyboard"]
+    assert png.stat().st_size > 10_000
