@@ -17,35 +17,36 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
-#### Round 11 (2026-12-24, 16:01-18:xx UTC): who made the demos (deliverable 3)
+#### Round 11 (2026-12-24, 16:01-18:35 UTC): who made the demos (deliverable 3)
 
 Machine: this session's new 2-core VM (no GPU lent; ~3x faster per env step than round 10's),
 sharing the CPU with other benchmarks (load 3-5): train minutes are not comparable across rows.
 Each source's run: `uv run python -m benchmarks.il.run --work /work/il --name
 pp100_hold1_<source> --task pick-place --source <source> --demos 100 --success-hold 1
 --collect-workers 2 --policy-arg chunk_size=80 --policy-arg n_action_steps=40 --steps 4000
---eval-episodes 50 --eval-batch 10` (the synthetic row is round 9's `pp100_hold1`, the same
-command on the previous VM and code; its re-run did not fit in this session). The table is
-above ("Who made the demos").
+--eval-episodes 50 --eval-batch 10` (the synthetic row is its re-run on this VM and code, 78
+%; round 9's `pp100_hold1`, the same command on the previous VM, gave 72 %: 11 / 8 discordant
+seeds between the two, the run-to-run spread of one recipe). The table is above ("Who made the
+demos") with its figure.
 
-- **The scripted expert's demos teach best (98 %), then the keyboard's (88 %); the SpaceMouse's
-  (74 %) and the OAT synthetic operator's (72 %) are level**; the expert's and the keyboard's
-  differences to the synthetic row are significant on the paired seeds (p 0.001 and 0.04), the
-  SpaceMouse's is not (10 / 9 discordant).
+- **The scripted expert's demos teach best (98 %, p 0.002 against the synthetic operator's 78
+  %); the keyboard's (88 %) and the SpaceMouse's (74 %) are not distinguishable from the OAT
+  synthetic operator's on these 50 paired seeds** (9 / 4 and 8 / 10 discordant, p 0.27 and
+  0.81).
 - What differs in the data (`uv run python -m benchmarks.il.inspect_demos
   /work/il/pick-place_<source>_hold1_raw`): expert 24,037 frames (240 per demo, 46 % idle,
   close -> lift 27 frames); keyboard 44,986 (450 per demo, 13 % idle, close -> lift 41);
   SpaceMouse 48,373 (484 per demo, 0.8 % idle: the analog device is never quite still,
   close -> lift 41). At
   4000 x 64 samples the keyboard policy saw half the expert's epochs (5.7 vs 10.7) and still
-  reached 88 %: demo length is not what costs the OAT data. The training loss orders the
-  sources as their success does: expert 0.069, keyboard 0.081, SpaceMouse 0.127, OAT 0.222: the
-  OAT wrist targets carry frame-to-frame noise (detector jitter and the wrist estimate's depth
-  error, which the operator's closed loop corrects only on average), the SpaceMouse's a
-  person's continuous small corrections, which the keyboard's discrete key steps and the
-  expert's planned moves do not. Round 7's
-  9-frame smoothing of the wrist target did not help on Stack; a filter in the recorder that
-  keeps the operator's intent but not the detector's jitter is the next lever for OAT data.
+  reached 88 %: demo length is not what costs the OAT data. The training loss: expert
+  0.069, keyboard 0.081, SpaceMouse 0.127, OAT 0.222 (3x the keyboard's for a success not
+  measurably lower): the OAT wrist targets carry frame-to-frame noise (detector jitter and the
+  wrist estimate's depth error, which the operator's closed loop corrects only on average), the
+  SpaceMouse's a person's continuous small corrections; the keyboard's discrete key steps and
+  the expert's planned moves do not. Round 7's 9-frame smoothing of the wrist target did not
+  help on Stack; a filter in the recorder that keeps the operator's intent but not the
+  detector's jitter is the next lever for OAT data.
 
 #### Round 10 (2026-12-24, 09:42-11:50 UTC): run the whole chunk: PickPlace 86 %, TakeKnife 86 %
 
