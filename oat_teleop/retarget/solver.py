@@ -291,13 +291,15 @@ class HandRetargeter:
         if not all_finite(lh):
             raise ValueError("landmarks contain NaN or inf; drop the frame")
         qp = self.q if q_prev is None else np.array(q_prev, dtype=np.float64)
-        return self._solve(lh @ self._rrh.T, qp, restart=True)
+        return self._solve(lh @ self._rrh.T, qp, restart=True)[:4]
 
     def _solve(
         self, lv: NDArray, qp: NDArray, restart: bool = False, lam0: float | None = None
-    ) -> tuple[NDArray, bool, int, float]:
-        """`solve` for validated (21, 3) landmarks in robot axes: from the warm start qp, and,
-        with `restart`, also from each of the config's restarts (qp with some joints set).
+    ) -> tuple[NDArray, bool, int, float, float]:
+        """`solve` for validated (21, 3) landmarks in robot axes: from the warm start qp (and
+        damping lam0), and, with `restart`, also from each of the config's restarts (qp with
+        some joints set). Returns (q, converged, iterations, cost, the warm start's final
+        damping).
 
         A restart replaces the warm start's solution when its fit (Eq. 1 without the
         smoothness term) is below RESTART_GAIN times the warm start's: the smoothness term
@@ -305,32 +307,35 @@ class HandRetargeter:
         comparison), and the factor is the hysteresis that stops two similar basins from
         alternating. The iterations reported are those of all starts together."""
         tv_w, td = self._targets_w(lv)
-        best = self._descend(tv_w, td, qp, qp, lam0)
-        self._lam_primary = self._lam_end
+        *best, lam = self._descend(tv_w, td, qp, qp, lam0)
         if not (restart and self._restarts):
-            return best
+            return (*best, lam)
         beta = self.config.beta
-        q, _, iterations, cost = best
-        dq = q - qp
-        fit = cost - beta * float(dq @ dq)
+
+        def fit(q: NDArray, cost: float) -> float:
+            dq = q - qp
+            return cost - beta * float(dq @ dq)
+
+        iterations = best[2]
+        best_fit = fit(best[0], best[3])
         for idx, val in self._restarts:
             q0 = qp.copy()
             q0[idx] = val
             q0.flags.writeable = False
-            trial = self._descend(tv_w, td, qp, q0)
+            *trial, _ = self._descend(tv_w, td, qp, q0)
             iterations += trial[2]
-            dq = trial[0] - qp
-            trial_fit = trial[3] - beta * float(dq @ dq)
-            if trial_fit < RESTART_GAIN * fit:
-                best, fit = trial, trial_fit
+            trial_fit = fit(trial[0], trial[3])
+            if trial_fit < RESTART_GAIN * best_fit:
+                best, best_fit = trial, trial_fit
                 self.stats.restarts_won += 1
-        return best[0], best[1], iterations, best[3]
+        return best[0], best[1], iterations, best[3], lam
 
     def _descend(
         self, tv_w: NDArray, td: NDArray, qp: NDArray, q0: NDArray, lam0: float | None = None
-    ) -> tuple[NDArray, bool, int, float]:
-        """One bounded Levenberg-Marquardt descent of Eq. 1 from q0, regularised at qp, for
-        the targets of `_targets_w`.
+    ) -> tuple[NDArray, bool, int, float, float]:
+        """One bounded Levenberg-Marquardt descent of Eq. 1 from q0 (damping lam0, default
+        `config.damping`), regularised at qp, for the targets of `_targets_w`. Returns (q,
+        converged, iterations, cost, the final damping).
 
         Written for small problems (2-20 joints), where each numpy call's overhead (~1 us)
         costs more than its arithmetic: the kinematics at the warm start come from the last
@@ -403,8 +408,7 @@ class HandRetargeter:
             if moved < tol or decrease <= ctol * cost + 1e-16:
                 converged = True
                 break
-        self._lam_end = lam
-        return q, converged, it, cost
+        return q, converged, it, cost, lam
 
     def _bounded_step(
         self, h: NDArray, damp: NDArray, g: NDArray, q: NDArray, free: NDArray | None
@@ -480,8 +484,8 @@ class HandRetargeter:
             raise ValueError(f"handedness must be 'left' or 'right', got {handedness!r}")
         restart = self._since_restart >= self.config.restart_every
         self._since_restart = 1 if restart else self._since_restart + 1
-        q, converged, it, cost = self._solve(lm @ to_robot, self.q, restart, self._lam)
-        self._lam = min(max(self._lam_primary, self.config.damping), LAM_WARM_MAX)
+        q, converged, it, cost, lam = self._solve(lm @ to_robot, self.q, restart, self._lam)
+        self._lam = min(max(lam, self.config.damping), LAM_WARM_MAX)
         st = self.stats
         st.calls += 1
         st.iterations += it
