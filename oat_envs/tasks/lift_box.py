@@ -129,36 +129,37 @@ class LiftBoxExpert(BimanualExpert):
         While coming down, the box seen tipping (a finger pushing a top edge; closing on the
         tipped box grips it askew and the lift fails) sends both hands up and down again (the
         same hops)."""
-        if ph.name == "descend" and tilt(self.env.object_pose("box")[1]) > LANDING_TILT:
-            hops = self.memo.get("hops", 0)
-            if hops < MAX_HOPS:
-                self.memo["hops"] = hops + 1
-                align, descend = self._landing
-                self.phases[self.index : self.index + 1] = [
-                    DualPhase("hop", align.goals, timeout=align.timeout),
-                    DualPhase("descend", descend.goals, timeout=descend.timeout),
-                ]
-                self.timer = self.elapsed = 0.0
-                ph = self.phases[self.index]
+        tipping = ph.name == "descend" and tilt(self.env.object_pose("box")[1]) > LANDING_TILT
+        if tipping and self._hop([True] * len(self._goals), replace_current=True):
+            ph = self.phases[self.index]
         if ph.name == "close" and self.timer == 0.0 and self.elapsed == 0.0:
             high = [
                 self.env.tcp_position(arm)[2] - at[2] > LANDED_HIGH
                 for arm, (at, _) in enumerate(self._goals)
             ]
-            hops = self.memo.get("hops", 0)
-            if any(high) and hops < MAX_HOPS:
-                self.memo["hops"] = hops + 1
-
-                def only_high(goals: tuple[ArmGoal, ...]) -> tuple[ArmGoal | None, ...]:
-                    return tuple(g if h else None for g, h in zip(goals, high, strict=True))
-
-                align, descend = self._landing
-                self.phases[self.index : self.index] = [
-                    DualPhase("hop", only_high(align.goals), timeout=align.timeout),
-                    DualPhase("descend", only_high(descend.goals), timeout=descend.timeout),
-                ]
+            if any(high) and self._hop(high, replace_current=False):
                 ph = self.phases[self.index]
         super()._advance(ph)
+
+    def _hop(self, hands: list[bool], replace_current: bool) -> bool:
+        """Insert a hop of the `hands` (lift off, line up again, lower; the others wait) at the
+        current phase, or in its place; False once this attempt has had MAX_HOPS."""
+        hops = self.memo.get("hops", 0)
+        if hops >= MAX_HOPS:
+            return False
+        self.memo["hops"] = hops + 1
+
+        def only(goals: tuple[ArmGoal, ...]) -> tuple[ArmGoal | None, ...]:
+            return tuple(g if h else None for g, h in zip(goals, hands, strict=True))
+
+        align, descend = self._landing
+        end = self.index + 1 if replace_current else self.index
+        self.phases[self.index : end] = [
+            DualPhase("hop", only(align.goals), timeout=align.timeout),
+            DualPhase("descend", only(descend.goals), timeout=descend.timeout),
+        ]
+        self.timer = self.elapsed = 0.0
+        return True
 
     def needs_retry(self) -> bool:
         """Lifting, a hand came off its end of the box or the box tipped."""
