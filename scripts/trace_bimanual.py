@@ -70,6 +70,7 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
     from collect.operators import OperatorModel
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands
+    from oat_envs.tasks.lift_box import tilt
 
     env = oat_envs.make(task)
     u = env.unwrapped
@@ -100,8 +101,6 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
                 closes[name] = d
         if log_every and (name != last or t % log_every == 0):
             obj = "box" if task == "LiftBox" else "bar"
-            from oat_envs.tasks.lift_box import tilt
-
             p_obj, q_obj = u.object_pose(obj)
             z, tl = 100 * p_obj[2], np.rad2deg(tilt(q_obj))
             line = f"{task} {seed} {t / 30:5.1f} {name:13s} r{r} z {z:4.1f} tilt {tl:4.1f}"

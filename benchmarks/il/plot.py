@@ -80,10 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         "--sources", action="store_true", help="instead: success per demo source (one recipe)"
     )
     a = p.parse_args(argv)
-    from collect.bench import wilson_ci
-
     if a.sources:
         return plot_sources(load(a.results), a.out or a.results / "pick-place_sources.png")
+    from collect.bench import wilson_ci
 
     pts = points(load(a.results), a.task, a.actions, a.hand_state, a.eval_seed)
     if not pts:
@@ -135,11 +134,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def plot_sources(runs: list[dict], out: Path) -> int:
     """Bars of held-out success per demo source (`table.source_runs`), Wilson 95 % intervals."""
-    from benchmarks.il.table import SOURCE_RECIPE, source_runs
+    from benchmarks.il.table import SOURCE_RECIPE, SOURCE_WHO, source_runs
     from collect.bench import wilson_ci
 
     rows = source_runs(runs)
-    order = [s for s in ("expert", "synthetic", "keyboard", "spacemouse") if s in rows]
+    order = [s for s in SOURCE_WHO if s in rows]  # the table's order
     if not order:
         raise SystemExit(f"plot: no run of the source recipe {SOURCE_RECIPE} in the results")
     import matplotlib

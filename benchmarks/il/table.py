@@ -792,10 +792,10 @@ def source_table(runs: list[dict]) -> str:
         "| source | who demonstrates | train [min] | loss | success | vs synthetic | p |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for src in ("expert", "synthetic", "keyboard", "spacemouse"):
+    for src, who in SOURCE_WHO.items():
         r = rows.get(src)
         if r is None:
-            lines.append(f"| {src} | {SOURCE_WHO[src]} | - | - | not run | - | - |")
+            lines.append(f"| {src} | {who} | - | - | not run | - | - |")
             continue
         vs, p = "-", "-"
         if ref is not None and src != "synthetic":
@@ -804,7 +804,7 @@ def source_table(runs: list[dict]) -> str:
             only_b = sum(y and not x for x, y in zip(a, b, strict=True))
             vs, p = f"{only_a} / {only_b}", f"{_mcnemar_p(only_a, only_b):.2g}"
         lines.append(
-            f"| {src} | {SOURCE_WHO[src]} | {r['train_wall_s'] / 60:.0f} | "
+            f"| {src} | {who} | {r['train_wall_s'] / 60:.0f} | "
             f"{r.get('final_loss') or 'n/a'} | **{r['pc_success']:.0f} %** | {vs} | {p} |"
         )
     return "\n".join(lines) + "\n"
