@@ -105,7 +105,12 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
             z, tl = 100 * p_obj[2], np.rad2deg(tilt(q_obj))
             line = f"{task} {seed} {t / 30:5.1f} {name:13s} r{r} z {z:4.1f} tilt {tl:4.1f}"
             hands = u.layout.unpack_arms(action)
+            # what the operator sees, read without drawing on its perception noise (a logged
+            # run must be the run it logs)
+            rng = plan.perception.rng.bit_generator
+            state = rng.state
             seen = offsets(plan.world, plan, task)
+            rng.state = state
             for a, e in offsets(u, plan, task).items():
                 h = float(np.ravel(hands[a][2])[0])
                 line += (
