@@ -121,6 +121,30 @@ def _value(text: str) -> object:
         return text
 
 
+def lr_schedule_args(schedule: str, policy: str, overrides: dict, steps: int) -> list[str]:
+    """lerobot-train arguments for `--lr-schedule`: none for the policy's own preset; for
+    "cosine", the preset's optimizer written out (ACT's: AdamW at `optimizer_lr` with
+    `optimizer_weight_decay`, LeRobot's default gradient clip) and LeRobot's cosine annealing
+    to 0 after a warm-up of 2 % of the steps."""
+    if schedule == "constant":
+        return []
+    if policy != "act":
+        raise SystemExit("il: --lr-schedule cosine is wired for ACT's optimizer preset only")
+    from lerobot.policies.act.configuration_act import ACTConfig
+
+    default = ACTConfig()
+    lr = overrides.get("optimizer_lr", default.optimizer_lr)
+    wd = overrides.get("optimizer_weight_decay", default.optimizer_weight_decay)
+    return [
+        "--use_policy_training_preset=false",
+        "--optimizer.type=adamw",
+        f"--optimizer.lr={lr}",
+        f"--optimizer.weight_decay={wd}",
+        "--scheduler.type=cosine_annealing_with_warmup",
+        f"--scheduler.num_warmup_steps={max(1, round(0.02 * steps))}",
+    ]
+
+
 def _run(cmd: list[str], log: Path, env: dict) -> float:
     """Run `cmd`, output to `log`; returns the wall time [s]. Exits with the log's tail on error."""
     t0 = time.perf_counter()
@@ -432,6 +456,14 @@ def main(argv: list[str] | None = None) -> int:
         help="override a policy setting (repeatable), e.g. chunk_size=30",
     )
     p.add_argument(
+        "--lr-schedule",
+        choices=("constant", "cosine"),
+        default="constant",
+        help="the learning rate over training: the policy's own preset (ACT: constant), or "
+        "cosine annealing from it to 0 after a 2 %% warm-up (LeRobot's "
+        "cosine_annealing_with_warmup, the preset's AdamW otherwise unchanged)",
+    )
+    p.add_argument(
         "--eval-arg",
         action="append",
         default=[],
@@ -644,6 +676,7 @@ def main(argv: list[str] | None = None) -> int:
         f"--log_freq={LOG_FREQ}",
         "--wandb.enable=false",
         f"--output_dir={run_dir / 'train'}",
+        *lr_schedule_args(a.lr_schedule, a.policy, overrides, a.steps),
     ]
     steps = a.steps
     if a.from_run is None:
@@ -668,6 +701,9 @@ def main(argv: list[str] | None = None) -> int:
         # the JSON describes the policy that was trained, not this command's defaults
         trained = json.loads((checkpoint / "train_config.json").read_text())
         a.batch_size = int(trained["batch_size"])
+        scheduler = trained.get("scheduler") or {}
+        cosine = scheduler.get("type") == "cosine_annealing_with_warmup"
+        a.lr_schedule = "cosine" if cosine else "constant"
         config = json.loads((checkpoint / "config.json").read_text())
         keys = set(overrides) | {"use_vae", "temporal_ensemble_coeff"}
         overrides = {k: config[k] for k in sorted(keys) if k in config}
@@ -733,6 +769,7 @@ def main(argv: list[str] | None = None) -> int:
         "pc_success": float(info["overall"]["pc_success"]),
         "successes": successes,
         "policy_args": {k: overrides[k] for k in sorted(overrides)},
+        "lr_schedule": a.lr_schedule,
         "eval_policy_args": eval_overrides,
         "date": time.strftime("%Y-%m-%d"),
         "cpus": os.cpu_count(),

@@ -715,7 +715,9 @@ def _settings(r: dict) -> str:
         return f"horizon {a.get('horizon', '?')}/{a.get('n_action_steps', '?')}"
     vae = "VAE" if uses_vae(r) else "no VAE"
     chunk = f"chunk {a.get('chunk_size', '?')}/{a.get('n_action_steps', '?')}"
-    out = f"{vae}, {chunk}, lr {a.get('optimizer_lr', '?')}, batch {r.get('batch_size', '?')}"
+    lr = f"lr {a.get('optimizer_lr', '?')}"
+    lr += " cosine to 0" if r.get("lr_schedule") == "cosine" else ""
+    out = f"{vae}, {chunk}, {lr}, batch {r.get('batch_size', '?')}"
     if r.get("state_velocity"):
         out += ", state + velocities"
     if r.get("hand_state") is False:  # runs before the option saw the hand's joints

@@ -74,13 +74,19 @@ def test_toy_run_writes_the_result(toy_run, capsys):
         *("--task", "stack", "--demos", "2", "--steps", "4", "--batch-size", "4"),
         *("--eval-episodes", "2", "--eval-steps", "30", "--save-freq", "2"),
         *("--actions", "relative", "--num-workers", "0"),  # no data-loader processes to start
-        *("--success-hold", "0.5"),
+        *("--success-hold", "0.5", "--lr-schedule", "cosine"),
         *("--policy-arg", "dim_model=32", "--policy-arg", "dim_feedforward=64"),
         *("--work", str(work), "--results", str(results), "--name", "toy"),
     )
     assert r.returncode == 0, r.stderr[-3000:]
     out = json.loads((results / "toy.json").read_text())
     assert set(out) >= KEYS
+    # cosine annealing from the recipe's 3e-4 to 0 over the 4 steps after a 1-step warm-up:
+    # the learning rate LeRobot's scheduler had reached at the step-2 checkpoint
+    assert out["lr_schedule"] == "cosine"
+    ckpt = work / "runs" / "toy" / "train" / "checkpoints" / "000002" / "training_state"
+    last_lr = json.loads((ckpt / "scheduler_state.json").read_text())["_last_lr"][0]
+    assert last_lr == pytest.approx(3e-4 * 0.5 * (1 + np.cos(np.pi * (2 - 1) / (4 - 1))))
     assert out["task"] == "stack" and out["obs"] == "state" and out["policy"] == "act"
     assert out["demos"] == 2 and out["train_steps"] == 4
     # the settings as values (`--policy-arg dim_model=32` is the number), the recipe's beside
