@@ -17,6 +17,43 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 12 (2026-12-24, 19:05-21:35 UTC): Stack 74 % within the hour (1 s tail, whole chunk)
+
+Machine: the same 2-core VM (no GPU lent); niced operator benchmarks beside the first training,
+a test run beside the second's last 15 min: train minutes are wall time on the shared CPU.
+
+- **Stack, 100 synthetic-operator demos ending 1 s into their success, the whole chunk of 80
+  run, 10000 steps in 58 min: 74 % (37 of 50) on seeds 100000-100049, 68 % (34 of 50) on
+  200000-200049** (71 of 100), loss 0.185 (`uv run python -m benchmarks.il.run --work /work/il
+  --name st100_hold1 --task stack --source synthetic --demos 100 --success-hold 1
+  --collect-workers 2 --policy-arg chunk_size=80 --steps 10000 --save-freq 2000
+  --eval-episodes 50 --eval-batch 10`, then `--from-run st100_hold1 --eval-seed 200000`;
+  `collect` kept 100 of 141 attempts in 230 s with 2 Ray workers). The previous best was 58 %
+  after 94 min (round 10's `syn100_c80` at 12000 steps, the whole chunk, demos ending 1/3 s
+  into success); on the same 50 seeds this run wins 13 and loses 5 (exact McNemar p 0.10).
+  **The target (>= 80 % within 60 min) is still not met.** Its 8000-step checkpoint (47 min)
+  made 58 % (`--from-run st100_hold1:8000`): the last 2000 steps were worth 16 points on these
+  seeds, more than a 50-episode estimate's spread (+-7) alone.
+- Where it fails (`uv run python -m benchmarks.il.failures /work/il/runs/st100_hold1 --episodes
+  20 --n-action-steps 80`): 16 of 20 succeed; reach 1 and grasp 1 (the hand closed 33-34 mm
+  beside cube A), carry 2 (A lifted, never over B). The grasp's precision is half of what is
+  left; the demos' own grasps spread: at each demo's first close the wrist is 8.7 mm from
+  cube A's centre across (median; 16.6 mm at p90; a one-off script over the recording), the
+  operator's misjudged cube (6 mm per axis).
+- **Cosine learning-rate decay** (new `--lr-schedule cosine`: LeRobot's
+  `cosine_annealing_with_warmup` from the same 3e-4 to 0 over the run, 2 % warm-up), the same
+  demos and steps (`--name st100_hold1_cos ... --lr-schedule cosine`): **68 % at 10000 steps
+  (74 min of training, a test run beside its last 15), 56 % at 8000** (`--from-run
+  st100_hold1_cos:8000`), against the constant rate's 74 % and 58 %, loss 0.203 vs 0.185:
+  no gain (10 / 7 and 10 / 9 discordant seeds, p 0.63 and 1.0). The recipe keeps LeRobot's
+  constant ACT rate.
+- **Correction to round 11**: the OAT data's higher loss is not frame-to-frame jitter. The
+  residual of each wrist-position target about its centred 9-frame mean, as a share of that
+  target's spread over the dataset (a one-off script over the four PickPlace recordings of
+  round 11): synthetic operator 1.7 / 1.2 / 3.3 % (x / y / z), scripted expert 0.8 / 1.1 / 3.0 %,
+  keyboard 3.6 / 1.4 / 2.0 %, SpaceMouse 0.4 / 0.2 / 0.5 %. What the OAT operator's demos carry
+  that the expert's do not is slower: where it grasps (its misjudgement) and when.
+
 #### Round 11 (2026-12-24, 16:01-18:35 UTC): who made the demos (deliverable 3)
 
 Machine: this session's new 2-core VM (no GPU lent; ~3x faster per env step than round 10's),
