@@ -121,6 +121,10 @@ def _value(text: str) -> object:
         return text
 
 
+#: LeRobot's scheduler behind `--lr-schedule cosine` (its `--scheduler.type`)
+COSINE_SCHEDULER = "cosine_annealing_with_warmup"
+
+
 def lr_schedule_args(schedule: str, policy: str, overrides: dict, steps: int) -> list[str]:
     """lerobot-train arguments for `--lr-schedule`: none for the policy's own preset; for
     "cosine", the preset's optimizer written out (ACT's: AdamW at `optimizer_lr` with
@@ -140,7 +144,7 @@ def lr_schedule_args(schedule: str, policy: str, overrides: dict, steps: int) ->
         "--optimizer.type=adamw",
         f"--optimizer.lr={lr}",
         f"--optimizer.weight_decay={wd}",
-        "--scheduler.type=cosine_annealing_with_warmup",
+        f"--scheduler.type={COSINE_SCHEDULER}",
         f"--scheduler.num_warmup_steps={max(1, round(0.02 * steps))}",
     ]
 
@@ -702,7 +706,7 @@ def main(argv: list[str] | None = None) -> int:
         trained = json.loads((checkpoint / "train_config.json").read_text())
         a.batch_size = int(trained["batch_size"])
         scheduler = trained.get("scheduler") or {}
-        cosine = scheduler.get("type") == "cosine_annealing_with_warmup"
+        cosine = scheduler.get("type") == COSINE_SCHEDULER
         a.lr_schedule = "cosine" if cosine else "constant"
         config = json.loads((checkpoint / "config.json").read_text())
         keys = set(overrides) | {"use_vae", "temporal_ensemble_coeff"}
