@@ -20,7 +20,8 @@ NOTES = """
 #### Round 12 (2026-12-24, 19:05-21:35 UTC): Stack 74 % within the hour (1 s tail, whole chunk)
 
 Machine: the same 2-core VM (no GPU lent); niced operator benchmarks beside the first training,
-a test run beside the second's last 15 min: train minutes are wall time on the shared CPU.
+two evaluations and a test run beside the second's last 25 min: train minutes are wall time on
+the shared CPU.
 
 - **Stack, 100 synthetic-operator demos ending 1 s into their success, the whole chunk of 80
   run, 10000 steps in 58 min: 74 % (37 of 50) on seeds 100000-100049, 68 % (34 of 50) on
@@ -43,7 +44,7 @@ a test run beside the second's last 15 min: train minutes are wall time on the s
 - **Cosine learning-rate decay** (new `--lr-schedule cosine`: LeRobot's
   `cosine_annealing_with_warmup` from the same 3e-4 to 0 over the run, 2 % warm-up), the same
   demos and steps (`--name st100_hold1_cos ... --lr-schedule cosine`): **68 % at 10000 steps
-  (74 min of training, a test run beside its last 15), 56 % at 8000** (`--from-run
+  (74 min of training, other jobs beside its last 25), 56 % at 8000** (`--from-run
   st100_hold1_cos:8000`), against the constant rate's 74 % and 58 %, loss 0.203 vs 0.185:
   no gain (10 / 7 and 10 / 9 discordant seeds, p 0.63 and 1.0). The recipe keeps LeRobot's
   constant ACT rate.
@@ -83,7 +84,8 @@ demos") with its figure.
   SpaceMouse's a person's continuous small corrections; the keyboard's discrete key steps and
   the expert's planned moves do not. Round 7's 9-frame smoothing of the wrist target did not
   help on Stack; a filter in the recorder that keeps the operator's intent but not the
-  detector's jitter is the next lever for OAT data.
+  detector's jitter is the next lever for OAT data. (Corrected in round 12: the OAT targets'
+  frame-to-frame residual is 1-3 % of their spread, as the expert's; not the lever.)
 
 #### Round 10 (2026-12-24, 09:42-11:50 UTC): run the whole chunk: PickPlace 86 %, TakeKnife 86 %
 
