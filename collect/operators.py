@@ -13,9 +13,13 @@ What every operator shares (`OperatorModel`, one set of numbers for all three):
 1. **Perception.** It sees the robot and the objects as a person sees them on the live view:
    `visual_delay_s` late (camera/render/display latency plus visual processing), with a
    per-episode misjudgement of where each object is (`object_bias_m` per axis, `yaw_bias_rad`
-   about the vertical) and a per-look jitter on every position it reads (`look_jitter_m`). It
-   never reads the env's exact state, the delta controller's internal target, or the OAT
-   pipeline's clutch anchor.
+   about the vertical) and a per-look jitter on every position it reads (`look_jitter_m`).
+   Near the robot it judges an object *relative to the robot* instead (the live view shows the
+   wrist camera beside the scene camera, where the fingers and the object are seen together):
+   the misjudgement shrinks in proportion to the seen tcp-object distance below
+   `alignment_range_m`, down to `alignment_floor` of itself at contact. It never reads the
+   env's exact state, the delta controller's internal target, or the OAT pipeline's clutch
+   anchor.
 2. **Planning.** What to do next is the task's scripted plan (`oat_envs.make_expert`), run on
    the *perceived* world: where to grasp comes from the perceived object poses, "arrived" and
    "the object came up / fell out" are judged on the perceived robot and object.
@@ -90,6 +94,10 @@ class OperatorModel:
     look_jitter_m: float = 0.003  # [m] std per axis, each look, every position it reads
     object_bias_m: float = 0.006  # [m] std per axis, per object and episode (misjudged place)
     yaw_bias_rad: float = 0.05  # [rad] std, per object and episode
+    # relative alignment: within this seen tcp-object distance the object is judged against the
+    # robot (the wrist camera shows both: a relative judgement, not a place in the scene)
+    alignment_range_m: float = 0.10  # [m] the misjudgement scales with distance / this below it
+    alignment_floor: float = 0.25  # [-] the share of the misjudgement left at contact
     # decision and correction
     reaction_time_s: float = 0.25  # [s] from a perceived event to the changed command
     correct_below_intent_speed_m_s: float = 0.03  # [m/s] OAT: corrects while its intent is
@@ -109,6 +117,10 @@ class OperatorModel:
                 raise ValueError(f"OperatorModel.{k} must be finite and >= 0, got {v}")
         if self.mouse_full_error_m <= 0 or self.mouse_full_error_rad <= 0:
             raise ValueError("mouse_full_error_m and mouse_full_error_rad must be positive")
+        if self.alignment_floor > 1:
+            raise ValueError(
+                f"OperatorModel.alignment_floor must be <= 1, got {self.alignment_floor}"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -142,6 +154,7 @@ class Perception:
             for n in names
         }
         self._bias_of_robot = np.zeros(3)  # the robot is seen where it is (jitter only)
+        self._extent = {n: _body_box(u.model, u._obj_body[n]) for n in u._obj_qadr}
         self._n_arms = n_arms(u)
         self._lag = m.steps(m.visual_delay_s, u.control_dt)
         self._frames = deque(maxlen=self._lag + 1)
@@ -155,10 +168,29 @@ class Perception:
             pos = np.asarray(getattr(u.task, FIXTURES[n])(u), float)
             objects[n] = (pos, np.array([1.0, 0, 0, 0]))
         arms = [u.ee_pose(i) for i in range(self._n_arms)]
-        self._frames.append((arms, objects))
+        offsets = getattr(u, "tcp_offsets", None) or [u.tcp_offset] * self._n_arms
+        tcps = [p + r @ o for (p, r), o in zip(arms, offsets, strict=True)]
+        self._frames.append((arms, objects, tcps))
 
-    def _seen(self) -> tuple[list[tuple[NDArray, NDArray]], dict]:
+    def _seen(self) -> tuple[list[tuple[NDArray, NDArray]], dict, list[NDArray]]:
         return self._frames[0]  # maxlen = lag + 1: the oldest is `lag` steps old
+
+    def alignment_scale(self, name: str) -> float:
+        """The share of object `name`'s misjudgement left as the operator sees it now: 1 while
+        every tcp in view is `alignment_range_m` or more from the object's surface, falling in
+        proportion to the nearest tcp's distance below that, never below `alignment_floor`
+        (the relative judgement's own error). A fixture (bin, pad) counts as its point."""
+        m = self.model
+        if m.alignment_range_m <= 0:
+            return 1.0
+        pos, quat = self._seen()[1][name]
+        rot = SO3(np.asarray(quat, float)).as_matrix()
+        lo, hi = self._extent.get(name, (np.zeros(3), np.zeros(3)))
+        d = min(
+            float(np.linalg.norm(local - np.clip(local, lo, hi)))
+            for local in (rot.T @ (t - pos) for t in self._seen()[2])
+        )
+        return float(np.clip(d / m.alignment_range_m, m.alignment_floor, 1.0))
 
     def _jitter(self) -> NDArray:
         return self.rng.normal(0.0, self.model.look_jitter_m, 3)
@@ -166,6 +198,8 @@ class Perception:
     def object_pose(self, name: str) -> tuple[NDArray, NDArray]:
         pos, quat = self._seen()[1][name]
         bias, yaw = self._bias[name]
+        k = self.alignment_scale(name)
+        bias, yaw = k * bias, k * yaw
         q = SO3.exp(np.array([0.0, 0.0, yaw])) @ SO3(np.asarray(quat, float))
         return pos + bias + self._jitter(), np.asarray(q.wxyz)
 
@@ -178,6 +212,21 @@ class Perception:
 
     def pad_position(self) -> NDArray:
         return self.object_pose("pad")[0]
+
+
+def _body_box(model: Any, body: int) -> tuple[NDArray, NDArray]:
+    """(lo, hi) (3,) each: the box in `body`'s frame that holds all its geoms (their MuJoCo
+    bounding boxes, placed by the geoms' poses in the body)."""
+    corners = []
+    for g in np.flatnonzero(model.geom_bodyid == body):
+        c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        rot = SO3(model.geom_quat[g].copy()).as_matrix()
+        signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1).T
+        corners.append(model.geom_pos[g] + (c + signs * h) @ rot.T)
+    if not corners:
+        return np.zeros(3), np.zeros(3)
+    pts = np.concatenate(corners)
+    return pts.min(axis=0), pts.max(axis=0)
 
 
 class _PerceivedTask:
@@ -226,6 +275,31 @@ class PerceivedEnv:
         return p + r @ (self._env.tcp_offset if offsets is None else offsets[arm])
 
 
+#: plan phases whose targets the operator re-aims while they are under way, as its view of the
+#: objects sharpens (approach and place moves; a phase name may carry an arm prefix,
+#: `arm1_descend`); the others (close, lift, release, retreat, let go) keep the aim they started
+#: with until they end; phases not yet begun always take the fresh aim
+REAIM_PHASES = frozenset({"above", "align", "descend", "hop", "carry", "lower"})
+REAIM_STEP = 0.1  # re-aim once an object's seen misjudgement share moved by this much [-]
+REAIM_MAX_YAW_RAD = 0.5  # a fresh plan that turns the hand more than this is a different plan
+
+
+def _phase_kind(name: str) -> str:
+    return name.split("_", 1)[1] if name.startswith("arm") and "_" in name else name
+
+
+def _turn(new: Any, old: Any) -> float:
+    """The largest hand-yaw change [rad] from plan phase `old` to `new` (one arm: `Phase`;
+    several: `DualPhase`, whose arms must have goals in both); inf when they differ in shape."""
+    pairs = list(zip(getattr(new, "goals", (new,)), getattr(old, "goals", (old,)), strict=False))
+    if len(getattr(new, "goals", (new,))) != len(getattr(old, "goals", (old,))):
+        return np.inf
+    if any((g is None) != (h is None) for g, h in pairs):
+        return np.inf
+    turns = [abs((g.yaw - h.yaw + np.pi) % (2 * np.pi) - np.pi) for g, h in pairs if g is not None]
+    return float(max(turns, default=0.0))
+
+
 class Planner:
     """The task plan on the perceived world, with reaction time and an efference copy.
 
@@ -259,6 +333,8 @@ class Planner:
         self._decision = (0, 0)
         self._action: NDArray | None = None
         self._history: deque = deque(maxlen=self.perception._lag + 1)
+        self._aimed_at: dict[str, float] | None = None
+        self.reaims = 0
 
     def step(self, env: Any) -> tuple[NDArray, NDArray, float]:
         """Look (the env as it is now enters the delayed view), decide, return the intent."""
@@ -267,6 +343,7 @@ class Planner:
     def step_arms(self, env: Any) -> list[tuple[NDArray, NDArray, float]]:
         """`step` for every arm: one look, one decision, one intent per arm."""
         self.perception.observe(env)
+        self._reaim()
         if self._hold > 0 and self._action is not None:
             self._hold -= 1  # reacting: the previous command stands
         else:
@@ -278,6 +355,39 @@ class Planner:
         intents = self.unpack_arms(self._action)
         self._history.append(intents)
         return intents
+
+    def _reaim(self) -> None:
+        """As the hand nears an object the operator judges it against the robot (its
+        misjudgement shrinks, `Perception.alignment_scale`); once that share has moved by
+        REAIM_STEP since the plan's aim, the plan is made again on the sharper view and the
+        phases not yet begun, and the current one where it is a move (`REAIM_PHASES`), take
+        the fresh aim: a person corrects where they reach for, not only how they get there."""
+        e = self.expert
+        if not getattr(e, "phases", None) or e.done:
+            return  # the plan is made on the expert's first call
+        p = self.perception
+        scales = {n: p.alignment_scale(n) for n in p._bias}
+        if self._aimed_at is None:
+            self._aimed_at = scales
+            return
+        if max(abs(scales[n] - self._aimed_at[n]) for n in scales) < REAIM_STEP:
+            return
+        self._aimed_at = scales
+        fresh: dict[str, list] = {}
+        for ph in e.plan():
+            fresh.setdefault(ph.name, []).append(ph)
+        seen: dict[str, int] = {}
+        for i, ph in enumerate(e.phases):
+            k = seen.get(ph.name, 0)
+            seen[ph.name] = k + 1
+            if i < e.index or (i == e.index and _phase_kind(ph.name) not in REAIM_PHASES):
+                continue  # done, or under way and not re-aimed while it lasts
+            same = fresh.get(ph.name, [])
+            if k >= len(same):
+                continue
+            if _turn(same[k], ph) <= REAIM_MAX_YAW_RAD:
+                e.phases[i] = same[k]
+        self.reaims += 1
 
     def unpack(self, action: NDArray) -> tuple[NDArray, NDArray, float]:
         return self.unpack_arms(action)[0]
@@ -423,6 +533,9 @@ _PARAMETER_NOTES = {
     "look_jitter_m": "perception: jitter of every position read, per look, per axis [m]",
     "object_bias_m": "perception: misjudged object position, per object and episode, per axis [m]",
     "yaw_bias_rad": "perception: misjudged object yaw, per object and episode [rad]",
+    "alignment_range_m": "perception: within this tcp-object distance the object is judged "
+    "against the robot (wrist camera): its misjudgement scales with the distance [m]",
+    "alignment_floor": "perception: the share of the misjudgement left at contact [-]",
     "reaction_time_s": "decision: a new plan phase reaches the hand this much later [s]",
     "correct_below_intent_speed_m_s": "OAT correction: only while the intent is slower than "
     "this [m/s]",
