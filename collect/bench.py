@@ -32,6 +32,7 @@ from collect.loop import StepView, run_episode
 from collect.session import make_env
 
 # command-line names of the one-arm tasks: "pick-place", "take-knife", "stack"
+WRIST_INSET = (120, 160)  # (H, W) [px] of the wrist camera drawn in the live view
 TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 INTERFACES = ("keyboard", "spacemouse", "oat")
@@ -136,13 +137,15 @@ def run_trial(
         src = getattr(interface, "source", None)
         engaged = "ENGAGED" if v.step.engaged else "clutch open (space)"
         status = f"trial seed {seed}  t={v.steps * dt:4.1f}s  success={v.success}  {engaged}"
+        draw = bool(v.steps % 2)  # the scene every other step: rendering is the loop's cost
         view.update(
             getattr(src, "last_image", None),
             v.step.frame,
             v.step.wrist,
             getattr(interface, "intrinsics", None),
-            env.render() if v.steps % 2 else None,
+            env.render() if draw else None,
             status,
+            insets=[("wrist", env.unwrapped.render_camera("wrist", *WRIST_INSET))] if draw else (),
         )
 
     out = run_episode(

@@ -623,7 +623,9 @@ def _status(kept: int, total: int, t: float, success: bool, loop_dt: deque) -> s
 def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt) -> None:
     src = getattr(interface, "source", None)
     image = getattr(src, "last_image", None)
-    sim = obs["pixels"].get("front") if "pixels" in obs else None
+    pixels = obs.get("pixels", {})
+    sim = pixels.get("front")
+    insets = [(name, im) for name, im in pixels.items() if "wrist" in name]
     status = _status(kept, args.episodes, steps / args.fps, success, loop_dt)
     if hasattr(interface, "toggle_clutch"):  # OAT: the clutch state and its key
         status += f" | {'ENGAGED' if step.engaged else 'clutch open'} | {OAT_KEYS}"
@@ -637,7 +639,7 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
         status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()
     hands = [(h.frame, h.wrist) for h in step.hands]  # two hands: each with its estimate
     intrinsics = getattr(interface, "intrinsics", None)
-    view.update(image, step.frame, step.wrist, intrinsics, sim, status, hands=hands)
+    view.update(image, step.frame, step.wrist, intrinsics, sim, status, hands=hands, insets=insets)
 
 
 def _choose_gl_backend() -> None:

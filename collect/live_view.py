@@ -1,6 +1,8 @@
 """The operator's live view (pygame): the camera image with the detected landmarks and the hand
-reprojected from the estimated wrist pose (the paper's Fig. 4), beside the simulation camera,
-and a status line. It is also where the keyboard is read.
+reprojected from the estimated wrist pose (the paper's Fig. 4), beside the simulation camera
+with the wrist cameras inset along its bottom edge (where the fingers and the object are seen
+together: what an operator lines a grasp up on), and a status line. It is also where the
+keyboard is read.
 
 With no display it is not created; the collect loop shows a progress bar instead.
 """
@@ -27,6 +29,7 @@ BONES = (
 DETECTED = (40, 220, 90)  # green: the detector's 2D landmarks
 REPROJECTED = (60, 120, 255)  # blue: 3D landmarks placed at the estimated wrist, projected
 MAX_QUEUED_PRESSES = 1024  # key presses kept for their reader [-]
+INSET_SHARE = 0.36  # a wrist-camera inset's width, as a share of the simulation panel's [-]
 
 
 def display_available() -> bool:
@@ -70,6 +73,8 @@ class LiveView:
         # reader takes only the keys it handles, so one reader never drops another's keys; the
         # bound only drops keys nobody reads (e.g. motion keys under --interface oat).
         self._presses: deque[str] = deque(maxlen=MAX_QUEUED_PRESSES)
+        self._last_sim: NDArray | None = None
+        self._last_insets: list[tuple[str, NDArray]] = []
 
     # -------------------------------------------------------------- keyboard
     def _pump(self) -> None:
@@ -106,10 +111,28 @@ class LiveView:
         h, w = image.shape[:2]
         pw = self.size[0] // 2
         scale = min(pw / w, self.panel_h / h)
+        self._blit_scaled(image, scale, (x0, 0))
+        return scale
+
+    def _blit_scaled(self, image: NDArray, scale: float, at: tuple[int, int]) -> None:
+        h, w = image.shape[:2]
         surf = self.pg.surfarray.make_surface(np.ascontiguousarray(image.swapaxes(0, 1)))
         surf = self.pg.transform.smoothscale(surf, (int(w * scale), int(h * scale)))
-        self.screen.blit(surf, (x0, 0))
-        return scale
+        self.screen.blit(surf, at)
+
+    def inset_rects(self, shapes: Sequence[tuple[int, int]]) -> list[tuple[int, int, int, int]]:
+        """(x, y, width, height) [px] of the wrist-camera insets for images of these (H, W):
+        along the simulation panel's bottom edge from its right, each INSET_SHARE of the
+        panel wide (narrower when several would not fit)."""
+        pw = self.size[0] // 2
+        width = min(INSET_SHARE * pw, (pw - 4 * (len(shapes) + 1)) / max(len(shapes), 1))
+        rects, right = [], self.size[0] - 4
+        for h, w in shapes:
+            scale = width / w
+            iw, ih = int(w * scale), int(h * scale)
+            rects.append((right - iw, self.panel_h - 4 - ih, iw, ih))
+            right -= iw + 4
+        return rects
 
     def _draw_hand(self, pts: NDArray, scale: float, color: tuple[int, int, int], r: int) -> None:
         p = [(float(u) * scale, float(v) * scale) for u, v in pts]
@@ -127,9 +150,13 @@ class LiveView:
         sim_image: NDArray | None,
         status: str,
         hands: Sequence[tuple[HandFrame | None, WristPose | None]] = (),
+        insets: Sequence[tuple[str, NDArray]] = (),
     ) -> None:
         """Draw the operator's image with the detected hand (`frame`) and its reprojection
-        from the wrist estimate; `hands` are further (frame, wrist) pairs (two hands)."""
+        from the wrist estimate; `hands` are further (frame, wrist) pairs (two hands);
+        `insets` are (name, image) of the wrist cameras, drawn over the simulation image. A
+        call without a simulation image (or insets) shows the last ones again (the loop may
+        render only every other step)."""
         self._pump()
         self.screen.fill((24, 24, 28))
         pairs = [(f, w) for f, w in ((frame, wrist), *hands) if f is not None]
@@ -144,8 +171,17 @@ class LiveView:
                 self._draw_hand(f.landmarks_2d, scale, DETECTED, 4)
                 if w is not None and w.valid and intrinsics is not None:
                     self._draw_hand(reprojection(f, w, intrinsics), scale, REPROJECTED, 3)
+        sim_image = self._last_sim if sim_image is None else sim_image
+        insets = self._last_insets if not insets else list(insets)
+        self._last_sim, self._last_insets = sim_image, insets
         if sim_image is not None:
             self._blit_image(sim_image, self.size[0] // 2)
+        if insets:
+            rects = self.inset_rects([im.shape[:2] for _, im in insets])
+            for (name, im), (x, y, w, h) in zip(insets, rects, strict=True):
+                self.pg.draw.rect(self.screen, (230, 230, 230), (x - 2, y - 2, w + 4, h + 4), 2)
+                self._blit_scaled(im, w / im.shape[1], (x, y))
+                self.screen.blit(self.font.render(name, True, (255, 255, 255)), (x + 3, y + 2))
         legend = self.font.render(
             "green: detected landmarks   blue: reprojected from the wrist estimate",
             True,

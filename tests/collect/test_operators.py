@@ -196,3 +196,72 @@ def test_each_interface_completes_stack_with_the_shared_model(interface, stack_e
     ok, t = run_trial(env, iface, seed=0)
     assert ok, f"{interface}: no success in {t:.1f} s"
     assert 4.0 < t < 20.0  # slower than the 6.7 s scripted expert, within the time limit
+
+
+def _surface_distance(tcp, centre, quat, half):
+    """Distance [m] from `tcp` to an upright cube of half size `half` (yaw from `quat`)."""
+    w, z = quat[0], quat[3]
+    yaw = 2.0 * np.arctan2(z, w)
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = tcp - centre
+    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+    return float(np.linalg.norm(local - np.clip(local, -half, half)))
+
+
+def test_the_misjudgement_shrinks_as_the_robot_nears_the_object(stack_env):
+    """Relative alignment: the full misjudgement with the robot far away, and near the cube
+    the share `clip(d / alignment_range_m, alignment_floor, 1)` of it, d = the tcp's distance
+    to the cube's surface (from the task's cube size, not the model's geoms)."""
+    from oat_envs.tasks.stack import CUBE_A_HALF
+
+    env = stack_env
+    u = env.unwrapped
+    model = dataclasses.replace(NOISELESS, object_bias_m=0.006, visual_delay_s=0.0)
+    planner = Planner(model)
+    env.reset(seed=4)
+    planner.reset(env, 4)
+    p = planner.perception
+    truth, quat = u.object_pose("cube_a")
+    assert _surface_distance(u.tcp_position(), truth, quat, CUBE_A_HALF) > 0.1
+    full = p.object_pose("cube_a")[0] - truth
+    assert np.linalg.norm(full) > 0.003
+    shares = []
+    layout = u.robot.action_layout
+    for _ in range(300):
+        pos, rot, _ = planner.step(env)
+        env.step(layout.pack(pos, rot, u.robot.grasp.open_ctrl))
+        p.observe(env)  # no delay: what it sees is the scene after this step
+        d = _surface_distance(u.tcp_position(), truth, quat, CUBE_A_HALF)
+        err = p.object_pose("cube_a")[0] - truth
+        share = np.clip(d / model.alignment_range_m, model.alignment_floor, 1.0)
+        np.testing.assert_allclose(err, share * full, atol=2e-4)
+        shares.append(share)
+        if planner.expert.phase_name == "close":
+            break
+    assert min(shares) == pytest.approx(model.alignment_floor)  # it got down to the cube
+
+
+@pytest.mark.parametrize("alignment_range_m, share", [(0.1, 0.25), (0.0, 1.0)])
+def test_the_operator_re_aims_its_grasp_as_its_view_sharpens(stack_env, alignment_range_m, share):
+    """The close's target: where the operator first judged cube A (the full misjudgement)
+    without relative alignment; with it, the sharper view at the cube (the floor's share)."""
+    env = stack_env
+    u = env.unwrapped
+    model = dataclasses.replace(
+        NOISELESS, object_bias_m=0.006, alignment_range_m=alignment_range_m
+    )
+    planner = Planner(model)
+    env.reset(seed=5)
+    planner.reset(env, 5)
+    truth = u.object_pose("cube_a")[0]
+    full = planner.perception.object_pose("cube_a")[0] - truth
+    layout = u.robot.action_layout
+    for _ in range(400):
+        pos, rot, _ = planner.step(env)
+        env.step(layout.pack(pos, rot, u.robot.grasp.open_ctrl))
+        if planner.expert.phase_name == "close":
+            break
+    assert planner.expert.phase_name == "close"
+    aim = planner.expert.phases[planner.expert.index].tcp
+    np.testing.assert_allclose(aim[:2] - truth[:2], share * full[:2], atol=2e-4)
+    assert (planner.reaims > 0) == (alignment_range_m > 0)
