@@ -636,7 +636,7 @@ def _update_view(view, interface, step, obs, args, kept, steps, success, loop_dt
             status += f" | {arms} | {'/'.join(ARM_CLUTCH_KEYS)} arm clutch"
     else:  # a delta device: its own keys, then the episode keys
         device_keys = getattr(getattr(interface, "device", None), "key_help", "")
-        status += f" | {device_keys}  {EPISODE_KEYS}".rstrip()
+        status += " | " + "  ".join(k for k in (device_keys, EPISODE_KEYS) if k)
     hands = [(h.frame, h.wrist) for h in step.hands]  # two hands: each with its estimate
     intrinsics = getattr(interface, "intrinsics", None)
     view.update(image, step.frame, step.wrist, intrinsics, sim, status, hands=hands, insets=insets)

@@ -30,6 +30,7 @@ DETECTED = (40, 220, 90)  # green: the detector's 2D landmarks
 REPROJECTED = (60, 120, 255)  # blue: 3D landmarks placed at the estimated wrist, projected
 MAX_QUEUED_PRESSES = 1024  # key presses kept for their reader [-]
 INSET_SHARE = 0.36  # a wrist-camera inset's width, as a share of the simulation panel's [-]
+INSET_SHARE_MANY = 0.30  # each inset's width when there are several (two arms) [-]
 
 
 def display_available() -> bool:
@@ -121,17 +122,20 @@ class LiveView:
         self.screen.blit(surf, at)
 
     def inset_rects(self, shapes: Sequence[tuple[int, int]]) -> list[tuple[int, int, int, int]]:
-        """(x, y, width, height) [px] of the wrist-camera insets for images of these (H, W):
-        along the simulation panel's bottom edge from its right, each INSET_SHARE of the
-        panel wide (narrower when several would not fit)."""
-        pw = self.size[0] // 2
-        width = min(INSET_SHARE * pw, (pw - 4 * (len(shapes) + 1)) / max(len(shapes), 1))
-        rects, right = [], self.size[0] - 4
-        for h, w in shapes:
-            scale = width / w
-            iw, ih = int(w * scale), int(h * scale)
-            rects.append((right - iw, self.panel_h - 4 - ih, iw, ih))
-            right -= iw + 4
+        """(x, y, width, height) [px] of the wrist-camera insets for images of these (H, W),
+        along the simulation panel's bottom edge: one in the bottom-right corner, INSET_SHARE of
+        the panel wide; several, each INSET_SHARE_MANY wide, in order from the bottom-left
+        corner to the bottom-right (the front camera faces the arms, so arm0, on the arms'
+        right, is on the image's left), keeping the table's middle, where the objects are,
+        in view."""
+        pw, n = self.size[0] // 2, len(shapes)
+        width = INSET_SHARE * pw if n <= 1 else min(INSET_SHARE_MANY * pw, (pw - 4 * (n + 1)) / n)
+        left, right = pw + 4, self.size[0] - 4
+        rects = []
+        for k, (h, w) in enumerate(shapes):
+            iw, ih = int(width), int(h * width / w)
+            x = right - iw if n == 1 else round(left + k * (right - left - iw) / (n - 1))
+            rects.append((x, self.panel_h - 4 - ih, iw, ih))
         return rects
 
     def _draw_hand(self, pts: NDArray, scale: float, color: tuple[int, int, int], r: int) -> None:

@@ -39,7 +39,11 @@ def test_wrist_cameras_are_drawn_over_the_scene_and_kept_between_renders(
         # render although the second update had none
         pw = view.size[0] // 2
         np.testing.assert_array_equal(img[10, pw + pw // 2], (200, 30, 30))
-        assert rects[0][0] > rects[1][0] >= pw  # right to left, inside the scene panel
+        # in order left to right inside the scene panel (arm0 is on the front view's left),
+        # apart, and leaving the bottom edge's middle (where the objects are) free
+        (x0, _, w0, _), (x1, _, w1, _) = rects
+        assert pw <= x0 < x0 + w0 < pw + pw // 2 - 20 < pw + pw // 2 + 20 < x1 < x1 + w1 <= 2 * pw
+        np.testing.assert_array_equal(img[rects[0][1] + 10, pw + pw // 2], (200, 30, 30))
     finally:
         view.close()
 
