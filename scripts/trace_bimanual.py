@@ -10,7 +10,10 @@ Prints a markdown table and the phase counts; with `--log-every N`, also every N
 each phase change (to stderr, as the episode runs): time, phase, retries, the object's height
 and tilt [deg], and per arm its true grasp centre − grasp point in the gripper frame (along,
 across the closing line, down) [cm], that across offset as the operator sees it (late,
-biased), whether its hand touches the object and its commanded hand ctrl.
+biased), whether its hand touches the object and its commanded hand ctrl. With `--expert`, the
+scripted expert on the env's exact state runs the same seeds instead (no operator). Last, the
+median time spent in each plan phase (all its visits in an episode summed), over the seeds
+that succeeded: where an operator's episode is slower than the expert's.
 """
 
 from __future__ import annotations
@@ -65,7 +68,9 @@ def offsets(u, plan, task: str, arms=(0, 1)) -> dict[int, np.ndarray]:
     return out
 
 
-def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict:
+def episode(
+    task: str, seed: int, log_every: int = 0, model: tuple = (), expert: bool = False
+) -> dict:
     import oat_envs
     from collect.operators import OperatorModel
     from collect.session import VIRTUAL_CAMERA
@@ -76,15 +81,18 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
     u = env.unwrapped
     model = OperatorModel(**dict(model))
     op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5, operator_model=model)
-    env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed)
     op.reset(seed)
     plan = op.plan
+    if expert:  # the scripted expert on the exact state; `plan` only lends it the accessors
+        plan.expert = oat_envs.make_expert(env)
+        plan.world = u
     phases, retries, closes = [], [], {}
     last, last_retries = None, 0
     ok, steps = False, env.spec.max_episode_steps
     for t in range(env.spec.max_episode_steps):
-        action = op.act(None)
-        _, _, _, _, info = env.step(action)
+        action = plan.expert(obs) if expert else op.act(None)
+        obs, _, _, _, info = env.step(action)
         name, r = plan.expert.phase_name, plan.expert.retries
         if r != last_retries:
             retries.append(last)  # the phase in which the retry was decided
@@ -109,7 +117,7 @@ def episode(task: str, seed: int, log_every: int = 0, model: tuple = ()) -> dict
             # run must be the run it logs)
             rng = plan.perception.rng.bit_generator
             state = rng.state
-            seen = offsets(plan.world, plan, task)
+            seen = offsets(plan.world, plan, task)  # the env itself with --expert
             rng.state = state
             for a, e in offsets(u, plan, task).items():
                 h = float(np.ravel(hands[a][2])[0])
@@ -134,11 +142,12 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-19")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--log-every", type=int, default=0, help="per-step lines every N steps")
+    ap.add_argument("--expert", action="store_true", help="run the scripted expert instead")
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="OperatorModel settings, e.g. stall_window_s=0.6")  # fmt: skip
     a = ap.parse_args()
     model = tuple((k, float(v)) for k, v in (kv.split("=", 1) for kv in a.model))
-    jobs = [(t, s, a.log_every, model) for s in seed_range(a.seeds) for t in a.task]
+    jobs = [(t, s, a.log_every, model, a.expert) for s in seed_range(a.seeds) for t in a.task]
     with ProcessPoolExecutor(max(1, a.workers)) as pool:
         results = []
         for r in pool.map(episode, *zip(*jobs, strict=True)):
@@ -166,6 +175,24 @@ def main() -> None:
             STAGE.get((r["retries"] or [r["end"]])[0], "?") for r in mine if not r["ok"]
         )
         print(f"\n{t}: {sum(r['ok'] for r in mine)}/{len(mine)}; failures by stage: {dict(fails)}")
+        print(f"{t}: median time per phase over the successes [s]: {phase_times(mine)}")
+
+
+def phase_times(results: list[dict]) -> dict[str, float]:
+    """Per plan phase, the median over the successful episodes of the time spent in it (every
+    visit summed; 0 where an episode never entered it), in the phases' first-seen order."""
+    per: dict[str, list[float]] = {}
+    ok = [r for r in results if r["ok"]]
+    for r in ok:
+        spent: dict[str, float] = {}
+        ends = [t for _, t in r["phases"][1:]] + [r["steps"] / 30]
+        for (name, t0), t1 in zip(r["phases"], ends, strict=True):
+            spent[name] = spent.get(name, 0.0) + t1 - t0
+        for name in spent:
+            per.setdefault(name, [])
+        for name in per:
+            per[name].append(spent.get(name, 0.0))
+    return {k: round(float(np.median(v + [0.0] * (len(ok) - len(v)))), 1) for k, v in per.items()}
 
 
 if __name__ == "__main__":
