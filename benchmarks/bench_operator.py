@@ -33,6 +33,7 @@ def operator_env(
     refit: bool = False,
     error_overrides: dict[str, float] | None = None,
     refit_rotation: bool = False,
+    operator: dict[str, float] | None = None,
 ):
     """(state-only env, synthetic-operator OAT interface) for one benchmark setting.
 
@@ -40,9 +41,12 @@ def operator_env(
     (`ErrorModel()`, MediaPipe's measured errors, issue 13), with `error_overrides` (field ->
     value) replaced in it; exact: the virtual camera's 500 px focal instead of the guess; refit:
     `WristEstimator(refit=True)`, refit_rotation: the wrist rotation from the refit too
-    (`WristEstimator(refit_rotation=True)`)."""
+    (`WristEstimator(refit_rotation=True)`); operator: `OperatorModel` fields replaced (the
+    simulated person, e.g. alignment_range_m=0 for one who judges objects on the front view
+    only)."""
     import dataclasses
 
+    from collect.operators import OperatorModel
     from collect.session import VIRTUAL_CAMERA, make_env, make_oat_interface
     from oat_teleop.sources.synthetic import ErrorModel
 
@@ -55,13 +59,14 @@ def operator_env(
         intrinsics=VIRTUAL_CAMERA if exact else None,
         errors=model,
         wrist={"refit": refit or refit_rotation, "refit_rotation": refit_rotation},
+        operator_model=OperatorModel(**(operator or {})),
     )
     return env, iface
 
 
 def run_task(task: str, seeds: int, **setting: Any) -> dict:
     """`seeds` trials of the synthetic operator in one setting (`operator_env`'s keyword
-    arguments: robot, exact, error_model, refit, error_overrides, refit_rotation)."""
+    arguments: robot, exact, error_model, refit, error_overrides, refit_rotation, operator)."""
     from collect.bench import run_trial, wilson_ci
 
     exact = bool(setting.get("exact", False))
@@ -83,6 +88,7 @@ def run_task(task: str, seeds: int, **setting: Any) -> dict:
         "time_median_s": float(np.median(ok)) if ok else float("nan"),
         "wrist_err_median_m": float(np.median(e)) if e.size else float("nan"),
         "wrist_err_p95_m": float(np.percentile(e, 95)) if e.size else float("nan"),
+        "failed_seeds": [k for k, (s, _) in enumerate(results) if not s],
     }
 
 
@@ -144,36 +150,51 @@ if __name__ == "__main__":
         help="override one field of the detector error model (repeatable), e.g. "
         "rotation_error_deg=0 to see what one error costs",
     )
+    p.add_argument(
+        "--model",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one field of the simulated person's OperatorModel (repeatable), e.g. "
+        "alignment_range_m=0 for one who judges objects on the front view only",
+    )
     a = p.parse_args()
-    fields = {f.name for f in dataclasses.fields(ErrorModel)}
-    overrides = {}
-    for item in a.error:
-        key, sep, value = item.partition("=")
-        try:
-            if not sep or key not in fields:
-                raise ValueError
-            overrides[key] = float(value)
-        except ValueError:
-            p.error(f"--error {item!r}: want FIELD=NUMBER with FIELD one of {sorted(fields)}")
+    from collect.operators import OperatorModel
+
+    def fields_of(flag: str, items: list[str], cls: type) -> dict[str, float]:
+        names, out = {f.name for f in dataclasses.fields(cls)}, {}
+        for item in items:
+            key, sep, value = item.partition("=")
+            try:
+                if not sep or key not in names:
+                    raise ValueError
+                out[key] = float(value)
+            except ValueError:
+                p.error(f"{flag} {item!r}: want FIELD=NUMBER with FIELD one of {sorted(names)}")
+        return out
+
+    overrides = fields_of("--error", a.error, ErrorModel)
+    operator = fields_of("--model", a.model, OperatorModel)
     print(
         f"robot {a.robot}; detector error model: {a.errors} {overrides or ''}; "
-        f"wrist refit: {a.refit or a.refit_rotation}, its rotation: {a.refit_rotation}"
+        f"wrist refit: {a.refit or a.refit_rotation}, its rotation: {a.refit_rotation}; "
+        f"operator model: {operator or 'default'}"
     )
-    print(
-        markdown(
-            [
-                run_task(
-                    t,
-                    a.seeds,
-                    robot=a.robot,
-                    exact=bool(x),
-                    error_model=a.errors,
-                    refit=a.refit,
-                    error_overrides=overrides,
-                    refit_rotation=a.refit_rotation,
-                )
-                for t in a.tasks.split(",")
-                for x in {"both": (0, 1), "guess": (0,), "exact": (1,)}[a.intrinsics]
-            ]
+    rows = [
+        run_task(
+            t,
+            a.seeds,
+            robot=a.robot,
+            exact=bool(x),
+            error_model=a.errors,
+            refit=a.refit,
+            error_overrides=overrides,
+            refit_rotation=a.refit_rotation,
+            operator=operator,
         )
-    )
+        for t in a.tasks.split(",")
+        for x in {"both": (0, 1), "guess": (0,), "exact": (1,)}[a.intrinsics]
+    ]
+    print(markdown(rows))
+    for r in rows:  # for paired comparisons of two runs on the same seeds
+        print(f"{r['task']} ({r['intrinsics']}): failed seeds {r['failed_seeds']}")

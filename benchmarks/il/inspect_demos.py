@@ -1,6 +1,9 @@
 """What a recorded dataset asks a policy to learn: per-episode plots and the figures that decide
 whether the data is learnable as recorded (idle frames, the gripper command, the hold after
-a grasp, success-hold tails, absolute vs relative action spread).
+a grasp, success-hold tails, absolute vs relative action spread), and where the demos grasp:
+at each episode's first close command, the grasp centre (the robot's tcp, from the recorded ee
+pose) against the first object's centre (the first pose of `observation.environment_state`:
+cube A on Stack), in the grasp frame: across the closing line, along it, and in height [mm].
 
     uv run python -m benchmarks.il.inspect_demos DATASET_ROOT [--episodes 0,1,2] [--png out.png]
 
@@ -43,7 +46,34 @@ def _r(x: object) -> list[float]:
     return [round(float(v), 1) for v in np.ravel(x)]
 
 
-def summary(d: dict[str, np.ndarray], names: list[str]) -> dict:
+def grasp_offsets(
+    d: dict[str, np.ndarray], names: list[str], robot: str, closed: np.ndarray
+) -> np.ndarray:
+    """(episodes, 3) [mm]: per episode, at its first closed frame, the grasp centre − the first
+    object's centre in the grasp frame (y = the closing line: [along x, across y, height z]).
+    The grasp frame is the ee frame turned by the robot's `grasp_rotvec`."""
+    import mink
+
+    import oat_envs
+
+    g = oat_envs.ROBOTS[robot].grasp
+    r_grasp_ee = mink.SO3.exp(np.asarray(g.grasp_rotvec, float)).as_matrix()
+    p_i = [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]
+    q_i = [names.index(n) for n in ("ee.qw", "ee.qx", "ee.qy", "ee.qz")]
+    s, env, ep = d["observation.state"], d["observation.environment_state"], d["episode_index"]
+    out = []
+    for e in np.unique(ep):
+        k = np.flatnonzero((ep == e) & closed)
+        if not len(k):
+            continue
+        r_ee = mink.SO3(wxyz=s[k[0], q_i]).as_matrix()
+        tcp = s[k[0], p_i] + r_ee @ np.asarray(g.tcp_offset, float)
+        grasp = r_ee @ r_grasp_ee.T
+        out.append(1000 * grasp.T @ (tcp - env[k[0], :3]))
+    return np.array(out).reshape(-1, 3)
+
+
+def summary(d: dict[str, np.ndarray], names: list[str], robot: str | None = None) -> dict:
     """Figures that decide learnability (see the module docstring), over all frames."""
     ee = [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]
     a, s, ep = d["action"], d["observation.state"], d["episode_index"]
@@ -85,6 +115,12 @@ def summary(d: dict[str, np.ndarray], names: list[str]) -> dict:
                 waits.append(int(up[0]))
     out["close_commands_per_episode"] = closes
     out["frames_close_to_lift_median"] = float(np.median(waits)) if waits else None
+    if robot is not None and "observation.environment_state" in d:
+        off = grasp_offsets(d, names, robot, closed)
+        across, along = np.abs(off[:, 1]), np.abs(off[:, 0])
+        out["first_close_across_mm_median_p90"] = _r(np.percentile(across, [50, 90]))
+        out["first_close_along_mm_median_p90"] = _r(np.percentile(along, [50, 90]))
+        out["first_close_height_mm_median"] = _r(np.median(off[:, 2]))
     return out
 
 
@@ -140,9 +176,13 @@ def main(argv: list[str] | None = None) -> int:
     info_path = a.root / "meta" / "info.json"
     if not info_path.is_file():
         raise SystemExit(f"inspect_demos: {info_path} not found; give a LeRobot dataset folder")
-    names = json.loads(info_path.read_text())["features"]["observation.state"]["names"]
+    info = json.loads(info_path.read_text())
+    names = info["features"]["observation.state"]["names"]
+    import oat_envs
+
+    robot = info.get("robot_type") if info.get("robot_type") in oat_envs.ROBOTS else None
     d = load(a.root)
-    print(json.dumps(summary(d, names), indent=1))
+    print(json.dumps(summary(d, names, robot), indent=1))
     if a.png:
         try:
             episodes = [int(e) for e in a.episodes.split(",") if e.strip()]

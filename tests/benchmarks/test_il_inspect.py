@@ -64,3 +64,39 @@ def test_not_a_dataset_is_one_clear_line(tmp_path):
     assert r.returncode != 0
     assert r.stderr.strip().splitlines()[-1].startswith("inspect_demos: ")
     assert "LeRobot dataset folder" in r.stderr
+
+
+def test_grasp_offsets_read_the_tcp_against_the_object_in_the_grasp_frame():
+    """Two frames of a real ur5e_2f85 env in two poses: the env's own grasp centre
+    (`tcp_position`) with cube A placed at a known offset from it along the gripper's axes
+    (closing line = the grasp frame's y); the offsets come back from the recorded ee pose."""
+    import mink
+
+    import oat_envs
+    from benchmarks.il.inspect_demos import grasp_offsets
+
+    env = oat_envs.make("Stack", obs_type="state")
+    u = env.unwrapped
+    names = u.agent_pos_names
+    g = oat_envs.ROBOTS["ur5e_2f85"].grasp
+    r_grasp_ee = mink.SO3.exp(np.asarray(g.grasp_rotvec, float)).as_matrix()
+    rng = np.random.default_rng(3)
+    states, envs, want = [], [], []
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(5):  # move the arm somewhere else than home
+            obs, *_ = env.step(env.action_space.sample())
+        p, rot = u.ee_pose()
+        off = rng.uniform(-0.02, 0.02, 3)  # [along, across, height] of tcp − cube [m]
+        cube = u.tcp_position() - (rot @ r_grasp_ee.T) @ off
+        states.append(obs["agent_pos"])
+        envs.append(np.r_[cube, 1.0, 0, 0, 0, np.zeros(7)])
+        want.append(1000 * off)
+    env.close()
+    d = {
+        "observation.state": np.array(states),
+        "observation.environment_state": np.array(envs),
+        "episode_index": np.array([0, 1]),
+    }
+    got = grasp_offsets(d, names, "ur5e_2f85", closed=np.array([True, True]))
+    np.testing.assert_allclose(got, np.array(want), atol=0.01)  # [mm]
