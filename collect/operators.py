@@ -175,6 +175,11 @@ class Perception:
     def _seen(self) -> tuple[list[tuple[NDArray, NDArray]], dict, list[NDArray]]:
         return self._frames[0]  # maxlen = lag + 1: the oldest is `lag` steps old
 
+    @property
+    def objects(self) -> list[str]:
+        """The objects (and fixtures) this person judges, each with its own misjudgement."""
+        return list(self._bias)
+
     def alignment_scale(self, name: str) -> float:
         """The share of object `name`'s misjudgement left as the operator sees it now: 1 while
         every tcp in view is `alignment_range_m` or more from the object's surface, falling in
@@ -366,7 +371,7 @@ class Planner:
         if not getattr(e, "phases", None) or e.done:
             return  # the plan is made on the expert's first call
         p = self.perception
-        scales = {n: p.alignment_scale(n) for n in p._bias}
+        scales = {n: p.alignment_scale(n) for n in p.objects}
         if self._aimed_at is None:
             self._aimed_at = scales
             return
