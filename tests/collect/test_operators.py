@@ -247,9 +247,7 @@ def test_the_operator_re_aims_its_grasp_as_its_view_sharpens(stack_env, alignmen
     without relative alignment; with it, the sharper view at the cube (the floor's share)."""
     env = stack_env
     u = env.unwrapped
-    model = dataclasses.replace(
-        NOISELESS, object_bias_m=0.006, alignment_range_m=alignment_range_m
-    )
+    model = dataclasses.replace(NOISELESS, object_bias_m=0.006, alignment_range_m=alignment_range_m)
     planner = Planner(model)
     env.reset(seed=5)
     planner.reset(env, 5)
