@@ -17,6 +17,39 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 13 (2026-12-25, 08:55-11:00 UTC): sharper demos, the same policy (Stack 68 of 100)
+
+Machine: a new 2-core VM (no GPU lent), slower than round 12's: lerobot-train ran at 2.3
+steps/s alone at its start (10000 steps = 72 min) and at 1.0-1.9 with operator benchmarks, a
+test run and the evaluations beside it, so this run's 100 min of training is not the recipe's
+cost; round 12 did the same 10000 steps in 58 min.
+
+- **The question**: round 12's failures were half grasp precision, and the demos' own grasps
+  spread 8.7 mm median (16.6 mm p90) across the cube, the operator's misjudgement. The operator
+  model now judges an object against the gripper it sees near it and re-aims (issue 14's
+  change, `collect/operators.py`): in the new recording the grasp centre at each demo's first
+  close sits **2.9 mm median (5.3 mm p90) across** from cube A's centre (`uv run python -m
+  benchmarks.il.inspect_demos /work/il_reaim/stack_synthetic_hold1_state_nohand`, new figure),
+  and `collect` kept 100 of 116 attempts (round 12: 100 of 141).
+- **The answer: no gain.** The same recipe (`uv run python -m benchmarks.il.run --work
+  /work/il_reaim --name st100_reaim --task stack --source synthetic --demos 100 --success-hold
+  1 --collect-workers 2 --policy-arg chunk_size=80 --steps 10000 --save-freq 2000
+  --eval-episodes 50 --eval-batch 10`, then `--from-run st100_reaim --eval-seed 200000` and
+  `--from-run st100_reaim:8000`): **66 % on seeds 100000-100049, 70 % on 200000-200049 (68 of
+  100), 56 % at 8000 steps**, loss 0.183; round 12's demos gave 74 / 68 % (71 of 100) and 58 %.
+  Paired on the same seeds: 6 won / 10 lost (p 0.45), 9 / 8 (p 1.0), 12 / 13 (p 1.0).
+  Centring the demos' grasps by two thirds did not move the policy: the target (>= 80 %) is
+  still not met, and the grasp offset of the demos is not what limits it.
+- Where it fails (`uv run python -m benchmarks.il.failures /work/il_reaim/runs/st100_reaim
+  --episodes 20 --n-action-steps 80`): 12 of 20 succeed; grasp 2 (closed 24-30 mm beside cube
+  A), carry 3, place 2, and 1 placed but still holding. The policy's own grasps are the
+  imprecise part: at its first close the tcp is 12.5 mm (median over the 20) beside cube A's
+  centre, where the demos' first closes sit 2.9 mm across and 5.2 mm along (medians): the
+  policy does not
+  reproduce the demos' precision from the state, so cleaner demos alone do not lift it. What
+  is left to try: the policy's side (a longer fit at a lower rate, a state that gives the cube
+  relative to the hand), not the data's.
+
 #### Round 12 (2026-12-24, 19:05-21:35 UTC): Stack 74 % within the hour (1 s tail, whole chunk)
 
 Machine: the same 2-core VM (no GPU lent); niced operator benchmarks beside the first training,
