@@ -31,8 +31,8 @@ from collect.help_format import HelpFormatter
 from collect.loop import StepView, run_episode
 from collect.session import make_env
 
-# command-line names of the one-arm tasks: "pick-place", "take-knife", "stack"
 WRIST_INSET = (120, 160)  # (H, W) [px] of the wrist camera drawn in the live view
+# command-line names of the one-arm tasks: "pick-place", "take-knife", "stack"
 TASKS = tuple(e.slug for e in oat_envs.TASKS.with_arms(1).values())
 
 INTERFACES = ("keyboard", "spacemouse", "oat")

@@ -181,18 +181,17 @@ def main() -> None:
 def phase_times(results: list[dict]) -> dict[str, float]:
     """Per plan phase, the median over the successful episodes of the time spent in it (every
     visit summed; 0 where an episode never entered it), in the phases' first-seen order."""
-    per: dict[str, list[float]] = {}
-    ok = [r for r in results if r["ok"]]
-    for r in ok:
-        spent: dict[str, float] = {}
+    spent: list[dict[str, float]] = []
+    for r in results:
+        if not r["ok"]:
+            continue
+        s: dict[str, float] = {}
         ends = [t for _, t in r["phases"][1:]] + [r["steps"] / 30]
         for (name, t0), t1 in zip(r["phases"], ends, strict=True):
-            spent[name] = spent.get(name, 0.0) + t1 - t0
-        for name in spent:
-            per.setdefault(name, [])
-        for name in per:
-            per[name].append(spent.get(name, 0.0))
-    return {k: round(float(np.median(v + [0.0] * (len(ok) - len(v)))), 1) for k, v in per.items()}
+            s[name] = s.get(name, 0.0) + t1 - t0
+        spent.append(s)
+    names = dict.fromkeys(n for s in spent for n in s)
+    return {n: round(float(np.median([s.get(n, 0.0) for s in spent])), 1) for n in names}
 
 
 if __name__ == "__main__":

@@ -47,17 +47,22 @@ def _r(x: object) -> list[float]:
 
 
 def grasp_offsets(
-    d: dict[str, np.ndarray], names: list[str], robot: str, closed: np.ndarray
+    d: dict[str, np.ndarray],
+    names: list[str],
+    robot: str,
+    closed: np.ndarray,
+    task: str | None = None,
 ) -> np.ndarray:
     """(episodes, 3) [mm]: per episode, at its first closed frame, the grasp centre − the first
     object's centre in the grasp frame (y = the closing line: [along x, across y, height z]).
-    The grasp frame is the ee frame turned by the robot's `grasp_rotvec`."""
+    The grasp frame is the ee frame turned by the robot's grasp rotation for `task` (its env
+    name; None: the robot's default, `GraspProfile.rotvec_for`)."""
     import mink
 
     import oat_envs
 
     g = oat_envs.ROBOTS[robot].grasp
-    r_grasp_ee = mink.SO3.exp(np.asarray(g.grasp_rotvec, float)).as_matrix()
+    r_grasp_ee = mink.SO3.exp(np.asarray(g.rotvec_for(task), float)).as_matrix()
     p_i = [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]
     q_i = [names.index(n) for n in ("ee.qw", "ee.qx", "ee.qy", "ee.qz")]
     s, env, ep = d["observation.state"], d["observation.environment_state"], d["episode_index"]
@@ -73,7 +78,9 @@ def grasp_offsets(
     return np.array(out).reshape(-1, 3)
 
 
-def summary(d: dict[str, np.ndarray], names: list[str], robot: str | None = None) -> dict:
+def summary(
+    d: dict[str, np.ndarray], names: list[str], robot: str | None = None, task: str | None = None
+) -> dict:
     """Figures that decide learnability (see the module docstring), over all frames."""
     ee = [names.index(n) for n in ("ee.x", "ee.y", "ee.z")]
     a, s, ep = d["action"], d["observation.state"], d["episode_index"]
@@ -116,7 +123,7 @@ def summary(d: dict[str, np.ndarray], names: list[str], robot: str | None = None
     out["close_commands_per_episode"] = closes
     out["frames_close_to_lift_median"] = float(np.median(waits)) if waits else None
     if robot is not None and "observation.environment_state" in d:
-        off = grasp_offsets(d, names, robot, closed)
+        off = grasp_offsets(d, names, robot, closed, task)
         across, along = np.abs(off[:, 1]), np.abs(off[:, 0])
         out["first_close_across_mm_median_p90"] = _r(np.percentile(across, [50, 90]))
         out["first_close_along_mm_median_p90"] = _r(np.percentile(along, [50, 90]))
@@ -181,8 +188,13 @@ def main(argv: list[str] | None = None) -> int:
     import oat_envs
 
     robot = info.get("robot_type") if info.get("robot_type") in oat_envs.ROBOTS else None
+    # the task (for its grasp rotation) from collect's settings where the folder has them (a
+    # state-only copy made by lerobot-edit-dataset does not)
+    settings = a.root / "oat_settings.json"
+    sessions = json.loads(settings.read_text()).get("sessions", []) if settings.is_file() else []
+    task = oat_envs.TASKS.resolve(sessions[0]["task"]).name if sessions else None
     d = load(a.root)
-    print(json.dumps(summary(d, names, robot), indent=1))
+    print(json.dumps(summary(d, names, robot, task), indent=1))
     if a.png:
         try:
             episodes = [int(e) for e in a.episodes.split(",") if e.strip()]

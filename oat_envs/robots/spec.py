@@ -91,6 +91,11 @@ class GraspProfile:
     release_ctrl: tuple[float, ...] | None = None
     min_tcp_height: float = 0.024
 
+    def rotvec_for(self, task: str | None) -> tuple[float, float, float]:
+        """`grasp_rotvec` for task `task` (its env name, e.g. "TakeKnife"): the task's
+        override where there is one."""
+        return dict(self.task_grasp_rotvec).get(task, self.grasp_rotvec)
+
 
 @dataclass(frozen=True)
 class RobotSpec:

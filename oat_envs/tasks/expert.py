@@ -182,7 +182,7 @@ class ScriptedExpert(PhasedExpert):
         self.release = np.asarray(
             g.release_ctrl if g.release_ctrl is not None else g.open_ctrl, dtype=float
         )
-        rotvec = dict(g.task_grasp_rotvec).get(self.env.task.name, g.grasp_rotvec)
+        rotvec = g.rotvec_for(self.env.task.name)
         self.r_grasp_ee = mink.SO3.exp(np.asarray(rotvec, dtype=float)).as_matrix()
         self.tcp_offset = np.asarray(g.tcp_offset, dtype=float)
         span = np.asarray(self.layout.hand_high) - np.asarray(self.layout.hand_low)
