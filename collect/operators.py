@@ -280,17 +280,11 @@ class PerceivedEnv:
         return p + r @ (self._env.tcp_offset if offsets is None else offsets[arm])
 
 
-#: plan phases whose targets the operator re-aims while they are under way, as its view of the
-#: objects sharpens (approach and place moves; a phase name may carry an arm prefix,
-#: `arm1_descend`); the others (close, lift, release, retreat, let go) keep the aim they started
-#: with until they end; phases not yet begun always take the fresh aim
-REAIM_PHASES = frozenset({"above", "align", "descend", "hop", "carry", "lower"})
 REAIM_STEP = 0.1  # re-aim once an object's seen misjudgement share moved by this much [-]
 REAIM_MAX_YAW_RAD = 0.5  # a fresh plan that turns the hand more than this is a different plan
-
-
-def _phase_kind(name: str) -> str:
-    return name.split("_", 1)[1] if name.startswith("arm") and "_" in name else name
+# The move under way keeps the aim it started with (a person re-aims the next reach, not the
+# one the hand is making): re-aiming it too was measured worse on the two-arm tasks (LiftBox
+# 62/80 against 71/80, Handover 25/40 against 28/40) and on the Shadow (benchmarks/README)
 
 
 def _turn(new: Any, old: Any) -> float:
@@ -365,8 +359,8 @@ class Planner:
         """As the hand nears an object the operator judges it against the robot (its
         misjudgement shrinks, `Perception.alignment_scale`); once that share has moved by
         REAIM_STEP since the plan's aim, the plan is made again on the sharper view and the
-        phases not yet begun, and the current one where it is a move (`REAIM_PHASES`), take
-        the fresh aim: a person corrects where they reach for, not only how they get there."""
+        phases not yet begun take the fresh aim (the one under way keeps its own): a person
+        corrects where they reach for next, not only how they get there."""
         e = self.expert
         if not getattr(e, "phases", None) or e.done:
             return  # the plan is made on the expert's first call
@@ -385,8 +379,8 @@ class Planner:
         for i, ph in enumerate(e.phases):
             k = seen.get(ph.name, 0)
             seen[ph.name] = k + 1
-            if i < e.index or (i == e.index and _phase_kind(ph.name) not in REAIM_PHASES):
-                continue  # done, or under way and not re-aimed while it lasts
+            if i <= e.index:
+                continue  # done, or under way
             same = fresh.get(ph.name, [])
             if k >= len(same):
                 continue

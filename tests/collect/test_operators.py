@@ -244,7 +244,8 @@ def test_the_misjudgement_shrinks_as_the_robot_nears_the_object(stack_env):
 @pytest.mark.parametrize("alignment_range_m, share", [(0.1, 0.25), (0.0, 1.0)])
 def test_the_operator_re_aims_its_grasp_as_its_view_sharpens(stack_env, alignment_range_m, share):
     """The close's target: where the operator first judged cube A (the full misjudgement)
-    without relative alignment; with it, the sharper view at the cube (the floor's share)."""
+    without relative alignment; with it, the sharper view at the cube (the floor's share).
+    A move under way keeps the aim it started with (only the moves not yet begun re-aim)."""
     env = stack_env
     u = env.unwrapped
     model = dataclasses.replace(NOISELESS, object_bias_m=0.006, alignment_range_m=alignment_range_m)
@@ -254,12 +255,15 @@ def test_the_operator_re_aims_its_grasp_as_its_view_sharpens(stack_env, alignmen
     truth = u.object_pose("cube_a")[0]
     full = planner.perception.object_pose("cube_a")[0] - truth
     layout = u.robot.action_layout
+    started: dict[int, object] = {}
     for _ in range(400):
         pos, rot, _ = planner.step(env)
+        e = planner.expert
+        assert e.phases[e.index] is started.setdefault(e.index, e.phases[e.index])
         env.step(layout.pack(pos, rot, u.robot.grasp.open_ctrl))
-        if planner.expert.phase_name == "close":
+        if e.phase_name == "close":
             break
-    assert planner.expert.phase_name == "close"
+    assert planner.expert.phase_name == "close" and len(started) >= 3
     aim = planner.expert.phases[planner.expert.index].tcp
     np.testing.assert_allclose(aim[:2] - truth[:2], share * full[:2], atol=2e-4)
     assert (planner.reaims > 0) == (alignment_range_m > 0)

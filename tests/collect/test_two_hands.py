@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import oat_envs
+from collect.operators import OperatorModel
 from collect.session import VIRTUAL_CAMERA
 from collect.two_hands import HAND_OF_ARM, SyntheticTwoHands
 
@@ -138,10 +139,13 @@ def test_a_resting_arm_holds_exactly_while_its_hand_is_out_of_view() -> None:
     while arm0 picks the bar, arm0's while arm1 reaches for the bar it holds up): that arm's
     command does not move at all (no detector noise reaches it) and arm0 keeps the bar in its
     fingers; the hand comes back when its arm has to move, and its clutch re-anchors with
-    no jump of the command."""
+    no jump of the command. The person judges the bar where it is (no misjudgement of
+    objects): what is under test is the resting hand and its clutch, not whether one
+    seed's misjudged grasp holds (the operator's success rate is a benchmark's)."""
     env = oat_envs.make("Handover")
     u = env.unwrapped
-    op = SyntheticTwoHands(env, VIRTUAL_CAMERA)
+    model = OperatorModel(object_bias_m=0.0, yaw_bias_rad=0.0)
+    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, operator_model=model)
     obs, _ = env.reset(seed=0)
     op.reset(0)
     a0, a1 = (u.layout.arm_slices()[f"arm{i}"] for i in range(2))
