@@ -14,6 +14,7 @@ a measure of the estimator; with the guess it is dominated by the 40 % focal err
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from typing import Any
 
@@ -125,9 +126,24 @@ def section(seeds: int = 20) -> str:
     )
 
 
-if __name__ == "__main__":
-    import dataclasses
+def field_overrides(
+    parser: argparse.ArgumentParser, flag: str, items: list[str], cls: type
+) -> dict[str, float]:
+    """`FIELD=NUMBER` items -> {field: value} for dataclass `cls`; a wrong field or value
+    exits through `parser.error` with one line naming the valid fields."""
+    names, out = {f.name for f in dataclasses.fields(cls)}, {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep or key not in names:
+                raise ValueError
+            out[key] = float(value)
+        except ValueError:
+            parser.error(f"{flag} {item!r}: want FIELD=NUMBER with FIELD one of {sorted(names)}")
+    return out
 
+
+if __name__ == "__main__":
     from oat_teleop.sources.synthetic import ErrorModel
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -161,20 +177,8 @@ if __name__ == "__main__":
     a = p.parse_args()
     from collect.operators import OperatorModel
 
-    def fields_of(flag: str, items: list[str], cls: type) -> dict[str, float]:
-        names, out = {f.name for f in dataclasses.fields(cls)}, {}
-        for item in items:
-            key, sep, value = item.partition("=")
-            try:
-                if not sep or key not in names:
-                    raise ValueError
-                out[key] = float(value)
-            except ValueError:
-                p.error(f"{flag} {item!r}: want FIELD=NUMBER with FIELD one of {sorted(names)}")
-        return out
-
-    overrides = fields_of("--error", a.error, ErrorModel)
-    operator = fields_of("--model", a.model, OperatorModel)
+    overrides = field_overrides(p, "--error", a.error, ErrorModel)
+    operator = field_overrides(p, "--model", a.model, OperatorModel)
     print(
         f"robot {a.robot}; detector error model: {a.errors} {overrides or ''}; "
         f"wrist refit: {a.refit or a.refit_rotation}, its rotation: {a.refit_rotation}; "

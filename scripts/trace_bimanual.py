@@ -1,7 +1,7 @@
 """Per-seed failure phases of the two-handed synthetic operator (issue 14).
 
     MUJOCO_GL=egl uv run python scripts/trace_bimanual.py --task LiftBox --seeds 0-9 [--workers 2]
-        [--log-every 15]
+        [--log-every 15] [--intrinsics exact] [--model FIELD=VALUE ...]
 
 For each seed: success, the plan phase the operator was in when the episode ended (its
 horizon), the phases where a retry started, and per arm the true grasp centre's distance to
@@ -28,7 +28,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
+from benchmarks.bench_operator import field_overrides  # noqa: E402
 from benchmarks.operator_homes import seed_range  # noqa: E402
+from collect.operators import OperatorModel  # noqa: E402
 
 #: which step of the task each plan phase belongs to (the brief's failure phases)
 STAGE = {
@@ -69,10 +71,14 @@ def offsets(u, plan, task: str, arms=(0, 1)) -> dict[int, np.ndarray]:
 
 
 def episode(
-    task: str, seed: int, log_every: int = 0, model: tuple = (), expert: bool = False
+    task: str,
+    seed: int,
+    log_every: int = 0,
+    model: tuple = (),
+    expert: bool = False,
+    exact: bool = False,
 ) -> dict:
     import oat_envs
-    from collect.operators import OperatorModel
     from collect.session import VIRTUAL_CAMERA
     from collect.two_hands import SyntheticTwoHands
     from oat_envs.tasks.lift_box import tilt
@@ -80,7 +86,13 @@ def episode(
     env = oat_envs.make(task)
     u = env.unwrapped
     model = OperatorModel(**dict(model))
-    op = SyntheticTwoHands(env, VIRTUAL_CAMERA, scale=2.5, operator_model=model)
+    op = SyntheticTwoHands(
+        env,
+        VIRTUAL_CAMERA,
+        scale=2.5,
+        operator_model=model,
+        intrinsics=VIRTUAL_CAMERA if exact else None,  # None: the uncalibrated focal guess
+    )
     obs, _ = env.reset(seed=seed)
     op.reset(seed)
     plan = op.plan
@@ -144,10 +156,16 @@ def main() -> None:
     ap.add_argument("--log-every", type=int, default=0, help="per-step lines every N steps")
     ap.add_argument("--expert", action="store_true", help="run the scripted expert instead")
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
-                    help="OperatorModel settings, e.g. stall_window_s=0.6")  # fmt: skip
+                    help="OperatorModel settings, e.g. alignment_range_m=0")  # fmt: skip
+    ap.add_argument("--intrinsics", choices=("guess", "exact"), default="guess",
+                    help="the pipelines' focal: the uncalibrated guess (what a user without "
+                    "--intrinsics has) or the virtual camera's own")  # fmt: skip
     a = ap.parse_args()
-    model = tuple((k, float(v)) for k, v in (kv.split("=", 1) for kv in a.model))
-    jobs = [(t, s, a.log_every, model, a.expert) for s in seed_range(a.seeds) for t in a.task]
+    model = tuple(field_overrides(ap, "--model", a.model, OperatorModel).items())
+    exact = a.intrinsics == "exact"
+    jobs = [
+        (t, s, a.log_every, model, a.expert, exact) for s in seed_range(a.seeds) for t in a.task
+    ]
     with ProcessPoolExecutor(max(1, a.workers)) as pool:
         results = []
         for r in pool.map(episode, *zip(*jobs, strict=True)):
