@@ -255,6 +255,21 @@ def record(rec: Recording, demos: int) -> Path:
     return state
 
 
+def operator_models(root: Path) -> list[dict]:
+    """The simulated person's settings (`collect.operators.OperatorModel`) each recording
+    session of the dataset at `root` ran with, once each, in session order (from collect's
+    `oat_settings.json`; none for a person, a replay or the scripted expert)."""
+    path = root / "oat_settings.json"
+    if not path.is_file():
+        return []
+    out: list[dict] = []
+    for session in json.loads(path.read_text()).get("sessions", []):
+        model = session.get("operator_model")
+        if model and model not in out:
+            out.append(model)
+    return out
+
+
 def final_loss(train_log: Path) -> float | None:
     losses = re.findall(r"(?<![a-z_])loss:([0-9.]+)", train_log.read_text())
     return float(losses[-1]) if losses else None
@@ -758,6 +773,8 @@ def main(argv: list[str] | None = None) -> int:
         "hand_noise": a.hand_noise,
         "smooth_actions": a.smooth_actions,
         "source": a.source,
+        # which person made the demos: the operator model changes between rounds
+        "operator_models": operator_models(recording.raw),
         "success_hold_s": a.success_hold,
         "demos": a.demos,
         "train_seeds": train_seeds,

@@ -105,6 +105,10 @@ def test_toy_run_writes_the_result(toy_run, capsys):
         n_tail = len(tail) if tail.all() else int(np.argmin(tail))
         assert 15 <= n_tail <= 20, f"episode {e}: {n_tail} success frames at its end"
     assert out["success_hold_s"] == 0.5
+    # the demos' person: collect's default operator model (the synthetic source's)
+    from collect.operators import OperatorModel
+
+    assert out["operator_models"] == [OperatorModel().to_dict()]
     assert len(out["eval_seeds"]) == 2 and not set(out["eval_seeds"]) & set(out["train_seeds"])
     assert 0.0 <= out["pc_success"] <= 100.0 and len(out["successes"]) == 2
     assert out["pc_success"] == 100.0 * sum(out["successes"]) / 2
