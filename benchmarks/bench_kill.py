@@ -115,8 +115,11 @@ def kill_run(root: Path, after_kept: int, fraction: float, fps: int = 30) -> Kil
         return KillRun(*args, 0, not kept, rep.stdout.strip(), exited)
     ds = LeRobotDataset("local/kill", root=root, video_backend="pyav")
     lengths = [int(ds.meta.episodes[i]["length"]) for i in range(ds.num_episodes)]
+    # the k-th kept attempt is the dataset's episode k (a dropped attempt has a log number,
+    # not a dataset episode)
     match = all(
-        i < len(lengths) and abs(lengths[i] - t * fps) <= 0.05 * fps + 0.5 for i, t in kept
+        k < len(lengths) and abs(lengths[k] - t * fps) <= 0.05 * fps + 0.5
+        for k, (_, t) in enumerate(kept)
     ) and ds.num_frames == sum(lengths)
     if ds.num_episodes:  # the last frame of the last episode decodes (its video is whole)
         ds[len(ds) - 1]

@@ -410,7 +410,7 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
 
     validate_args(args)
     name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
-    root = args.root or Path("datasets") / name
+    root = dataset_root(args)
     repo_id = args.repo_id or f"local/{name}"
     check_root(root, args.resume)  # fail before anything is started
 
@@ -683,22 +683,53 @@ def _disk_full(e: BaseException) -> bool:
     return False
 
 
+def _repair_after_disk_full(root: Path) -> str:
+    """Cut the dataset back to its fully written episodes (`collect repair`'s work: the file
+    being written when the disk filled is torn, and would keep the dataset from loading);
+    the rest of the one-line message: what is on disk and what to do."""
+    from collect.repair import RepairError, repair
+
+    if not root.exists():
+        return "nothing was kept: free some space and run it again"
+    try:
+        rep = repair(root)
+    except (RepairError, OSError, ValueError) as e:
+        return (
+            f"the episodes reported kept are on disk but {root} could not be repaired ({e}): "
+            f"free some space, then `collect repair {root}` and `collect --resume`"
+        )
+    if rep.episodes == 0:
+        return f"no episode was fully written to {root}: free some space and run it again"
+    return (
+        f"{root} holds its {rep.episodes} fully written episodes and loads: free some space, "
+        "then `collect --resume`"
+    )
+
+
+def dataset_root(args: argparse.Namespace) -> Path:
+    """Where `collect` records: --root, else datasets/oat_<task>_<robot>."""
+    return Path(args.root or Path("datasets") / f"oat_{args.task.replace('-', '_')}_{args.robot}")
+
+
 def record(args: argparse.Namespace) -> int:
     """`collect` (record) on parsed arguments: the exit status, with a one-line reason on failure.
 
     The command line's dispatcher (subcommands, `--workers`) is `collect.__main__.main`."""
+    full = None
     try:
         results = run(args)
     except (OSError, ValueError, RuntimeError) as e:
-        if _disk_full(e):
-            print(
-                f"collect: error: disk full while writing the dataset ({e}); the episodes "
-                "reported kept are intact: free some space, then `collect --resume`",
-                file=sys.stderr,
-            )
-            return 1
-        print(f"collect: error: {e}", file=sys.stderr)
-        return 2
+        if not _disk_full(e):
+            print(f"collect: error: {e}", file=sys.stderr)
+            return 2
+        full = str(e)
+    if full is not None:  # out of the except block: the recorder's frames are released
+        after = _repair_after_disk_full(dataset_root(args))
+        print(
+            f"collect: error: disk full while writing the dataset ({full}); {after}",
+            file=sys.stderr,
+        )
+        return 1
     kept = sum(r.kept for r in results)
     # Non-zero whenever the run did not produce what was asked (the reason is printed above).
     return 0 if kept >= args.episodes else 1

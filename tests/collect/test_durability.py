@@ -58,7 +58,9 @@ def test_resume_after_sigkill_repairs_then_appends_quietly(killed):
     ds = _load(root)
     assert ds.num_episodes == before + 1
     assert ds.num_frames == sum(int(ds.meta.episodes[i]["length"]) for i in range(before + 1))
-    assert [e["index"] for e in _log(root)] == list(range(logged + 1))  # numbering continues
+    log = _log(root)  # numbering continues over every attempt, a dropped one too
+    assert [e["index"] for e in log] == list(range(len(log))) and len(log) > logged
+    assert [e["kept"] for e in log[logged:]].count(True) == 1
     noisy = ("INFO", "Map", "W0000", "Warning")
     noise = [ln for ln in res.stderr.splitlines() if any(w in ln for w in noisy)]
     assert not noise, noise

@@ -87,17 +87,18 @@ def test_a_hand_that_leaves_the_image_is_not_detected():
 
 @pytest.mark.parametrize("task", ["stack", "pick-place", "take-knife"])
 def test_synthetic_operator_completes_each_task_through_the_pipeline(task):
-    """2 seeds per task here, with the pipeline on the uncalibrated focal guess (the default);
-    `collect bench --trials 10` and `benchmarks/bench_operator.py --seeds 20` give the rates."""
+    """4 seeds per task, the pipeline on the uncalibrated focal guess (the default): at least
+    half succeed (a broken pipeline completes none; the operator's rate, 75-98 % by task on
+    40 seeds, is the benchmark's: `collect bench --trials 10`, `benchmarks/bench_operator.py`)."""
     from collect.bench import run_trial
     from collect.session import make_env, make_oat_interface
 
     env = make_env(task, "ur5e_2f85", ("front",), None, obs_type="state")
     iface = make_oat_interface(env, "synthetic")
     assert iface.intrinsics.fx == 300.0  # the guess, not the operator camera's 500 px
-    results = [run_trial(env, iface, seed=s) for s in range(2)]
+    results = [run_trial(env, iface, seed=s) for s in range(4)]
     env.close()
-    assert all(ok for ok, _ in results), f"{task}: {results}"
+    assert sum(ok for ok, _ in results) >= 2, f"{task}: {results}"
 
 
 def test_wrist_error_through_the_pipeline_with_the_exact_focal():
