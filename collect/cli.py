@@ -700,10 +700,8 @@ def _repair_after_disk_full(root: Path) -> str:
         )
     if rep.episodes == 0:
         return f"no episode was fully written to {root}: free some space and run it again"
-    return (
-        f"{root} holds its {rep.episodes} fully written episodes and loads: free some space, "
-        "then `collect --resume`"
-    )
+    n = f"{rep.episodes} fully written episode" + ("s" if rep.episodes > 1 else "")
+    return f"{root} holds {n} and loads: free some space, then `collect --resume`"
 
 
 def dataset_root(args: argparse.Namespace) -> Path:

@@ -110,6 +110,28 @@ def test_disk_full_mid_episode_is_one_clear_error_and_earlier_episodes_load(tmp_
     assert f"LOADED {kept} " in res.stdout, out[-3000:]
 
 
+def test_a_full_disk_at_a_finalize_leaves_the_fully_written_episodes_loadable(tmp_path):
+    """What the disk-full test met once: the disk filled while the last episode's
+    `meta/episodes` parquet was written (torn to 8 KB, no footer). The repair `collect`
+    runs before its disk-full exit gives back the dataset of the episodes before it."""
+    from collect.cli import _repair_after_disk_full
+
+    root = tmp_path / "ds"
+    res = _run(collect_cmd(root, 2, "--quiet"))
+    assert res.returncode == 0, res.stderr[-2000:]
+    first = int(_load(root).meta.episodes[0]["length"])
+    files = sorted((root / "meta" / "episodes").rglob("*.parquet"))
+    assert len(files) == 2  # one per finalized episode
+    torn = files[-1].read_bytes()[:8192]
+    files[-1].write_bytes(torn)
+    with pytest.raises(Exception):  # noqa: B017 - LeRobot's own loader refuses the torn file
+        _load(root)
+    said = _repair_after_disk_full(root)
+    assert said.startswith(f"{root} holds 1 fully written episode and loads"), said
+    ds = _load(root)
+    assert (ds.num_episodes, ds.num_frames) == (1, first)
+
+
 def test_bad_arguments_fail_in_one_line_before_anything_is_created(tmp_path):
     root = tmp_path / "ds"
     afile = tmp_path / "a_file"
