@@ -19,9 +19,9 @@ import json
 import sys
 from pathlib import Path
 
+from collect.recorder import SETTINGS_FILE, recording_sessions
 from collect.repair import EPISODES_LOG
 
-SETTINGS_FILE = "oat_settings.json"
 PROVENANCE = ("oat/station", "oat/operator", "oat/source_episode_index")
 
 
@@ -39,11 +39,7 @@ def _info(root: Path) -> dict:
 
 def _settings(root: Path) -> dict:
     """The last recording session's settings (oat_settings.json lists every session)."""
-    try:
-        data = json.loads((root / SETTINGS_FILE).read_text())
-    except (OSError, ValueError):
-        return {}
-    sessions = data.get("sessions", []) if isinstance(data, dict) else []
+    sessions = recording_sessions(root)
     return sessions[-1] if sessions else {}
 
 

@@ -47,6 +47,17 @@ HUMAN_KEYS = (
 ARM_HUMAN_KEYS = ("landmarks_2d", "landmarks_3d", "wrist_pose", "valid", "engaged")
 
 
+def recording_sessions(root: Path) -> list[dict]:
+    """The settings of every recording session of the dataset at `root`, oldest first (its
+    `oat_settings.json`); [] where there is none or it does not read."""
+    try:
+        data = json.loads((Path(root) / SETTINGS_FILE).read_text())
+    except (OSError, ValueError):
+        return []
+    sessions = data.get("sessions", []) if isinstance(data, dict) else []
+    return sessions if isinstance(sessions, list) else []
+
+
 def human_keys(arms: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The dataset's human-signal keys: `HUMAN_KEYS` for one arm, else per arm in `arms`."""
     if not arms:

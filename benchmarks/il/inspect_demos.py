@@ -190,8 +190,9 @@ def main(argv: list[str] | None = None) -> int:
     robot = info.get("robot_type") if info.get("robot_type") in oat_envs.ROBOTS else None
     # the task (for its grasp rotation) from collect's settings where the folder has them (a
     # state-only copy made by lerobot-edit-dataset does not)
-    settings = a.root / "oat_settings.json"
-    sessions = json.loads(settings.read_text()).get("sessions", []) if settings.is_file() else []
+    from collect.recorder import recording_sessions
+
+    sessions = recording_sessions(a.root)
     task = oat_envs.TASKS.resolve(sessions[0]["task"]).name if sessions else None
     d = load(a.root)
     print(json.dumps(summary(d, names, robot, task), indent=1))

@@ -259,11 +259,10 @@ def operator_models(root: Path) -> list[dict]:
     """The simulated person's settings (`collect.operators.OperatorModel`) each recording
     session of the dataset at `root` ran with, once each, in session order (from collect's
     `oat_settings.json`; none for a person, a replay or the scripted expert)."""
-    path = root / "oat_settings.json"
-    if not path.is_file():
-        return []
+    from collect.recorder import recording_sessions
+
     out: list[dict] = []
-    for session in json.loads(path.read_text()).get("sessions", []):
+    for session in recording_sessions(root):
         model = session.get("operator_model")
         if model and model not in out:
             out.append(model)
