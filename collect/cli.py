@@ -409,7 +409,7 @@ def run(args: argparse.Namespace, seeds: list[int] | None = None) -> list[Episod
     from collect.session import build_interface, make_env
 
     validate_args(args)
-    name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
+    name = dataset_name(args)
     root = dataset_root(args)
     repo_id = args.repo_id or f"local/{name}"
     check_root(root, args.resume)  # fail before anything is started
@@ -704,9 +704,14 @@ def _repair_after_disk_full(root: Path) -> str:
     return f"{root} holds {n} and loads: free some space, then `collect --resume`"
 
 
+def dataset_name(args: argparse.Namespace) -> str:
+    """The dataset's default name, oat_<task>_<robot> (its folder and repo id)."""
+    return f"oat_{args.task.replace('-', '_')}_{args.robot}"
+
+
 def dataset_root(args: argparse.Namespace) -> Path:
-    """Where `collect` records: --root, else datasets/oat_<task>_<robot>."""
-    return Path(args.root or Path("datasets") / f"oat_{args.task.replace('-', '_')}_{args.robot}")
+    """Where `collect` records: --root, else datasets/<dataset_name>."""
+    return Path(args.root or Path("datasets") / dataset_name(args))
 
 
 def record(args: argparse.Namespace) -> int:

@@ -194,7 +194,7 @@ def chunks(seeds: list[int], workers: int) -> list[list[int]]:
 
 
 def main(args: argparse.Namespace, user_argv: list[str]) -> int:
-    from collect.cli import validate_args
+    from collect.cli import dataset_name, dataset_root, validate_args
     from collect.merge import MergeError, merge
     from collect.recorder import check_root
 
@@ -218,9 +218,8 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
             "--workers needs Ray: install the extra with `uv sync --extra distributed` "
             "(or `pip install 'oat-teleop[distributed]'`)"
         )
-    name = f"oat_{args.task.replace('-', '_')}_{args.robot}"
-    root = Path(args.root or Path("datasets") / name).absolute()
-    repo_id = args.repo_id or f"local/{name}"
+    root = dataset_root(args).absolute()
+    repo_id = args.repo_id or f"local/{dataset_name(args)}"
     try:
         check_root(root, False)
     except (ValueError, RuntimeError, OSError) as e:
