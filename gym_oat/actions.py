@@ -94,13 +94,14 @@ def make_env(
     action_mode: str = "absolute",
     state_velocity: bool = False,
     hand_state: bool = True,
+    object_relative: bool = False,
     **kwargs: Any,
 ) -> gym.Env:
     """The env for `task` with actions in `action_mode` (the gym_oat/<Task>-v0 entry point):
     `OatEnv` for a one-arm task, `BimanualEnv` for a two-arm one (the task's `TaskEntry`
     decides, as for `oat_envs/<Task>-v0`); `agent_pos` as `gym_oat.state` lays it out for a
     policy: `hand_state=False` leaves the hand's joints out, `state_velocity` appends
-    velocities."""
+    velocities, `object_relative` the objects' positions minus the ee's."""
     from gymnasium.envs.registration import load_env_creator
 
     import oat_envs
@@ -109,6 +110,6 @@ def make_env(
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; valid: {list(ACTION_MODES)}")
     env = load_env_creator(oat_envs.TASKS.resolve(task).entry_point)(task=task, **kwargs)
-    if state_velocity or not hand_state:
-        env = PolicyState(env, hand_state=hand_state, velocity=state_velocity)
+    if state_velocity or not hand_state or object_relative:
+        env = PolicyState(env, hand_state, state_velocity, object_relative)
     return env if action_mode == "absolute" else RelativePosition(env)

@@ -40,6 +40,7 @@ class OatEnvConfig(EnvConfig):
     action_mode: str = "absolute"  # or "relative" (gym_oat.actions): how the policy acts
     state_velocity: bool = False  # agent_pos + finite-difference velocities (gym_oat.state)
     hand_state: bool = True  # False: agent_pos without the hand's joints (gym_oat.state)
+    object_relative: bool = False  # agent_pos + objects' positions minus the ee's (gym_oat.state)
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -83,6 +84,7 @@ class OatEnvConfig(EnvConfig):
             "action_mode": self.action_mode,
             "state_velocity": self.state_velocity,
             "hand_state": self.hand_state,
+            "object_relative": self.object_relative,
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,
             "camera_height": self.camera_height,

@@ -17,6 +17,12 @@ From the recorded `agent_pos` (arm q, hand q, ee pose; names in `agent_pos_names
 
   for every kept state element except the ee quaternion (whose finite differences say nothing
   a joint velocity does not), named `<name>.vel`.
+- `object_relative=True` appends, after those, every object's position in `environment_state`
+  (each `<obj>.x/.y/.z` triple) minus the ee position, named `<obj>-ee.x` ... Why: a policy
+  normalises each input by its spread over the demos (the cubes' and the ee's positions spread
+  over ~10 cm), so the few millimetres between the hand and the cube that decide a grasp are a
+  small difference of two large normalised inputs; the offset gives them directly, at the scale
+  of the reach. One-arm robots (one `ee.x/.y/.z`).
 """
 
 from __future__ import annotations
@@ -40,6 +46,36 @@ def hand_state_names(robot: str) -> list[str]:
     return [f"{j}.pos" for j in ROBOTS[robot].hand_joint_names]
 
 
+def object_position_names(env_names) -> list[str]:
+    """The objects of `environment_state` with a position: each `<obj>` of a consecutive
+    `<obj>.x`, `<obj>.y`, `<obj>.z`, in order."""
+    names = list(env_names)
+    return [
+        n[:-2]
+        for i, n in enumerate(names[:-2])
+        if n.endswith(".x") and names[i + 1 : i + 3] == [n[:-2] + ".y", n[:-2] + ".z"]
+    ]
+
+
+def object_offset_names(env_names) -> list[str]:
+    """The names of the appended object-minus-ee offsets, in order."""
+    return [f"{o}-ee.{c}" for o in object_position_names(env_names) for c in "xyz"]
+
+
+def object_offsets(states: NDArray, state_names, env_states: NDArray, env_names) -> NDArray:
+    """(T, m) recorded states and (T, e) environment states -> (T, 3 k): each object's
+    position minus the ee position (`object_offset_names`)."""
+    from gym_oat.actions import ee_position_index
+
+    if not object_position_names(env_names):
+        raise ValueError(f"environment_state has no object positions; names: {list(env_names)}")
+    ee = np.asarray(states)[..., ee_position_index(state_names)]
+    env_names = list(env_names)
+    cols = [env_names.index(f"{o}.{c}") for o in object_position_names(env_names) for c in "xyz"]
+    obj = np.asarray(env_states)[..., cols].reshape(*ee.shape[:-1], -1, 3)
+    return (obj - ee[..., None, :]).reshape(*ee.shape[:-1], -1)
+
+
 def kept_index(state_names, hand: list[str] | None = None) -> list[int]:
     """Indices of the recorded state elements the policy sees: all but the names in `hand`."""
     drop = set(hand or ())
@@ -59,10 +95,17 @@ def velocity_names(state_names: list[str] | tuple[str, ...]) -> list[str]:
     return [f"{state_names[i]}.vel" for i in velocity_index(state_names)]
 
 
-def policy_state_names(state_names, hand: list[str] | None = None, velocity: bool = False):
-    """The names of the policy's state elements, in order."""
+def policy_state_names(
+    state_names,
+    hand: list[str] | None = None,
+    velocity: bool = False,
+    env_names=None,
+):
+    """The names of the policy's state elements, in order (with the object offsets when
+    `env_names`, the environment_state's names, are given)."""
     kept = [state_names[i] for i in kept_index(state_names, hand)]
-    return kept + (velocity_names(kept) if velocity else [])
+    offsets = object_offset_names(env_names) if env_names is not None else []
+    return kept + (velocity_names(kept) if velocity else []) + offsets
 
 
 def with_velocity(states: NDArray, state_names: list[str] | tuple[str, ...], dt: float) -> NDArray:
@@ -80,18 +123,32 @@ def policy_state(
     dt: float,
     hand: list[str] | None = None,
     velocity: bool = False,
+    env_states: NDArray | None = None,
+    env_names=None,
 ) -> NDArray:
-    """(T, m) recorded states of ONE episode, in time order -> (T, k) the policy's states."""
+    """(T, m) recorded states of ONE episode, in time order -> (T, k) the policy's states
+    (with the object offsets when `env_states` and their `env_names` are given)."""
     keep = kept_index(state_names, hand)
     s = np.asarray(states)[:, keep]
-    return with_velocity(s, [state_names[i] for i in keep], dt) if velocity else s
+    s = with_velocity(s, [state_names[i] for i in keep], dt) if velocity else s
+    if env_states is None:
+        return s
+    offsets = object_offsets(states, state_names, env_states, env_names)
+    return np.concatenate([s, offsets], axis=1).astype(s.dtype)
 
 
 class PolicyState(gym.ObservationWrapper):
     """`agent_pos` as `policy_state` makes it, step by step (without the hand's joints when
-    `hand_state` is False, with velocities when `velocity`)."""
+    `hand_state` is False, with velocities when `velocity`, with the object offsets when
+    `object_relative`)."""
 
-    def __init__(self, env: gym.Env, hand_state: bool = True, velocity: bool = False) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        hand_state: bool = True,
+        velocity: bool = False,
+        object_relative: bool = False,
+    ) -> None:
         super().__init__(env)
         u = env.unwrapped
         names = list(u.agent_pos_names)
@@ -99,7 +156,13 @@ class PolicyState(gym.ObservationWrapper):
         hand = None if hand_state else hand_state_names(robot)
         self._keep = kept_index(names, hand)
         kept = [names[i] for i in self._keep]
-        self.names = policy_state_names(names, hand, velocity)
+        self._names = names
+        self._env_names = list(u.environment_state_names) if object_relative else None
+        if object_relative:
+            object_offsets(
+                np.zeros(len(names)), names, np.zeros(len(self._env_names)), self._env_names
+            )  # one arm, objects with positions: or a clear error
+        self.names = policy_state_names(names, hand, velocity, self._env_names)
         self._idx = velocity_index(kept) if velocity else []
         self._velocity = velocity
         self._dt = float(u.control_dt)
@@ -118,10 +181,15 @@ class PolicyState(gym.ObservationWrapper):
         return super().reset(**kwargs)
 
     def observation(self, obs: dict) -> dict:
-        s = np.asarray(obs["agent_pos"])[self._keep]
-        if not self._velocity:
-            return {**obs, "agent_pos": s}
-        now = s[self._idx]
-        vel = np.zeros(len(self._idx)) if self._last is None else (now - self._last) / self._dt
-        self._last = now.copy()
-        return {**obs, "agent_pos": np.concatenate([s, vel]).astype(s.dtype)}
+        raw = np.asarray(obs["agent_pos"])
+        s = raw[self._keep]
+        parts = [s]
+        if self._velocity:
+            now = s[self._idx]
+            vel = np.zeros(len(self._idx)) if self._last is None else (now - self._last) / self._dt
+            self._last = now.copy()
+            parts.append(vel)
+        if self._env_names is not None:
+            env = np.asarray(obs["environment_state"])
+            parts.append(object_offsets(raw, self._names, env, self._env_names))
+        return {**obs, "agent_pos": np.concatenate(parts).astype(s.dtype)}

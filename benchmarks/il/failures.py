@@ -235,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         action_mode=recipe["actions"],
         state_velocity=recipe["state_velocity"],
         hand_state=recipe["hand_state"],
+        object_relative=recipe.get("object_relative", False),
     )
     actor = policy_actor(policy, pre, post)
     names = stages(task_id)

@@ -57,6 +57,7 @@ def points(
             or r.get("actions") != actions
             or bool(r.get("hand_state", True)) != hand_state
             or r.get("state_velocity")
+            or r.get("object_relative")
             or r.get("eval_on", "").startswith("training")
             or set(r.get("eval_policy_args", {})) - {"n_action_steps"}  # a label, not a recipe
         ):

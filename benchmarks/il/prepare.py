@@ -53,6 +53,7 @@ def training_copy(
     hand_state: bool = True,
     hand_noise: float = 0.0,
     smooth: int = 0,
+    object_relative: bool = False,
 ) -> Path:
     """A copy of the dataset at `src` for training, written with LeRobot's own create ->
     add_frame -> save_episode -> finalize (stats recomputed; camera features left out):
@@ -60,7 +61,9 @@ def training_copy(
       ee position of the frame's own observation.state;
     - observation.state is laid out as `gym_oat.state.policy_state` makes it, the same as
       `gym_oat/<Task>-v0` with the same `hand_state` and `state_velocity=velocity`:
-      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities;
+      `hand_state=False` leaves the hand's joints out, `velocity` appends velocities,
+      `object_relative` the objects' positions minus the ee's (from
+      observation.environment_state);
     - `hand_noise` [rad]: Gaussian noise of this std on the hand's joints in the copy's state
       (with `hand_state`; seeded, so a copy is reproducible; the env at evaluation shows the
       true joints). It hides the small changes that feed the copycat loop (an early close
@@ -91,7 +94,9 @@ def training_copy(
         raise ValueError("hand_noise needs hand_state: there is no hand state to noise")
     noisy = [state_names.index(n) for n in hand_state_names(meta.robot_type)] if hand_noise else []
     rng = np.random.default_rng(0)
-    names = policy_state_names(state_names, hand, velocity)
+    env_key = "observation.environment_state"
+    env_names = list(meta.features[env_key]["names"]) if object_relative else None
+    names = policy_state_names(state_names, hand, velocity, env_names)
     features["observation.state"] |= {"shape": (len(names),), "names": names}
     out = LeRobotDataset.create(
         repo_id,
@@ -117,7 +122,10 @@ def training_copy(
         if noisy:  # after the relative actions (they read the ee, never the hand)
             states = states.copy()
             states[:, noisy] += rng.normal(0.0, hand_noise, (len(rows), len(noisy)))
-        states = policy_state(states, state_names, 1.0 / meta.fps, hand, velocity)
+        env_states = columns[env_key][rows] if object_relative else None
+        states = policy_state(
+            states, state_names, 1.0 / meta.fps, hand, velocity, env_states, env_names
+        )
         for j, i in enumerate(rows):
             frame = {
                 k: np.asarray(columns[k][i]).reshape(features[k]["shape"])

@@ -417,6 +417,13 @@ def main(argv: list[str] | None = None) -> int:
         "eval then runs with --env.state_velocity=true)",
     )
     p.add_argument(
+        "--object-relative",
+        action="store_true",
+        help="train on observation.state + each object's position minus the ee's "
+        "(gym_oat.state: the few mm that decide a grasp as an input of their own; eval then "
+        "runs with --env.object_relative=true)",
+    )
+    p.add_argument(
         "--hand-state",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -522,11 +529,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--results", type=Path, default=RESULTS, help="folder for the JSON")
     a = p.parse_args(argv)
     pixels = a.obs == "pixels"
-    if pixels and (a.actions == "relative" or a.hand_state is False or a.state_velocity):
+    if pixels and (
+        a.actions == "relative" or a.hand_state is False or a.state_velocity or a.object_relative
+    ):
         raise SystemExit(
             "il: --obs pixels trains on the recorded dataset as it is: absolute actions, the "
-            "hand's joints in, no velocities (drop --actions relative / --no-hand-state / "
-            "--state-velocity)"
+            "hand's joints in, no velocities or offsets (drop --actions relative / "
+            "--no-hand-state / --state-velocity / --object-relative)"
         )
     if pixels and not re.fullmatch(r"\d+x\d+", a.camera_size):
         raise SystemExit(f"il: --camera-size wants HxW, e.g. 96x128, got {a.camera_size!r}")
@@ -584,6 +593,7 @@ def main(argv: list[str] | None = None) -> int:
         a.actions = trained_with["actions"]
         a.state_velocity = trained_with["state_velocity"]
         a.hand_state = trained_with["hand_state"]
+        a.object_relative = trained_with.get("object_relative", False)
         a.hand_noise = trained_with.get("hand_noise", 0.0)
         a.smooth_actions = trained_with.get("smooth_actions", 0)
         a.success_hold = trained_with.get("success_hold", None)
@@ -594,6 +604,7 @@ def main(argv: list[str] | None = None) -> int:
     # names the copy (with "_rel" for relative actions) and, with the cameras, the run.
     layout_tag = "_vel" if a.state_velocity else ""
     layout_tag += "" if a.hand_state else "_nohand"
+    layout_tag += "_objrel" if a.object_relative else ""
     layout_tag += f"_hn{a.hand_noise:g}" if a.hand_noise else ""
     layout_tag += f"_sm{a.smooth_actions}" if a.smooth_actions else ""
     vel = layout_tag + (f"_pixels{a.camera_size}" if pixels else "")
@@ -616,6 +627,7 @@ def main(argv: list[str] | None = None) -> int:
         "actions": a.actions,
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
+        "object_relative": a.object_relative,
         "hand_noise": a.hand_noise,
         "smooth_actions": a.smooth_actions,
         "success_hold": a.success_hold,
@@ -654,6 +666,7 @@ def main(argv: list[str] | None = None) -> int:
                 a.hand_state,
                 a.hand_noise,
                 a.smooth_actions,
+                a.object_relative,
             )
             shutil.copy(dataset / "oat_episodes.jsonl", copy / "oat_episodes.jsonl")
         dataset = copy
@@ -747,6 +760,7 @@ def main(argv: list[str] | None = None) -> int:
         f"--env.action_mode={a.actions}",
         f"--env.state_velocity={str(a.state_velocity).lower()}",
         f"--env.hand_state={str(a.hand_state).lower()}",
+        f"--env.object_relative={str(a.object_relative).lower()}",
         f"--eval.n_episodes={n_eval}",
         f"--eval.batch_size={a.eval_batch}",
         *([f"--env.episode_length={a.eval_steps}"] if a.eval_steps else []),
@@ -769,6 +783,7 @@ def main(argv: list[str] | None = None) -> int:
         "actions": a.actions,
         "state_velocity": a.state_velocity,
         "hand_state": a.hand_state,
+        "object_relative": a.object_relative,
         "hand_noise": a.hand_noise,
         "smooth_actions": a.smooth_actions,
         "source": a.source,

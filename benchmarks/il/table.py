@@ -794,6 +794,8 @@ def _settings(r: dict) -> str:
         out += ", state + velocities"
     if r.get("hand_state") is False:  # runs before the option saw the hand's joints
         out += ", no hand state"
+    if r.get("object_relative"):
+        out += ", objects relative to the ee"
     if r.get("hand_noise"):
         out += f", hand noise {r['hand_noise']:g} rad"
     if r.get("smooth_actions"):

@@ -39,7 +39,8 @@ def expert_dataset(tmp_path_factory) -> tuple[Path, int]:
 def _columns(root: Path) -> dict[str, np.ndarray]:
     hf = LeRobotDataset("local/x", root=root, video_backend="pyav").hf_dataset
     hf = hf.with_format("numpy")
-    keys = ("observation.state", "action", "episode_index", "human.valid")
+    keys = ("observation.state", "observation.environment_state", "action", "episode_index")
+    keys += ("human.valid",)
     return {k: np.asarray(hf[k]) for k in keys if k in hf.column_names}
 
 
@@ -71,7 +72,13 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
 
     root, seed = expert_dataset
     copy = training_copy(
-        root, tmp_path / "copy", "local/copy", relative=True, velocity=True, hand_state=False
+        root,
+        tmp_path / "copy",
+        "local/copy",
+        relative=True,
+        velocity=True,
+        hand_state=False,
+        object_relative=True,
     )
     raw, out = _columns(root), _columns(copy)
     raw_names = json.loads((root / "meta" / "info.json").read_text())["features"][
@@ -81,12 +88,13 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
         "names"
     ]
     # The policy's state: the recorded one without the 2F-85's two driver joints, then the
-    # velocities of the kept elements but the ee quaternion.
+    # velocities of the kept elements but the ee quaternion, then the cubes minus the ee.
     gripper = {"gripper/right_driver_joint.pos", "gripper/left_driver_joint.pos"}
     kept = [x for x in raw_names if x not in gripper]
     assert gripper <= set(raw_names) and not gripper & {x.removesuffix(".vel") for x in names}
     assert names[: len(kept)] == kept
-    assert names[len(kept) :] == [f"{x}.vel" for x in kept if ".q" not in x[2:]]
+    offsets = [f"cube_{c}-ee.{x}" for c in "ab" for x in "xyz"]
+    assert names[len(kept) :] == [f"{x}.vel" for x in kept if ".q" not in x[2:]] + offsets
     cols = [raw_names.index(x) for x in kept]
     np.testing.assert_array_equal(
         out["observation.state"][:, : len(kept)], raw["observation.state"][:, cols]
@@ -95,15 +103,25 @@ def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp
     np.testing.assert_allclose(
         out["action"][:, :3], raw["action"][:, :3] - raw["observation.state"][:, ee], atol=1e-6
     )
+    env_names = json.loads((root / "meta" / "info.json").read_text())["features"][
+        "observation.environment_state"
+    ]["names"]
+    cube_a = [env_names.index(f"cube_a.{x}") for x in "xyz"]
+    np.testing.assert_allclose(
+        out["observation.state"][:, -6:-3],
+        raw["observation.environment_state"][:, cube_a] - raw["observation.state"][:, ee],
+        atol=1e-6,
+    )
     # Replaying the recorded actions in the env a policy is evaluated in (relative actions,
-    # state velocities, no hand state) reproduces the copy's states, velocities included,
-    # frame by frame.
+    # state velocities, no hand state, object offsets) reproduces the copy's states,
+    # velocities and offsets included, frame by frame.
     env = gym.make(
         "gym_oat/Stack-v0",
         obs_type="state",
         action_mode="relative",
         state_velocity=True,
         hand_state=False,
+        object_relative=True,
     )
     assert env.observation_space["agent_pos"].shape == (len(names),)
     obs, _ = env.reset(seed=seed)

@@ -51,3 +51,40 @@ def test_lerobot_env_config_passes_state_velocity():
     obs, _ = env.reset(seed=0)
     assert cfg.features["agent_pos"].shape == obs["agent_pos"].shape
     assert obs["agent_pos"].shape[0] == n + len(velocity_names(env.unwrapped.agent_pos_names))
+
+
+def test_object_offsets_are_the_cubes_minus_the_ee_site_in_mujoco():
+    """The appended offsets against MuJoCo's own body and site positions, along an expert's
+    grasp: where the expert closes on cube A the offset is the cube's centre seen from the ee,
+    a few centimetres, while the absolute positions are tens of centimetres."""
+    env = gym.make("gym_oat/Stack-v0", obs_type="state", object_relative=True, hand_state=False)
+    obs, _ = env.reset(seed=5)
+    u = env.unwrapped
+    names = env.get_wrapper_attr("names")
+    assert names[-6:] == [f"cube_{c}-ee.{x}" for c in "ab" for x in "xyz"]
+    assert env.observation_space["agent_pos"].shape == (len(names),)
+    expert = oat_envs.make_expert(env)
+    site = u.model.site(u._ee_site).name
+    smallest = np.inf
+    for _ in range(120):
+        for k, cube in enumerate(("cube_a", "cube_b")):
+            want = u.data.body(cube).xpos - u.data.site(site).xpos
+            got = obs["agent_pos"][len(names) - 6 + 3 * k : len(names) - 3 + 3 * k]
+            # xpos is from the last physics step's start (mj_step integrates after the
+            # kinematics): it lags the state by one timestep's motion, under a millimetre
+            np.testing.assert_allclose(got, want, atol=1e-3)
+        smallest = min(smallest, np.linalg.norm(obs["agent_pos"][-6:-3]))
+        obs, *_ = env.step(expert(obs))
+    assert smallest < 0.25  # the expert's hand came to cube A: the offsets moved
+
+
+def test_lerobot_env_config_passes_object_relative():
+    from gym_oat.lerobot_config import OatEnvConfig
+
+    plain = OatEnvConfig(task="PickPlace-v0", obs_type="state")
+    cfg = OatEnvConfig(task="PickPlace-v0", obs_type="state", object_relative=True)
+    # the object and the bin: two positions, three offsets each
+    assert cfg.features["agent_pos"].shape[0] == plain.features["agent_pos"].shape[0] + 6
+    env = gym.make(cfg.gym_id, **cfg.gym_kwargs)
+    obs, _ = env.reset(seed=0)
+    assert cfg.features["agent_pos"].shape == obs["agent_pos"].shape
