@@ -271,16 +271,15 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
                         file=sys.stderr,
                     )
     except (ray.exceptions.RayError, KeyboardInterrupt) as e:
-        print(
-            f"collect: error: the --workers run stopped ({type(e).__name__}: {e}); the "
-            f"finished episodes are in {shards}: `collect merge OUT {shards}/seeds-*`",
-            file=sys.stderr,
-        )
-        return 1
+        stopped = e
+    else:
+        stopped = None
     finally:
         if bar is not None:
             bar.close()
         ray.shutdown()
+    if stopped is not None:  # the workers are gone: no shard is being written now
+        return _stopped(stopped, shards)
     elapsed = time.perf_counter() - t0
     results.sort(key=lambda r: r["entries"][0]["seed"] if r["entries"] else 1 << 62)
     with_eps = [r for r in results if any(e["kept"] for e in r["entries"])]
@@ -310,6 +309,50 @@ def main(args: argparse.Namespace, user_argv: list[str]) -> int:
 
         push_to_hub(repo_id, root)
     return 0 if n >= args.episodes else 1
+
+
+def _stopped(e: BaseException, shards: Path) -> int:
+    """The run stopped (a chunk failed, a full disk, Ctrl-C): every shard cut back to its fully
+    written episodes (`collect repair`'s work; a chunk stopped mid-write is as after a kill),
+    then one line: why, what is kept, what to do."""
+    from collect.cli import _disk_full
+    from collect.repair import RepairError, repair
+
+    cause = getattr(e, "cause", None) or e  # a chunk's own exception, not Ray's wrapper
+    kept = 0
+    for pid_file in shards.glob("seeds-*.pid"):
+        pid_file.unlink(missing_ok=True)
+    todo = sorted(p for p in shards.glob("seeds-*") if p.is_dir())
+    for _ in range(2):  # on a full disk a repair that must rewrite a file can fail; the
+        failed: list[tuple[Path, Exception]] = []  # others' removals free space for a retry
+        for shard in todo:
+            try:
+                n = repair(shard).episodes
+            except RepairError:  # stopped before its first episode was written
+                n = 0
+            except (OSError, ValueError) as err:
+                failed.append((shard, err))
+                continue
+            if n == 0:  # nothing finished in it: not a dataset to merge
+                shutil.rmtree(shard, ignore_errors=True)
+                continue
+            first, last = (int(x) for x in shard.name.split("-")[1:3])
+            _reconcile_log(shard, list(range(first, last + 1)), n)  # finalized, not logged
+            kept += n
+        todo = [shard for shard, _ in failed]
+    torn = [f"{shard.name} ({err})" for shard, err in failed]
+    what = "disk full" if _disk_full(cause) else f"{type(cause).__name__}: {cause}"
+    what = what.strip().splitlines()[0] if what.strip() else type(cause).__name__
+    held = f"{shards} holds {kept} fully written episode" + ("" if kept == 1 else "s")
+    if torn:
+        held += f" and could not repair {', '.join(torn)} (`collect repair` each)"
+    free = "free some space, then " if _disk_full(cause) else ""
+    print(
+        f"collect: error: the --workers run stopped ({what}); {held}: {free}"
+        f"`collect merge OUT {shards}/seeds-*`",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def _start_ray(ray, args: argparse.Namespace) -> int:

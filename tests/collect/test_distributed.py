@@ -153,6 +153,42 @@ def test_merge_keeps_provenance_and_refuses_mismatched_datasets(reference: Path,
     assert r.returncode == 2 and "task 'pick-place'" in r.stderr, r.stderr
 
 
+def test_a_full_disk_in_a_workers_run_leaves_shards_that_merge_and_load(tmp_path: Path):
+    """`--workers 2` into a 600 KB tmpfs (its own mount namespace) that fills mid-run: one
+    line naming the full disk and the episodes kept, and `collect merge`, as that line says,
+    gives a dataset (written outside the tmpfs) of exactly that many episodes, which loads."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    root, out = mnt / "ds", tmp_path / "merged"
+    shards = root.with_name("ds.shards")
+    collect = " ".join(_cmd(*TINY[:-1], "12", "--root", str(root), "--workers", "2"))
+    merge = f"{sys.executable} -m collect merge {out} {shards}/seeds-*"
+    script = (
+        f"mount -t tmpfs -o size=600k tmpfs {mnt} || exit 77; {collect}; echo RC=$?; "
+        f"ls -d {shards}/seeds-* >/dev/null 2>&1 && {merge}; echo MERGE_RC=$?"
+    )
+    res = subprocess.run(["unshare", "-rm", "sh", "-c", script], cwd=REPO, env=ENV,
+                         capture_output=True, text=True, timeout=900)  # fmt: skip
+    if res.returncode == 77:
+        pytest.skip(f"cannot mount a tmpfs here: {res.stderr[-300:]}")
+    out_text = res.stdout + res.stderr
+    assert "RC=1" in res.stdout, out_text[-3000:]
+    errors = [ln for ln in res.stderr.splitlines() if ln.startswith("collect: error:")]
+    assert len(errors) == 1, out_text[-3000:]
+    m = re.search(
+        r"stopped \(disk full\); \S+ holds (\d+) fully written episodes?: free", errors[0]
+    )
+    assert m, errors[0]
+    kept = int(m.group(1))
+    assert kept >= 1, errors[0]  # 12 tiny episodes do not fit in 600 KB, two of them do
+    assert "MERGE_RC=0" in res.stdout, out_text[-3000:]
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/merged", root=out, video_backend="pyav")
+    assert ds.meta.total_episodes == kept == len([e for e in _log(out) if e["kept"]])
+    assert ds[len(ds) - 1]["observation.images.front"].shape == (3, 32, 32)
+
+
 def test_a_person_operated_interface_refuses_workers():
     r = _collect("--task", "stack", "--interface", "keyboard", "--workers", "2")
     assert r.returncode == 2
