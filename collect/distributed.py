@@ -17,6 +17,9 @@ What a run records does not depend on N: it is what one `collect` process would 
   `aggregate_datasets` (collect/merge.py), and their logs into ROOT/oat_episodes.jsonl, so
   ROOT holds the kept episodes in seed order: the tabular data equal, value for value, to a
   one-process run with the same seeds. The shards are removed after a successful merge.
+* A run that stops (a full disk, a chunk's error, Ctrl-C) shuts its workers down, repairs every
+  shard (`collect repair`), removes those left empty and says how many fully written
+  episodes ROOT.shards/ holds: `collect merge OUT ROOT.shards/seeds-*` makes them one dataset.
 
 A person cannot operate N stations at once: --workers works with the synthetic operator only.
 """
