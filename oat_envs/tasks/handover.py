@@ -127,6 +127,12 @@ class HandoverExpert(BimanualExpert):
         def arm0_carry() -> NDArray:
             return hand_over - self.memo.get("off0", np.zeros(3))
 
+        def arm1_ready() -> NDArray:
+            """Above where arm1's end of the bar will be once arm0 has carried it over: the
+            receiving hand goes there while the other carries (a person moves both hands)."""
+            _, q = env.object_pose("bar")
+            return bar_point(hand_over, q, GRASP_ALONG) + np.array([0.0, 0.0, 0.10])
+
         def arm1_at(dz: float):
             def f() -> NDArray:
                 p, q = env.object_pose("bar")
@@ -150,7 +156,6 @@ class HandoverExpert(BimanualExpert):
 
             return f
 
-        home1 = self.home_tcp[1]
         retreat0 = np.array([0.35, -0.35, 0.30])
         y1 = self.memo.setdefault("yaw1", arm1_yaw())  # fixed for the whole plan
         at0 = np.array([end0[0], end0[1], z_grasp])
@@ -195,9 +200,9 @@ class HandoverExpert(BimanualExpert):
                 "arm0_carry",
                 (
                     ArmGoal(arm0_carry, yaw0, c0, tol=0.02),
-                    ArmGoal(home1, self.home_yaw[1], o1, 0.05),
+                    ArmGoal(lambda: self.memo["ready1"], y1, o1, 0.05),
                 ),
-                on_enter=remember(0),
+                on_enter=lambda: (remember(0)(), self.memo.update(ready1=arm1_ready())),
                 timeout=5.0,
             ),
             # arm1 goes for the end of the bar as it is when each move starts (a person picks a
