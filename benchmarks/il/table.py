@@ -17,6 +17,37 @@ TARGETS = {"stack": 80, "pick-place": 80, "take-knife": 70}  # % success, issue 
 
 
 NOTES = """
+#### Round 14 (2026-12-25, 15:17-16:53 UTC): the cube relative to the hand: Stack 84 of 100
+
+Machine: the 2-core VM of round 13 (no GPU lent), with niced two-arm operator runs (and a
+test run for 6 min) beside the whole training: lerobot-train ran at 1.7-2.4 steps/s, so this
+run's 83 min of training is wall time on a shared CPU, not the recipe's cost alone (round 12
+trained the same model the same 10000 steps in 58 min on its VM; this VM ran 2.3 steps/s
+alone, i.e. 72 min).
+
+- **The change** (round 13's lead: the policy's own first closes sat 12.5 mm beside cube A's
+  centre, 2-4x the demos'): new `--object-relative` (`gym_oat.state`, the env keyword
+  `object_relative`, the same in the training copy and at evaluation) appends every object's
+  position minus the ee's to `observation.state` (for stack `cube_a-ee.x` ... `cube_b-ee.z`).
+  ACT normalises each input by its spread over the demos (~10 cm for the cubes' and the ee's
+  positions), so the few millimetres that decide a grasp were a small difference of two large
+  normalised inputs; the offsets give them directly.
+- **The same 100 demos as round 13** (its recording, kept in /work/il_reaim), the same recipe
+  and steps (`uv run python -m benchmarks.il.run --work /work/il_reaim --name st100_objrel
+  --task stack --source synthetic --demos 100 --success-hold 1 --collect-workers 2
+  --policy-arg chunk_size=80 --steps 10000 --save-freq 2000 --eval-episodes 50 --eval-batch 10
+  --object-relative`, then `--from-run st100_objrel --eval-seed 200000` and `--from-run
+  st100_objrel:8000`): **84 % on seeds 100000-100049 and 84 % on 200000-200049 (84 of 100;
+  round 13 without the offsets: 68 of 100), 78 % at 8000 steps** (round 13: 56 %), loss 0.175
+  (0.183). Paired on the same seeds against round 13: 12 won / 3 lost (exact McNemar p 0.035),
+  11 / 4 (p 0.12), and 17 / 6 at 8000 steps (p 0.035); over the 100 held-out episodes 23 / 7
+  (p 0.005).
+- **Stack's success target (>= 80 %) is met at 10000 steps; the "within 60 min of training"
+  part is not shown on this VM**: 83 min here with other jobs beside, 72 min at this VM's
+  quiet rate; the 8000-step checkpoint (67 min here, ~58 min at the quiet rate) makes 78 %.
+  What makes OAT data learnable, in one line: give the policy the relation it must act on
+  (the object relative to the hand) as an input of its own.
+
 #### Round 13 (2026-12-25, 08:55-11:00 UTC): sharper demos, the same policy (Stack 68 of 100)
 
 Machine: a new 2-core VM (no GPU lent), slower than round 12's: lerobot-train ran at 2.3
