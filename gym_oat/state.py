@@ -65,11 +65,13 @@ def object_offset_names(env_names) -> list[str]:
 def object_offsets(states: NDArray, state_names, env_states: NDArray, env_names) -> NDArray:
     """(T, m) recorded states and (T, e) environment states -> (T, 3 k): each object's
     position minus the ee position (`object_offset_names`)."""
-    from gym_oat.actions import ee_position_index
-
     if not object_position_names(env_names):
         raise ValueError(f"environment_state has no object positions; names: {list(env_names)}")
-    ee = np.asarray(states)[..., ee_position_index(state_names)]
+    names = list(state_names)
+    want = ["ee.x", "ee.y", "ee.z"]  # one arm (a two-arm state has arm0.ee.x ...)
+    if not set(want) <= set(names):
+        raise ValueError(f"object offsets need one arm's {want} in the state; names: {names}")
+    ee = np.asarray(states)[..., [names.index(n) for n in want]]
     env_names = list(env_names)
     cols = [env_names.index(f"{o}.{c}") for o in object_position_names(env_names) for c in "xyz"]
     obj = np.asarray(env_states)[..., cols].reshape(*ee.shape[:-1], -1, 3)
