@@ -344,12 +344,12 @@ def _stopped(e: BaseException, shards: Path) -> int:
             kept += n
         todo = [shard for shard, _ in failed]
     torn = [f"{shard.name} ({err})" for shard, err in failed]
-    what = "disk full" if _disk_full(cause) else f"{type(cause).__name__}: {cause}"
-    what = what.strip().splitlines()[0] if what.strip() else type(cause).__name__
+    full = _disk_full(cause)
+    what = "disk full" if full else f"{type(cause).__name__}: {cause}".splitlines()[0]
     held = f"{shards} holds {kept} fully written episode" + ("" if kept == 1 else "s")
     if torn:
         held += f" and could not repair {', '.join(torn)} (`collect repair` each)"
-    free = "free some space, then " if _disk_full(cause) else ""
+    free = "free some space, then " if full else ""
     print(
         f"collect: error: the --workers run stopped ({what}); {held}: {free}"
         f"`collect merge OUT {shards}/seeds-*`",

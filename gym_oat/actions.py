@@ -23,21 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 ACTION_MODES: tuple[str, ...] = ("absolute", "relative")
-EE_POSITION_NAMES = ("ee.x", "ee.y", "ee.z")  # in the env's agent_pos / observation.state
 MAX_OFFSET = 0.5  # m, action_space bound of a relative position
-
-
-def ee_position_index(
-    state_names: list[str] | tuple[str, ...], arms: tuple[str, ...] = ()
-) -> list[int]:
-    """Indices of ee.x, ee.y, ee.z in the state vector named `state_names`; with several
-    `arms` (their state names prefixed, `arm0.ee.x`), of each arm's, in the arms' order."""
-    names = list(state_names)
-    want = [f"{a}.{n}" for a in arms for n in EE_POSITION_NAMES] if arms else EE_POSITION_NAMES
-    missing = [n for n in want if n not in names]
-    if missing:
-        raise ValueError(f"state has no {missing}; names: {names}")
-    return [names.index(n) for n in want]
 
 
 def to_relative(
@@ -45,7 +31,7 @@ def to_relative(
 ) -> NDArray:
     """(…, 9 + n) absolute actions -> relative, given the states (…, m) they were taken in.
     Several arms: `positions` are the action's wrist-position slices (`ee_pos_slices`), in
-    the order of `index`'s arms (`ee_position_index(names, arms)`)."""
+    the order of `index`'s arms (`gym_oat.state.ee_position_index(names, arms)`)."""
     out = np.array(action, dtype=np.float32, copy=True)
     state = np.asarray(state)
     positions = positions or [slice(0, 3)]

@@ -32,6 +32,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 QUATERNION_SUFFIXES = (".qw", ".qx", ".qy", ".qz")
+EE_POSITION_NAMES = ("ee.x", "ee.y", "ee.z")  # in the env's agent_pos / observation.state
+
+
+def ee_position_index(
+    state_names: list[str] | tuple[str, ...], arms: tuple[str, ...] = ()
+) -> list[int]:
+    """Indices of ee.x, ee.y, ee.z in the state vector named `state_names`; with several
+    `arms` (their state names prefixed, `arm0.ee.x`), of each arm's, in the arms' order."""
+    names = list(state_names)
+    want = [f"{a}.{n}" for a in arms for n in EE_POSITION_NAMES] if arms else EE_POSITION_NAMES
+    missing = [n for n in want if n not in names]
+    if missing:
+        raise ValueError(f"state has no {missing}; names: {names}")
+    return [names.index(n) for n in want]
 
 
 def hand_state_names(robot: str) -> list[str]:
@@ -62,19 +76,23 @@ def object_offset_names(env_names) -> list[str]:
     return [f"{o}-ee.{c}" for o in object_position_names(env_names) for c in "xyz"]
 
 
-def object_offsets(states: NDArray, state_names, env_states: NDArray, env_names) -> NDArray:
-    """(T, m) recorded states and (T, e) environment states -> (T, 3 k): each object's
-    position minus the ee position (`object_offset_names`)."""
-    if not object_position_names(env_names):
+def object_offset_index(state_names, env_names) -> tuple[list[int], list[int]]:
+    """Where `object_offsets` reads: the ee position's columns in the state named
+    `state_names` (one arm) and each object's position columns in the environment state named
+    `env_names`, in `object_offset_names` order. Raises ValueError naming what is missing."""
+    objects = object_position_names(env_names)
+    if not objects:
         raise ValueError(f"environment_state has no object positions; names: {list(env_names)}")
-    names = list(state_names)
-    want = ["ee.x", "ee.y", "ee.z"]  # one arm (a two-arm state has arm0.ee.x ...)
-    if not set(want) <= set(names):
-        raise ValueError(f"object offsets need one arm's {want} in the state; names: {names}")
-    ee = np.asarray(states)[..., [names.index(n) for n in want]]
-    env_names = list(env_names)
-    cols = [env_names.index(f"{o}.{c}") for o in object_position_names(env_names) for c in "xyz"]
-    obj = np.asarray(env_states)[..., cols].reshape(*ee.shape[:-1], -1, 3)
+    names = list(env_names)
+    return ee_position_index(state_names), [names.index(f"{o}.{c}") for o in objects for c in "xyz"]
+
+
+def object_offsets(states: NDArray, env_states: NDArray, index) -> NDArray:
+    """(..., m) states and (..., e) environment states -> (..., 3 k): each object's position
+    minus the ee position, at the columns `index` (`object_offset_index`) names."""
+    ee_cols, obj_cols = index
+    ee = np.asarray(states)[..., ee_cols]
+    obj = np.asarray(env_states)[..., obj_cols].reshape(*ee.shape[:-1], -1, 3)
     return (obj - ee[..., None, :]).reshape(*ee.shape[:-1], -1)
 
 
@@ -135,7 +153,7 @@ def policy_state(
     s = with_velocity(s, [state_names[i] for i in keep], dt) if velocity else s
     if env_states is None:
         return s
-    offsets = object_offsets(states, state_names, env_states, env_names)
+    offsets = object_offsets(states, env_states, object_offset_index(state_names, env_names))
     return np.concatenate([s, offsets], axis=1).astype(s.dtype)
 
 
@@ -158,13 +176,10 @@ class PolicyState(gym.ObservationWrapper):
         hand = None if hand_state else hand_state_names(robot)
         self._keep = kept_index(names, hand)
         kept = [names[i] for i in self._keep]
-        self._names = names
-        self._env_names = list(u.environment_state_names) if object_relative else None
-        if object_relative:
-            object_offsets(
-                np.zeros(len(names)), names, np.zeros(len(self._env_names)), self._env_names
-            )  # one arm, objects with positions: or a clear error
-        self.names = policy_state_names(names, hand, velocity, self._env_names)
+        env_names = list(u.environment_state_names) if object_relative else None
+        # read once here: the columns each step's offsets come from (or a clear error)
+        self._offsets = object_offset_index(names, env_names) if object_relative else None
+        self.names = policy_state_names(names, hand, velocity, env_names)
         self._idx = velocity_index(kept) if velocity else []
         self._velocity = velocity
         self._dt = float(u.control_dt)
@@ -191,7 +206,6 @@ class PolicyState(gym.ObservationWrapper):
             vel = np.zeros(len(self._idx)) if self._last is None else (now - self._last) / self._dt
             self._last = now.copy()
             parts.append(vel)
-        if self._env_names is not None:
-            env = np.asarray(obs["environment_state"])
-            parts.append(object_offsets(raw, self._names, env, self._env_names))
+        if self._offsets is not None:
+            parts.append(object_offsets(raw, obs["environment_state"], self._offsets))
         return {**obs, "agent_pos": np.concatenate(parts).astype(s.dtype)}

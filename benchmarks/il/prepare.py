@@ -76,8 +76,8 @@ def training_copy(
     import numpy as np
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    from gym_oat.actions import ee_position_index, to_relative
-    from gym_oat.state import hand_state_names, policy_state, policy_state_names
+    from gym_oat.actions import to_relative
+    from gym_oat.state import ee_position_index, hand_state_names, policy_state, policy_state_names
 
     source = LeRobotDataset(repo_id, root=src)
     meta = source.meta

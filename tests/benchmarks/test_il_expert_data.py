@@ -68,7 +68,7 @@ def test_expert_interface_records_the_experts_own_actions(expert_dataset):
 @pytest.mark.xdist_group("il_expert_dataset")
 def test_training_copy_matches_what_gym_oat_shows_the_policy(expert_dataset, tmp_path):
     from benchmarks.il.prepare import training_copy
-    from gym_oat.actions import ee_position_index
+    from gym_oat.state import ee_position_index
 
     root, seed = expert_dataset
     copy = training_copy(

@@ -8,7 +8,8 @@ import pytest
 
 import gym_oat  # noqa: F401  (registers gym_oat/<Task>-v0)
 import oat_envs
-from gym_oat.actions import ee_position_index, to_relative
+from gym_oat.actions import to_relative
+from gym_oat.state import ee_position_index
 
 
 def test_relative_actions_replay_the_absolute_rollout():
